@@ -1,0 +1,170 @@
+"""`qbo bench`: every benchmark of the project, printed as one table and saved as JSON.
+
+Each part returns rows of (what, value, unit, goal, ratio to a ceiling measured in the
+same run).  Numbers come from this run on this machine, never from a constant.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import socket
+import subprocess
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+from server.decision_client import DECIDE_PL, REPO, run_pyswip, top_goal
+from server.episode import Episode
+from server.listener import ActionServer
+from server.machine import describe_machine
+from server.protocol import LookResult, SensorBlock
+from server.transcript import Transcript
+
+PINGPONG_PL = REPO / "prolog" / "pingpong.pl"
+
+
+@dataclass
+class Row:
+    part: str
+    what: str
+    value: float
+    unit: str
+    goal: str = ""
+    ratio: float | None = None  # value / ceiling measured in the same run
+    met: bool | None = None
+
+
+class InstantExecutor:
+    """An executor whose actions take no time: the protocol's own cost, measured."""
+
+    def __init__(self):
+        self.started = self.ended = 0.0
+        self._turn = 0
+        self._block = SensorBlock(-0.56674860676, 0.421715378761, 0.365578144789, False)
+
+    def sim_time_s(self) -> float:
+        return 0.0
+
+    def sense(self) -> SensorBlock:
+        self.started = time.perf_counter()
+        return self._block
+
+    def none(self) -> SensorBlock:
+        return self._block
+
+    def looking_qbo(self) -> LookResult:
+        self._turn += 1  # alternate, so both branches of decide_action/6 run
+        return LookResult(self._turn % 2 == 0, -18.9268259345)
+
+    forward_qbo = search_qbo = lambda self, direction_deg: self._block
+
+    def end_status(self) -> str | None:
+        return None
+
+    def finish(self, status: str, decisions: int) -> None:
+        self.ended = time.perf_counter()
+
+
+@contextlib.contextmanager
+def _devnull_stdout() -> Iterator[None]:
+    """Send fd 1 to /dev/null (decide.pl logs six lines a cycle there)."""
+    saved = os.dup(1)
+    with open(os.devnull, "wb") as null:
+        os.dup2(null.fileno(), 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _decision_cycles_per_s(run_client: Callable[[str, int], None], cycles: int) -> float:
+    executor = InstantExecutor()
+    with ActionServer("127.0.0.1", 0) as server:
+        episode = Episode(executor, Transcript(None), max_decisions=cycles)
+        thread = threading.Thread(target=server.serve, args=(episode.run, 1), daemon=True)
+        thread.start()
+        with _devnull_stdout():
+            run_client(*server.address)
+        thread.join(60)
+    return cycles / (executor.ended - executor.started)
+
+
+def _run_swipl_quietly(host: str, port: int) -> None:
+    subprocess.run(["swipl", "-q", "-g", top_goal(host, port), "-t", "halt", str(DECIDE_PL)],
+                   stdout=subprocess.DEVNULL, check=True)
+
+
+def _pingpong_round_trips_per_s(round_trips: int) -> float:
+    """A bare line-for-line echo between swipl and Python: the ceiling."""
+    with socket.socket() as listening:
+        listening.bind(("127.0.0.1", 0))
+        listening.listen(1)
+        host, port = listening.getsockname()
+        child = subprocess.Popen(["swipl", "-q", "-g", f"pingpong('{host}', {port})",
+                                  "-t", "halt", str(PINGPONG_PL)])
+        conn, _ = listening.accept()
+        with conn:
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            reader = conn.makefile("rb")
+            started = time.perf_counter()
+            for _ in range(round_trips):
+                conn.sendall(b"ping\n")
+                reader.readline()
+            elapsed = time.perf_counter() - started
+            reader.close()
+        child.wait(30)
+    return round_trips / elapsed
+
+
+def bench_protocol(cycles: int = 20000) -> list[Row]:
+    """Decision cycles per second (block, looking_Qbo, reply, operator) vs ping-pong."""
+    ceiling = _pingpong_round_trips_per_s(2 * cycles) / 2  # a cycle is two round trips
+    rows = [Row("protocol", "ping-pong ceiling (2 round trips)", ceiling, "cycles/s")]
+    for name, client in (("swipl", _run_swipl_quietly), ("pyswip", run_pyswip)):
+        rate = _decision_cycles_per_s(client, cycles)
+        rows.append(Row("protocol", f"decide.pl via {name}", rate, "cycles/s",
+                        ">= 10000 and >= 0.5 of ceiling", rate / ceiling,
+                        rate >= 10000 and rate / ceiling >= 0.5))
+    return rows
+
+
+PARTS: dict[str, Callable[[], list[Row]]] = {
+    "protocol": bench_protocol,
+}
+
+
+def format_table(rows: list[Row]) -> str:
+    lines = [f"{'part':<10} {'what':<40} {'value':>12} {'unit':<12} {'ratio':>6}  goal",
+             "-" * 100]
+    for row in rows:
+        ratio = "" if row.ratio is None else f"{row.ratio:.2f}"
+        verdict = "" if row.met is None else ("  met" if row.met else "  MISSED")
+        lines.append(f"{row.part:<10} {row.what:<40} {row.value:>12.4g} {row.unit:<12} "
+                     f"{ratio:>6}  {row.goal}{verdict}")
+    return "\n".join(lines)
+
+
+def run_benchmarks(out: Path, parts: list[str] | None = None) -> int:
+    """Run the named parts (all by default), print the table, write `out` as JSON."""
+    machine = describe_machine()
+    print("machine: " + ", ".join(f"{k} {v}" for k, v in machine.items()), flush=True)
+    rows: list[Row] = []
+    for name in parts or list(PARTS):
+        part_rows = PARTS[name]()
+        print(format_table(part_rows).split("\n", 2)[-1], flush=True)
+        rows += part_rows
+    print()
+    print(format_table(rows))
+    record = {"date": datetime.now(UTC).isoformat(timespec="seconds"), "machine": machine,
+              "rows": [asdict(row) for row in rows]}
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    tmp.replace(out)
+    print(f"\nwritten: {out}")
+    return 0

@@ -1,0 +1,46 @@
+"""A description of the machine a benchmark ran on, printed beside its numbers."""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+
+
+def describe_machine() -> dict[str, str]:
+    return {
+        "cpu": _cpu_model(),
+        "cores": str(os.cpu_count()),
+        "memory": _memory(),
+        "os": f"{platform.system()} {platform.release()}",
+        "python": platform.python_version(),
+        "swipl": _swipl_version(),
+    }
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _memory() -> str:
+    try:
+        pages, size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError):
+        return "unknown"
+    return f"{pages * size / 2**30:.0f} GiB"
+
+
+def _swipl_version() -> str:
+    try:
+        done = subprocess.run(["swipl", "--version"], capture_output=True, text=True,
+                              timeout=10, check=False)
+    except OSError:
+        return "not found"
+    return done.stdout.strip() or "unknown"
