@@ -134,8 +134,58 @@ def bench_protocol(cycles: int = 20000) -> list[Row]:
     return rows
 
 
+def _physics_steps_per_s(scenario, seconds: float) -> float:
+    from sim.disturbances import Disturbances
+    from sim.qbo import STEPS_PER_TICK, SimQbo
+    from sim.world import World
+
+    world = World(scenario)
+    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    robot.set_base_velocity(0.2, 0.3)
+    ticks = round(seconds / robot.control_period_s)
+    started = time.perf_counter()
+    for _ in range(ticks):
+        robot.tick()  # physics steps plus odometry, contact and path bookkeeping
+    elapsed = time.perf_counter() - started
+    world.close()
+    return ticks * STEPS_PER_TICK / elapsed
+
+
+def bench_body() -> list[Row]:
+    """Physics steps/s and real-time factor in experiment 1's world; camera ms per image."""
+    from dataclasses import replace
+
+    from sim.disturbances import Disturbances
+    from sim.qbo import SimQbo
+    from sim.scenario import load_scenario
+    from sim.world import PHYSICS_STEP_S, World
+
+    scenario = load_scenario("experiment1")
+    empty = replace(scenario, obstacles=(), distractors=())
+    rate = _physics_steps_per_s(scenario, 60.0)
+    ceiling = _physics_steps_per_s(empty, 60.0)
+    rtf = rate * PHYSICS_STEP_S
+    rows = [Row("body", "physics, robot alone on the floor", ceiling, "steps/s"),
+            Row("body", "physics, experiment 1 world", rate, "steps/s", "", rate / ceiling),
+            Row("body", "real-time factor, experiment 1", rtf, "x real time", ">= 30",
+                None, rtf >= 30)]
+    world = World(scenario)
+    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    view, projection = robot.eye_matrices()
+    for width, height, goal in ((160, 120, 5.0), (320, 240, None)):
+        started = time.perf_counter()
+        for _ in range(50):
+            world.render(view, projection, width, height)
+        ms = (time.perf_counter() - started) / 50 * 1000
+        rows.append(Row("body", f"camera image {width}x{height}", ms, "ms/image",
+                        f"<= {goal}" if goal else "", None, ms <= goal if goal else None))
+    world.close()
+    return rows
+
+
 PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,
+    "body": bench_body,
 }
 
 

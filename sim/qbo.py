@@ -1,0 +1,236 @@
+"""The simulated Q.bo: sim/urdf/qbo.urdf in a World, behind the Robot interface.
+
+Drive: a differential drive on the two rear wheels, the commanded (v, w) turned into
+wheel speeds, ramped at the firmware's 1 m/s^2 and disturbed by per-action motor
+gains and floor friction (slip).  Odometry integrates the wheel encoders (1440 ticks a
+revolution) with a believed radius that is slightly wrong and a heading that drifts.
+Sonars: each SRF10 is a fan of rays; the reading is the nearest echo, noisy and
+sometimes missed.  Camera: the left eye, rendered with the tiny renderer.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from sim.disturbances import Disturbances
+from sim.quiet import stdout_to_stderr
+from sim.robot import (
+    CAMERA_HEIGHT,
+    CAMERA_HFOV_DEG,
+    CAMERA_WIDTH,
+    ENCODER_TICKS_PER_REV,
+    HEAD_PAN_LIMIT_DEG,
+    HEAD_SPEED_RADPS,
+    HEAD_TILT_MAX_DEG,
+    HEAD_TILT_MIN_DEG,
+    MAX_ACCEL_MPS2,
+    SONAR_MAX_M,
+    SONAR_MIN_M,
+    WHEEL_RADIUS_M,
+    WHEEL_SEPARATION_M,
+    Odometry,
+)
+from sim.scenario import Pose
+from sim.world import PHYSICS_STEP_S, World, p
+
+URDF = Path(__file__).parent / "urdf" / "qbo.urdf"
+CONTROL_PERIOD_S = 0.05  # 20 Hz control tick (the real /odom is 15 Hz, sonars 5-10 Hz)
+STEPS_PER_TICK = round(CONTROL_PERIOD_S / PHYSICS_STEP_S)
+HEAD_TORQUE_NM = 10.0  # a servo that holds its position (the sim head has no backlash)
+WHEEL_TORQUE_NM = 4.0  # enough for 1 m/s^2 on 8 kg with 0.102 m wheels, with margin
+SONAR_FAN_DEG = (-15.0, -7.5, 0.0, 7.5, 15.0)  # SRF10 beam: a cone some 30 deg wide
+CAMERA_NEAR_M, CAMERA_FAR_M = 0.02, 15.0
+START_HEIGHT_M = WHEEL_RADIUS_M + 0.001  # the axle, just above resting height
+
+
+def vertical_fov_deg(hfov_deg: float, width: int, height: int) -> float:
+    """PyBullet's projection takes the vertical field of view."""
+    return math.degrees(2 * math.atan(math.tan(math.radians(hfov_deg) / 2) * height / width))
+
+
+class SimQbo:
+    """A Q.bo in `world`, starting at `start`, disturbed by `disturbances`."""
+
+    control_period_s = CONTROL_PERIOD_S
+
+    def __init__(self, world: World, start: Pose, disturbances: Disturbances):
+        self.world = world
+        self.disturbances = disturbances
+        b = self.bullet = world.bullet
+        with stdout_to_stderr():  # URDF warnings are printed from C to fd 1
+            self.body = b.loadURDF(
+                str(URDF), [start.x, start.y, START_HEIGHT_M],
+                b.getQuaternionFromEuler([0, 0, math.radians(start.yaw_deg)]),
+                flags=p.URDF_USE_INERTIA_FROM_FILE)
+        joints = {b.getJointInfo(self.body, j)[1].decode(): j
+                  for j in range(b.getNumJoints(self.body))}
+        self.left_wheel, self.right_wheel = joints["left_wheel_joint"], joints["right_wheel_joint"]
+        self.pan_joint, self.tilt_joint = joints["head_pan_joint"], joints["head_tilt_joint"]
+        self.eye_link = joints["left_eye_joint"]  # a fixed joint's index is its child link's
+        self.sonar_links = (joints["front_left_srf10_joint"], joints["front_right_srf10_joint"])
+        inertial_offset = b.getDynamicsInfo(self.body, -1)[3]
+        self._com_to_axle = [-v for v in inertial_offset]
+        self._steps = 0
+        self._command = (0.0, 0.0)
+        self._wheel_speed = [0.0, 0.0]  # rad/s, ramped toward the command
+        self._gains = (1.0, 1.0)
+        self.begin_action()
+        self._head_target = (0.0, 0.0)
+        self.set_head(0.0, 0.0)
+        self._ticks = self._encoder_ticks()
+        self._odometry = Odometry(0.0, 0.0, 0.0)
+        self._heading_rad = 0.0
+        self._contacts: set[int] = set()
+        self.collisions: list[tuple[float, int]] = []  # (time, body) when a contact began
+        self.path_length_m = 0.0
+        self._last_xy = self.true_pose()[:2]
+        fov = vertical_fov_deg(CAMERA_HFOV_DEG, CAMERA_WIDTH, CAMERA_HEIGHT)
+        self._projection = b.computeProjectionMatrixFOV(fov, CAMERA_WIDTH / CAMERA_HEIGHT,
+                                                        CAMERA_NEAR_M, CAMERA_FAR_M)
+
+    # ---------------------------------------------------------------- commands
+
+    def begin_action(self) -> None:
+        """Draw the motor gains and floor friction that hold for the next action."""
+        self._gains = self.disturbances.wheel_gains()
+        friction = self.disturbances.wheel_friction()
+        for wheel in (self.left_wheel, self.right_wheel):
+            self.bullet.changeDynamics(self.body, wheel, lateralFriction=friction)
+
+    def set_base_velocity(self, linear_mps: float, angular_radps: float) -> None:
+        if not (math.isfinite(linear_mps) and math.isfinite(angular_radps)):
+            raise ValueError(f"non-finite base velocity ({linear_mps}, {angular_radps})")
+        self._command = (linear_mps, angular_radps)
+
+    def set_head(self, pan_deg: float, tilt_deg: float) -> None:
+        pan = min(max(pan_deg, -HEAD_PAN_LIMIT_DEG), HEAD_PAN_LIMIT_DEG)
+        tilt = min(max(tilt_deg, HEAD_TILT_MIN_DEG), HEAD_TILT_MAX_DEG)
+        self._head_target = (pan, tilt)
+        for joint, angle in ((self.pan_joint, pan), (self.tilt_joint, tilt)):
+            self.bullet.setJointMotorControl2(self.body, joint, p.POSITION_CONTROL,
+                                              targetPosition=math.radians(angle),
+                                              force=HEAD_TORQUE_NM, positionGain=0.5,
+                                              maxVelocity=HEAD_SPEED_RADPS)
+
+    def head_position(self) -> tuple[float, float]:
+        pan, tilt = (self.bullet.getJointState(self.body, j)[0]
+                     for j in (self.pan_joint, self.tilt_joint))
+        return math.degrees(pan), math.degrees(tilt)
+
+    # ---------------------------------------------------------------- time
+
+    def tick(self) -> None:
+        self._drive()
+        for _ in range(STEPS_PER_TICK):
+            self.bullet.stepSimulation()
+        self._steps += STEPS_PER_TICK
+        self._integrate_odometry()
+        self._track_truth()
+
+    def time_s(self) -> float:
+        return self._steps * PHYSICS_STEP_S
+
+    def _drive(self) -> None:
+        linear, angular = self._command
+        half_track = WHEEL_SEPARATION_M / 2
+        wanted = ((linear - angular * half_track) / WHEEL_RADIUS_M,
+                  (linear + angular * half_track) / WHEEL_RADIUS_M)
+        max_change = MAX_ACCEL_MPS2 * CONTROL_PERIOD_S / WHEEL_RADIUS_M
+        for i in range(2):
+            change = min(max(wanted[i] - self._wheel_speed[i], -max_change), max_change)
+            self._wheel_speed[i] += change
+        self.bullet.setJointMotorControlArray(
+            self.body, [self.left_wheel, self.right_wheel], p.VELOCITY_CONTROL,
+            targetVelocities=[self._wheel_speed[0] * self._gains[0],
+                              self._wheel_speed[1] * self._gains[1]],
+            forces=[WHEEL_TORQUE_NM, WHEEL_TORQUE_NM])
+
+    # ---------------------------------------------------------------- odometry
+
+    def _encoder_ticks(self) -> tuple[int, int]:
+        return tuple(math.floor(self.bullet.getJointState(self.body, wheel)[0]
+                                / (2 * math.pi) * ENCODER_TICKS_PER_REV)
+                     for wheel in (self.left_wheel, self.right_wheel))
+
+    def _integrate_odometry(self) -> None:
+        ticks = self._encoder_ticks()
+        radius = [WHEEL_RADIUS_M * f for f in self.disturbances.odometry_radius_factors]
+        left, right = ((ticks[i] - self._ticks[i]) / ENCODER_TICKS_PER_REV * 2 * math.pi
+                       * radius[i] for i in range(2))
+        self._ticks = ticks
+        distance = (left + right) / 2
+        turn = (right - left) / WHEEL_SEPARATION_M
+        mid_heading = self._heading_rad + turn / 2
+        odo = self._odometry
+        self._heading_rad += turn + math.radians(
+            self.disturbances.heading_drift_deg(CONTROL_PERIOD_S))
+        self._odometry = Odometry(odo.x_m + distance * math.cos(mid_heading),
+                                  odo.y_m + distance * math.sin(mid_heading),
+                                  math.degrees(self._heading_rad))
+
+    def odometry(self) -> Odometry:
+        return self._odometry
+
+    # ---------------------------------------------------------------- sensors
+
+    def sonar_ranges(self) -> tuple[float, float]:
+        b = self.bullet
+        starts, ends = [], []
+        for link in self.sonar_links:
+            position, orientation = b.getLinkState(self.body, link)[4:6]
+            yaw = b.getEulerFromQuaternion(orientation)[2]
+            for offset in SONAR_FAN_DEG:
+                angle = yaw + math.radians(offset)
+                direction = (math.cos(angle), math.sin(angle), 0.0)
+                starts.append([position[k] + 0.01 * direction[k] for k in range(3)])
+                ends.append([position[k] + SONAR_MAX_M * direction[k] for k in range(3)])
+        hits = b.rayTestBatch(starts, ends)
+        fan = len(SONAR_FAN_DEG)
+        readings = []
+        for s in range(2):
+            nearest = min((hit[2] for hit in hits[s * fan:(s + 1) * fan] if hit[0] >= 0),
+                          default=1.0)
+            true_range = 0.01 + nearest * (SONAR_MAX_M - 0.01)
+            reading = self.disturbances.sonar(true_range, SONAR_MAX_M)
+            readings.append(min(max(reading, SONAR_MIN_M), SONAR_MAX_M))
+        return readings[0], readings[1]
+
+    def eye_matrices(self) -> tuple[list[float], list[float]]:
+        """The left eye's view and projection matrices."""
+        b = self.bullet
+        position, orientation = b.getLinkState(self.body, self.eye_link,
+                                               computeForwardKinematics=True)[4:6]
+        rotation = np.array(b.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+        forward, up = rotation[:, 0], rotation[:, 2]
+        view = b.computeViewMatrix(position, (np.array(position) + forward).tolist(),
+                                   up.tolist())
+        return view, self._projection
+
+    def camera_image(self) -> np.ndarray:
+        view, projection = self.eye_matrices()
+        image, _ = self.world.render(view, projection, CAMERA_WIDTH, CAMERA_HEIGHT)
+        return self.disturbances.camera(image)
+
+    # ---------------------------------------------------------------- truth (scoring only)
+
+    def true_pose(self) -> tuple[float, float, float]:
+        """World (x, y, yaw_deg): for scoring, events and pictures; never for deciding."""
+        b = self.bullet
+        com, orientation = b.getBasePositionAndOrientation(self.body)
+        # PyBullet gives the base's centre of mass; the robot's point is the axle's middle
+        position, _ = b.multiplyTransforms(com, orientation, self._com_to_axle, [0, 0, 0, 1])
+        yaw = b.getEulerFromQuaternion(orientation)[2]
+        return position[0], position[1], math.degrees(yaw)
+
+    def _track_truth(self) -> None:
+        x, y, _ = self.true_pose()
+        self.path_length_m += math.dist((x, y), self._last_xy)
+        self._last_xy = (x, y)
+        touching = {body for body in self.world.solid_bodies()
+                    if self.bullet.getContactPoints(self.body, body)}
+        for body in touching - self._contacts:
+            self.collisions.append((self.time_s(), body))
+        self._contacts = touching

@@ -1,0 +1,64 @@
+"""The robot interface the atomic actions use, and the Q.bo's figures.
+
+A simulated Q.bo (sim/qbo.py) implements it here; a real-robot backend could implement
+it over the ROS 1 topics of ../shared/QBO_FACTS.md (/cmd_vel, /odom, /cmd_joints,
+/joint_states, /distance_sensors_state/*, /stereo/left/image_raw).  Nothing here
+gives ground truth: what decides may read only this.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+# ../shared/QBO_FACTS.md
+WHEEL_RADIUS_M = 0.102  # firmware ArduBot QBO(0.102, 0.2736, 1440)
+WHEEL_SEPARATION_M = 0.2736  # same firmware line
+ENCODER_TICKS_PER_REV = 1440  # same
+BODY_RADIUS_M = 0.13  # community URDF
+HEAD_PAN_LIMIT_DEG = 66.0  # Dynamixel head config
+HEAD_TILT_MIN_DEG, HEAD_TILT_MAX_DEG = -37.8, 20.0  # same
+HEAD_SPEED_RADPS = 1.17  # dynamixel joint_speed
+CAMERA_WIDTH, CAMERA_HEIGHT = 320, 240  # qbo_camera launch
+CAMERA_HFOV_DEG = 62.0  # calibrations give about 60-70 deg horizontally
+SONAR_MIN_M, SONAR_MAX_M = 0.03, 2.1  # SRF10, firmware range register 48
+MAX_ACCEL_MPS2 = 1.0  # motor firmware limit (motores.h)
+
+
+@dataclass(frozen=True)
+class Odometry:
+    """Wheel odometry: where the robot believes it is (metres, degrees CCW)."""
+
+    x_m: float
+    y_m: float
+    heading_deg: float
+
+
+class Robot(Protocol):
+    control_period_s: float  # one control tick
+
+    def set_base_velocity(self, linear_mps: float, angular_radps: float) -> None:
+        """Command the base, as /cmd_vel does; held until changed."""
+
+    def set_head(self, pan_deg: float, tilt_deg: float) -> None:
+        """Command the head joints, as /cmd_joints does (clamped to their ranges)."""
+
+    def head_position(self) -> tuple[float, float]:
+        """Measured (pan, tilt) in degrees, as /joint_states reports."""
+
+    def tick(self) -> None:
+        """Let one control period pass (simulation steps here, wall time on a robot)."""
+
+    def time_s(self) -> float:
+        """The robot's clock, seconds since the episode began."""
+
+    def odometry(self) -> Odometry:
+        """Integrated from the wheel encoders (/odom), not ground truth."""
+
+    def sonar_ranges(self) -> tuple[float, float]:
+        """(front left, front right) SRF10 ranges in metres; SONAR_MAX_M when no echo."""
+
+    def camera_image(self) -> np.ndarray:
+        """The left eye's image, RGB uint8, CAMERA_HEIGHT x CAMERA_WIDTH x 3."""

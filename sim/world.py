@@ -1,0 +1,160 @@
+"""The world of a scenario in PyBullet: floor, target, obstacles, distractors.
+
+The target is a striped post (red and white bands on a thin grey pole) at about
+camera height: recognisable by shape and texture, not by colour alone, since the
+distractors share its red.  Obstacles are grey-brown boxes.  Ground truth lives
+here and is for scoring, events and pictures only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.quiet import import_pybullet, stdout_to_stderr
+from sim.scenario import Box, Distractor, Scenario
+
+p = import_pybullet()
+from pybullet_utils.bullet_client import BulletClient  # noqa: E402  (after the quiet import)
+
+PHYSICS_STEP_S = 1.0 / 240.0  # PyBullet's default step; stable for wheel contacts
+
+RED = (0.80, 0.08, 0.08, 1.0)
+WHITE = (0.95, 0.95, 0.93, 1.0)
+POLE_GREY = (0.35, 0.35, 0.35, 1.0)
+FLOOR = (0.62, 0.60, 0.55, 1.0)
+OBSTACLE_COLOURS = ((0.45, 0.38, 0.30, 1.0), (0.40, 0.42, 0.45, 1.0), (0.55, 0.50, 0.40, 1.0))
+PLACED_COLOUR = (0.25, 0.30, 0.50, 1.0)  # an obstacle placed by an event
+
+# The target: eight 5 cm bands, r 0.10 m, from 0.25 m to 0.65 m above the floor, on a
+# 1.5 cm pole.  The Q.bo's left eye is at 0.415 m, the middle of the striped part.
+TARGET_RADIUS_M = 0.10
+TARGET_BAND_M = 0.05
+TARGET_BANDS = 8
+TARGET_POLE_TOP_M = 0.25
+TARGET_POLE_RADIUS_M = 0.015
+TARGET_TOP_M = TARGET_POLE_TOP_M + TARGET_BANDS * TARGET_BAND_M
+
+
+@dataclass(frozen=True)
+class Light:
+    """Renderer lighting: direction (world frame) and the ambient/diffuse mix."""
+
+    direction: tuple[float, float, float] = (0.4, 0.3, 1.0)
+    ambient: float = 0.8
+    diffuse: float = 0.5
+    specular: float = 0.05
+
+
+class World:
+    """A PyBullet world built from a scenario (headless unless `gui`)."""
+
+    def __init__(self, scenario: Scenario, *, gui: bool = False):
+        with stdout_to_stderr():
+            self.bullet = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+        b = self.bullet
+        b.setGravity(0, 0, -9.81)
+        b.setTimeStep(PHYSICS_STEP_S)
+        self.scenario = scenario
+        self.light = Light()
+        floor_shape = b.createCollisionShape(p.GEOM_BOX, halfExtents=[15, 15, 0.05])
+        floor_look = b.createVisualShape(p.GEOM_BOX, halfExtents=[15, 15, 0.05], rgbaColor=FLOOR)
+        self.floor = b.createMultiBody(0, floor_shape, floor_look, basePosition=[0, 0, -0.05])
+        b.changeDynamics(self.floor, -1, lateralFriction=1.0)
+        self.target = self._add_target(*scenario.target)
+        self.obstacles: list[tuple[int, Box, bool]] = []  # (body, box, placed by an event)
+        for i, box in enumerate(scenario.obstacles):
+            self.add_obstacle(box, OBSTACLE_COLOURS[i % len(OBSTACLE_COLOURS)])
+        self.distractors = [self._add_distractor(d) for d in scenario.distractors]
+
+    # -------------------------------------------------------------- building
+
+    def _add_target(self, x: float, y: float) -> int:
+        b = self.bullet
+        pole_height = TARGET_POLE_TOP_M
+        pole_shape = b.createCollisionShape(p.GEOM_CYLINDER, radius=TARGET_POLE_RADIUS_M,
+                                            height=pole_height)
+        pole_look = b.createVisualShape(p.GEOM_CYLINDER, radius=TARGET_POLE_RADIUS_M,
+                                        length=pole_height, rgbaColor=POLE_GREY)
+        band_shape = b.createCollisionShape(p.GEOM_CYLINDER, radius=TARGET_RADIUS_M,
+                                            height=TARGET_BAND_M)
+        bands = [b.createVisualShape(p.GEOM_CYLINDER, radius=TARGET_RADIUS_M,
+                                     length=TARGET_BAND_M, rgbaColor=RED if i % 2 == 0 else WHITE)
+                 for i in range(TARGET_BANDS)]
+        n = TARGET_BANDS
+        return b.createMultiBody(
+            0, pole_shape, pole_look, basePosition=[x, y, pole_height / 2],
+            linkMasses=[0] * n, linkCollisionShapeIndices=[band_shape] * n,
+            linkVisualShapeIndices=bands,
+            linkPositions=[[0, 0, pole_height / 2 + TARGET_BAND_M * (i + 0.5)] for i in range(n)],
+            linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
+            linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+
+    def add_obstacle(self, box: Box, colour=OBSTACLE_COLOURS[0], *, placed: bool = False) -> int:
+        b = self.bullet
+        half = [s / 2 for s in box.size]
+        body = b.createMultiBody(
+            0, b.createCollisionShape(p.GEOM_BOX, halfExtents=half),
+            b.createVisualShape(p.GEOM_BOX, halfExtents=half,
+                                rgbaColor=PLACED_COLOUR if placed else colour),
+            basePosition=[box.x, box.y, half[2]],
+            baseOrientation=b.getQuaternionFromEuler([0, 0, math.radians(box.yaw_deg)]))
+        self.obstacles.append((body, box, placed))
+        return body
+
+    def _add_distractor(self, d: Distractor) -> int:
+        b = self.bullet
+        sx, sy, sz = d.size
+        if d.shape == "cylinder":
+            radius = max(sx, sy) / 2
+            shape = b.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=sz)
+            look = b.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=sz, rgbaColor=RED)
+        else:
+            half = [sx / 2, sy / 2, sz / 2]
+            shape = b.createCollisionShape(p.GEOM_BOX, halfExtents=half)
+            look = b.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=RED)
+        return b.createMultiBody(
+            0, shape, look, basePosition=[d.x, d.y, sz / 2],
+            baseOrientation=b.getQuaternionFromEuler([0, 0, math.radians(d.yaw_deg)]))
+
+    # -------------------------------------------------------------- truth
+
+    def solid_bodies(self) -> list[int]:
+        """Everything a robot can bump into (not the floor)."""
+        return [self.target, *(body for body, _, _ in self.obstacles), *self.distractors]
+
+    def render(self, view: list[float], projection: list[float], width: int, height: int,
+               *, segmentation: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+        """RGB uint8 (and, if asked, the body id of each pixel) from given matrices."""
+        flags = 0 if segmentation else p.ER_NO_SEGMENTATION_MASK
+        light = self.light
+        _, _, rgba, _, seg = self.bullet.getCameraImage(
+            width, height, view, projection, renderer=p.ER_TINY_RENDERER, flags=flags,
+            lightDirection=list(light.direction), lightAmbientCoeff=light.ambient,
+            lightDiffuseCoeff=light.diffuse, lightSpecularCoeff=light.specular, shadow=0)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        mask = np.asarray(seg, dtype=np.int32).reshape(height, width) if segmentation else None
+        return np.ascontiguousarray(rgb), mask
+
+    def snapshot(self, width: int = 480, height: int = 360,
+                 eye: tuple[float, float, float] | None = None,
+                 look_at: tuple[float, float, float] | None = None) -> np.ndarray:
+        """A third-person picture: by default from behind and above the start, at the target."""
+        start, target = self.scenario.robot, self.scenario.target
+        if look_at is None:
+            look_at = ((start.x + target[0]) / 2, (start.y + target[1]) / 2, 0.2)
+        if eye is None:
+            dx, dy = target[0] - start.x, target[1] - start.y
+            length = math.hypot(dx, dy) or 1.0
+            eye = (start.x - 1.2 * dx / length - 0.6 * dy / length,
+                   start.y - 1.2 * dy / length + 0.6 * dx / length, 1.8)
+        view = self.bullet.computeViewMatrix(eye, look_at, [0, 0, 1])
+        projection = self.bullet.computeProjectionMatrixFOV(55, width / height, 0.05, 30)
+        return self.render(view, projection, width, height)[0]
+
+    def close(self) -> None:
+        with stdout_to_stderr():
+            self.bullet.disconnect()
