@@ -1,6 +1,11 @@
 """`qbo`: the command line of the project.
 
+    qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--episodes N] [--gui]
+    qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl] [--gui]
+    qbo train [--method svm|opencv-svm ...] [--out report.json]
     qbo bench [--out bench.json] [--part NAME ...]
+
+SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
 
 Exit codes: 0 success, 1 the run did not reach its goal, 2 a usage or input error.
 """
@@ -25,9 +30,77 @@ def _bench(args: argparse.Namespace) -> int:
     return run_benchmarks(args.out, args.part)
 
 
+def _scenario(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from sim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    return scenario if args.seed is None else replace(scenario, seed=args.seed)
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from server.listener import ServerError
+    from server.run import serve
+
+    try:
+        serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
+              gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote)
+    except ServerError as error:
+        print(f"qbo serve: {error}", file=sys.stderr)
+        return USAGE_ERROR
+    except KeyboardInterrupt:
+        print("qbo serve: stopped", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from server.run import run
+
+    scenario = _scenario(args)  # checked here, so that a bad file is exit 2 at once
+    return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
+               client=args.client, gui=args.gui)
+
+
+def _train(args: argparse.Namespace) -> int:
+    from classifier.evaluate import train_and_report
+
+    train_and_report(tuple(args.method or ("svm", "opencv-svm")), out=args.out)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="qbo", description=__doc__.split("\n\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
+
+    serve = commands.add_parser("serve", help="the action server: one episode per client")
+    serve.add_argument("scenario")
+    serve.add_argument("--host", default="127.0.0.1")
+    serve.add_argument("--port", type=int, default=50001)
+    serve.add_argument("--out", type=Path, default=None, help="where episode records go")
+    serve.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    serve.add_argument("--episodes", type=int, default=None, help="stop after N episodes")
+    serve.add_argument("--idle-timeout", type=float, default=300.0,
+                       help="seconds a silent client is waited for (default 300)")
+    serve.add_argument("--allow-remote", action="store_true",
+                       help="allow a --host that is not loopback (see README)")
+    serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
+    serve.set_defaults(handler=_serve)
+
+    run = commands.add_parser("run", help="one episode: server and decide.pl; exit 0 if reached")
+    run.add_argument("scenario")
+    run.add_argument("--out", type=Path, default=Path("runs/latest"))
+    run.add_argument("--port", type=int, default=0)
+    run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--client", choices=("pyswip", "swipl"), default="pyswip")
+    run.add_argument("--gui", action="store_true")
+    run.set_defaults(handler=_run)
+
+    train = commands.add_parser("train", help="train the recognisers, report them side by side")
+    train.add_argument("--method", action="append", choices=("svm", "opencv-svm"))
+    train.add_argument("--out", type=Path, default=Path("runs/recogniser-report.json"))
+    train.set_defaults(handler=_train)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
@@ -38,8 +111,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    return args.handler(args)
+    from sim.scenario import ScenarioError
+
+    args = build_parser().parse_args(argv)  # a usage error exits 2
+    try:
+        return args.handler(args)
+    except ScenarioError as error:
+        print(f"qbo {args.command}: {error}", file=sys.stderr)
+        return USAGE_ERROR
 
 
 if __name__ == "__main__":

@@ -12,6 +12,8 @@ import math
 import re
 from dataclasses import dataclass
 
+from sim.geometry import normalize_degrees
+
 MAX_LINE_BYTES = 4096  # PROTOCOL.md: "longer than 4096 bytes" is a bad line
 
 NONE = "none"
@@ -145,16 +147,6 @@ def format_number(value: float) -> str:
     if e and "." not in mantissa:
         text = f"{mantissa}.0e{exponent}"
     return text
-
-
-def normalize_degrees(angle_deg: float) -> float:
-    """The same direction in (-180, 180], PROTOCOL.md's range for headings."""
-    wrapped = math.fmod(angle_deg, 360.0)
-    if wrapped <= -180.0:
-        wrapped += 360.0
-    elif wrapped > 180.0:
-        wrapped -= 360.0
-    return wrapped + 0.0  # turns -0.0 into 0.0
 
 
 def format_sensor_block(block: SensorBlock) -> bytes:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.disturbances import Disturbances
+from sim.geometry import normalize_degrees
 from sim.quiet import stdout_to_stderr
 from sim.robot import (
     CAMERA_HEIGHT,
@@ -169,10 +170,16 @@ class SimQbo:
             self.disturbances.heading_drift_deg(CONTROL_PERIOD_S))
         self._odometry = Odometry(odo.x_m + distance * math.cos(mid_heading),
                                   odo.y_m + distance * math.sin(mid_heading),
-                                  math.degrees(self._heading_rad))
+                                  normalize_degrees(math.degrees(self._heading_rad)))
 
     def odometry(self) -> Odometry:
         return self._odometry
+
+    def reset_odometry(self) -> None:
+        """Make the present pose the odometry origin (the start of an episode)."""
+        self._ticks = self._encoder_ticks()
+        self._heading_rad = 0.0
+        self._odometry = Odometry(0.0, 0.0, 0.0)
 
     # ---------------------------------------------------------------- sensors
 

@@ -128,8 +128,9 @@ class World:
 
     def render(self, view: list[float], projection: list[float], width: int, height: int,
                *, segmentation: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-        """RGB uint8 (and, if asked, the body id of each pixel) from given matrices."""
-        flags = 0 if segmentation else p.ER_NO_SEGMENTATION_MASK
+        """RGB uint8 and, if asked, each pixel's `body + ((link + 1) << 24)` (-1: none)."""
+        flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation \
+            else p.ER_NO_SEGMENTATION_MASK
         light = self.light
         _, _, rgba, _, seg = self.bullet.getCameraImage(
             width, height, view, projection, renderer=p.ER_TINY_RENDERER, flags=flags,

@@ -8,6 +8,7 @@
        body cylinder r 0.13 m, 0.32 m tall       community URDF (bottom 0.04 m above the floor)
        overall height about 0.46 m, 8 kg         estimates: base 6.4 kg, wheels 0.5 kg each,
                                                  head 0.5 kg, caster 0.1 kg
+       (sensor frames weigh 5 g each: a link without <inertial> would weigh 1 kg)
        head pan +-66 deg, tilt -37.8..+20 deg    Dynamixel head config (tilt > 0 looks up)
        eyes 0.06-0.10 m above the pan axis       estimate; the community model puts the pan
                                                  axis at 0.25 m, which does not fit a 0.32 m
@@ -150,6 +151,7 @@
 
   <!-- Camera frames: x along the optical axis. -->
   <link name="left_eye">
+    <inertial><mass value="0.005"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual>
       <origin rpy="0 1.5707963 0"/>
       <geometry><cylinder radius="0.012" length="0.01"/></geometry>
@@ -162,6 +164,7 @@
     <origin xyz="0.07 0.04 0.025"/>
   </joint>
   <link name="right_eye">
+    <inertial><mass value="0.005"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual>
       <origin rpy="0 1.5707963 0"/>
       <geometry><cylinder radius="0.012" length="0.01"/></geometry>
@@ -175,13 +178,13 @@
   </joint>
 
   <!-- SRF10 sonars on the front of the body, 0.15 m above the floor, facing +-15 deg. -->
-  <link name="front_left_srf10"/>
+  <link name="front_left_srf10"><inertial><mass value="0.005"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <joint name="front_left_srf10_joint" type="fixed">
     <parent link="base_link"/>
     <child link="front_left_srf10"/>
     <origin xyz="0.1556 0.0336 0.048" rpy="0 0 0.2618"/>
   </joint>
-  <link name="front_right_srf10"/>
+  <link name="front_right_srf10"><inertial><mass value="0.005"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <joint name="front_right_srf10_joint" type="fixed">
     <parent link="base_link"/>
     <child link="front_right_srf10"/>

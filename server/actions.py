@@ -1,0 +1,188 @@
+"""The atomic actions of the paper's Sec. 4.1, on the Robot interface only.
+
+Each runs while reading its sensors every control tick, ends on its own condition, and
+has a hard bound in robot time, so that it always ends (the paper's guarantee, made
+true).  Each returns an Outcome that says how it ended, for the trace.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from server.protocol import normalize_degrees
+from sim.robot import HEAD_PAN_LIMIT_DEG, Robot
+
+FORWARD_STEP_M = 0.3  # the Fig. 4 log moves about 0.3 m per forward_Qbo
+FORWARD_SPEED_MPS = 0.2  # qbo_webi teleoperation uses 0.2-0.3 m/s
+OBSTACLE_THRESHOLD_M = 0.3  # sonar range below which an obstacle is "found"
+FREE_CLEARANCE_M = 0.5  # search_Qbo: a direction is free when the sonars see nothing nearer
+TURN_RATE_RADPS = 0.6  # in-place turns (faster ones scrub: see sim/disturbances.py)
+HEADING_TOLERANCE_DEG = 2.0
+SEARCH_TURN_RATE_RADPS = 0.5
+SEARCH_MARGIN_DEG = 20.0  # a chosen direction must be free this far to either side too:
+# the sonar cones are narrower than the path the body sweeps near an obstacle
+LOOK_PANS_DEG = (0.0, 22.0, 44.0, HEAD_PAN_LIMIT_DEG, -22.0, -44.0, -HEAD_PAN_LIMIT_DEG)
+PAN_TOLERANCE_DEG = 1.0
+# Hard bounds, robot seconds: each well above what the action needs when all is well.
+TURN_BOUND_S = 15.0
+MOVE_BOUND_S = 2 * FORWARD_STEP_M / FORWARD_SPEED_MPS + 2.0
+SEARCH_SCAN_BOUND_S = 2 * 2 * math.pi / SEARCH_TURN_RATE_RADPS
+LOOK_BOUND_S = 12.0
+SETTLE_TICKS = 6  # after a stop, let the 1 m/s^2 ramp bring the wheels to rest
+
+
+@dataclass
+class Outcome:
+    """How an action ended: what the trace records for each decision."""
+
+    action: str
+    ended_by: str  # "distance", "obstacle", "bound", "boxed_in", "looked", "nothing"
+    moved_m: float = 0.0
+    duration_s: float = 0.0
+    detail: dict = field(default_factory=dict)
+
+
+def heading_error_deg(target_deg: float, heading_deg: float) -> float:
+    return normalize_degrees(target_deg - heading_deg)
+
+
+def nearest_obstacle_m(robot: Robot) -> float:
+    return min(robot.sonar_ranges())
+
+
+def obstacle_found(robot: Robot) -> bool:
+    return nearest_obstacle_m(robot) < OBSTACLE_THRESHOLD_M
+
+
+def _stop(robot: Robot) -> None:
+    robot.set_base_velocity(0.0, 0.0)
+    for _ in range(SETTLE_TICKS):
+        robot.tick()
+
+
+def turn_to(robot: Robot, direction_deg: float) -> bool:
+    """Turn in place to face a heading (odometry); False if the bound was hit first."""
+    deadline = robot.time_s() + TURN_BOUND_S
+    while robot.time_s() < deadline:
+        error = heading_error_deg(direction_deg, robot.odometry().heading_deg)
+        if abs(error) <= HEADING_TOLERANCE_DEG:
+            _stop(robot)
+            return True
+        rate = min(TURN_RATE_RADPS, max(0.15, 1.5 * abs(math.radians(error))))
+        robot.set_base_velocity(0.0, math.copysign(rate, error))
+        robot.tick()
+    _stop(robot)
+    return False
+
+
+def move_ahead(robot: Robot, distance_m: float = FORWARD_STEP_M) -> tuple[str, float]:
+    """Drive straight until `distance_m` (odometry), an obstacle, or the bound."""
+    start = robot.odometry()
+    deadline = robot.time_s() + MOVE_BOUND_S
+    ended_by = "bound"
+    while robot.time_s() < deadline:
+        if obstacle_found(robot):
+            ended_by = "obstacle"
+            break
+        odo = robot.odometry()
+        if math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m)) >= distance_m:
+            ended_by = "distance"
+            break
+        robot.set_base_velocity(FORWARD_SPEED_MPS, 0.0)
+        robot.tick()
+    _stop(robot)
+    odo = robot.odometry()
+    return ended_by, math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m))
+
+
+def forward_qbo(robot: Robot, direction_deg: float) -> Outcome:
+    """Face the direction, then move ahead a fixed distance until an obstacle is found."""
+    started = robot.time_s()
+    turned = turn_to(robot, direction_deg)
+    ended_by, moved = move_ahead(robot)
+    return Outcome("forward_Qbo", ended_by if turned else "bound", moved,
+                   robot.time_s() - started, {"turned": turned})
+
+
+def scan_free_directions(robot: Robot) -> list[tuple[float, float]]:
+    """Turn a full circle reading the sonars: (odometry heading, nearest echo) samples."""
+    samples = []
+    start = robot.odometry().heading_deg
+    turned = 0.0
+    last = start
+    deadline = robot.time_s() + SEARCH_SCAN_BOUND_S
+    while turned < 360.0 and robot.time_s() < deadline:
+        robot.set_base_velocity(0.0, SEARCH_TURN_RATE_RADPS)
+        robot.tick()
+        heading = robot.odometry().heading_deg
+        turned += abs(heading_error_deg(heading, last))
+        last = heading
+        samples.append((heading, nearest_obstacle_m(robot)))
+    _stop(robot)
+    return samples
+
+
+def choose_free_direction(samples: list[tuple[float, float]], wanted_deg: float) -> float | None:
+    """The free heading closest to the wanted one, with SEARCH_MARGIN_DEG free beside it."""
+    if not samples:
+        return None
+    headings = np.array([h for h, _ in samples])
+    free = np.array([r >= FREE_CLEARANCE_M for _, r in samples])
+    best, best_error = None, math.inf
+    for heading in headings[free]:
+        near = np.abs([heading_error_deg(h, heading) for h in headings]) <= SEARCH_MARGIN_DEG
+        if not free[near].all():
+            continue
+        error = abs(heading_error_deg(wanted_deg, heading))
+        if error < best_error:
+            best, best_error = float(heading), error
+    return best
+
+
+def search_qbo(robot: Robot, direction_deg: float) -> Outcome:
+    """Turn around looking for directions free of obstacles; face the one closest to the
+    wanted direction and move ahead in it.  With no free direction: stay, report it."""
+    started = robot.time_s()
+    samples = scan_free_directions(robot)
+    chosen = choose_free_direction(samples, direction_deg)
+    if chosen is None:
+        return Outcome("search_Qbo", "boxed_in", 0.0, robot.time_s() - started,
+                       {"samples": len(samples)})
+    turned = turn_to(robot, chosen)
+    ended_by, moved = move_ahead(robot)
+    return Outcome("search_Qbo", ended_by if turned else "bound", moved,
+                   robot.time_s() - started, {"chosen_deg": chosen, "samples": len(samples)})
+
+
+def looking_qbo(robot: Robot, recognise: Callable) -> tuple[bool, float, Outcome]:
+    """Pan the head across its range, showing each camera image to the recogniser; end as
+    soon as it sees the target (absolute direction = heading + pan + bearing in the
+    image) or when the sweep is done.  The head returns to centre either way."""
+    started = robot.time_s()
+    deadline = started + LOOK_BOUND_S
+    found, direction, images = False, 0.0, 0
+    for pan in LOOK_PANS_DEG:
+        robot.set_head(pan, 0.0)
+        while abs(robot.head_position()[0] - pan) > PAN_TOLERANCE_DEG \
+                and robot.time_s() < deadline:
+            robot.tick()
+        if robot.time_s() >= deadline:
+            break
+        detection = recognise(robot.camera_image())
+        images += 1
+        if detection.present:
+            measured_pan = robot.head_position()[0]
+            direction = normalize_degrees(robot.odometry().heading_deg + measured_pan
+                                          + detection.bearing_deg)
+            found = True
+            break
+    robot.set_head(0.0, 0.0)
+    while abs(robot.head_position()[0]) > PAN_TOLERANCE_DEG and robot.time_s() < deadline + 3:
+        robot.tick()
+    ended_by = "looked" if robot.time_s() < deadline else "bound"
+    return found, direction, Outcome("looking_Qbo", ended_by, 0.0, robot.time_s() - started,
+                                     {"images": images})

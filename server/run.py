@@ -1,0 +1,138 @@
+"""`qbo serve` and `qbo run`: the action server on a scenario, and one whole episode.
+
+`serve` waits for the decision program and runs one episode per connection, resetting
+the world after each.  `run` starts `serve` in its own process on a free port, runs
+prolog/decide.pl against it (through pyswip, or the swipl executable) with its log on
+stdout and in log.txt, and reports how the episode ended.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+from server.decision_client import DecisionProgramError, run_pyswip, run_swipl
+from server.episode import Episode
+from server.listener import ActionServer
+from server.transcript import Transcript
+from sim.scenario import Scenario
+
+LISTENING = "qbo serve: listening on"
+
+
+def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
+          episodes: int | None = None, gui: bool = False, idle_timeout_s: float = 300.0,
+          allow_remote: bool = False) -> None:
+    from classifier.recognizer import load_or_train
+    from server.sim_executor import SimExecutor
+
+    recognizer = load_or_train("svm")
+    server = ActionServer(host, port, allow_remote=allow_remote)
+    print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
+          f"(scenario {scenario.name}, seed {scenario.seed})", flush=True)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # record `interrupted`
+    count = 0
+
+    def episode(conn) -> None:
+        nonlocal count
+        count += 1
+        folder = None if out is None else (out if episodes == 1 else out / f"episode{count}")
+        executor = SimExecutor(scenario, recognizer, folder, gui=gui)
+        transcript = Transcript(None if folder is None else folder / "transcript.txt",
+                                executor.sim_time_s)
+        result = Episode(executor, transcript, max_decisions=scenario.limits.max_decisions,
+                         idle_timeout_s=idle_timeout_s).run(conn)
+        where = f", record in {folder}" if folder is not None else ""
+        print(f"qbo serve: episode {count}: {result.status} after {result.decisions} "
+              f"decisions{where}", flush=True)
+
+    server.serve(episode, max_episodes=episodes)
+
+
+@contextlib.contextmanager
+def tee_stdout(path: Path) -> Iterator[None]:
+    """Copy everything written to file descriptor 1 (Prolog's too) into `path`."""
+    sys.stdout.flush()
+    read_end, write_end = os.pipe()
+    saved = os.dup(1)
+    os.dup2(write_end, 1)
+    os.close(write_end)
+
+    def pump() -> None:
+        with open(path, "wb") as log, os.fdopen(read_end, "rb", buffering=0) as pipe:
+            while chunk := pipe.read(65536):
+                log.write(chunk)
+                log.flush()
+                os.write(saved, chunk)
+
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)  # closes the pipe's last write end: the pump sees EOF
+        thread.join(10)
+        os.close(saved)
+
+
+def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
+        seed: int | None = None, client: str = "pyswip", gui: bool = False) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    summary_path = out / "summary.json"
+    summary_path.unlink(missing_ok=True)
+    command = [sys.executable, "-m", "server.cli", "serve", scenario_arg, "--port", str(port),
+               "--out", str(out), "--episodes", "1"]
+    if seed is not None:
+        command += ["--seed", str(seed)]
+    if gui:
+        command.append("--gui")
+    server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    try:
+        address = _await_listening(server)
+        with tee_stdout(out / "log.txt"):
+            # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
+            (run_swipl if client == "swipl" else run_pyswip)(*address)
+        server.wait(60)
+    except DecisionProgramError as error:
+        print(f"qbo run: the decision program failed: {error}", file=sys.stderr)
+        server.terminate()
+        server.wait(30)
+    except KeyboardInterrupt:
+        server.send_signal(signal.SIGINT)
+        server.wait(30)
+        raise
+    if not summary_path.exists():
+        print(f"qbo run: the server left no summary in {out} (exit {server.returncode})",
+              file=sys.stderr)
+        return 1
+    summary = json.loads(summary_path.read_text())
+    kinds = " -> ".join(event["kind"] for event in summary["events"])
+    print(f"qbo run: {summary['scenario']} seed {summary['seed']}: {summary['status']} after "
+          f"{summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot time, "
+          f"{summary['wall_time_s']:.1f} s wall, path {summary['path_length_m']:.2f} m, "
+          f"{summary['collisions']} collisions; events: {kinds}; record in {out}")
+    return 0 if summary["reached"] else 1
+
+
+def _await_listening(server: subprocess.Popen) -> tuple[str, int]:
+    for line in server.stdout:
+        if line.startswith(LISTENING):
+            host, port = line.split()[4].rsplit(":", 1)
+            threading.Thread(target=_drain, args=(server.stdout,), daemon=True).start()
+            return host, int(port)
+        sys.stderr.write(line)
+    raise RuntimeError(f"the action server exited before listening (exit {server.wait()})")
+
+
+def _drain(stream) -> None:
+    """The server's own lines go to stderr, so that stdout is the decision log."""
+    for line in stream:
+        sys.stderr.write(line)

@@ -1,0 +1,177 @@
+"""The executor of a simulated episode: the atomic actions on a Q.bo in a scenario world.
+
+It answers the episode's operators with the atomic actions (server/actions.py), fires
+the scenario's events, decides when the target is reached (ground truth, for scoring
+only: the sensor blocks carry odometry and the obstacle flag), and writes the record:
+trace.jsonl (one line per decision) and summary.json, each written so that an
+interrupted run leaves no half file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+from classifier.recognizer import Recognizer
+from server.actions import (
+    Outcome,
+    forward_qbo,
+    looking_qbo,
+    obstacle_found,
+    search_qbo,
+)
+from server.executor import BUDGET_EXHAUSTED, REACHED
+from server.protocol import LookResult, SensorBlock
+from sim.disturbances import Disturbances
+from sim.qbo import SimQbo
+from sim.scenario import Box, Scenario
+from sim.world import World
+
+
+def write_atomically(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
+
+
+class SimExecutor:
+    def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
+                 gui: bool = False):
+        self.scenario = scenario
+        self.recognizer = recognizer
+        self.out_dir = out_dir
+        self.world = World(scenario, gui=gui)
+        self.robot = SimQbo(self.world, scenario.robot,
+                            Disturbances(scenario.seed, scenario.noise_scale))
+        for _ in range(5):  # settle on the floor before the first sensor block
+            self.robot.tick()
+        self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of an episode
+        self._started_wall = time.perf_counter()
+        self._pending_events = list(scenario.events)
+        self.events: list[dict] = []
+        self.decisions = 0
+        self._last_look: dict | None = None
+        self._saw_target = False
+        self._obstacle = obstacle_found(self.robot)
+        self.trajectory: list[tuple[float, float, float, float, float]] = []  # t, true xy, odo xy
+        self._trace = None
+        if out_dir is not None:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            self._trace = (out_dir / "trace.jsonl").open("w", encoding="utf-8", buffering=1)
+        self._record_pose()
+
+    # ----------------------------------------------------------- the Executor protocol
+
+    def sim_time_s(self) -> float:
+        return self.robot.time_s()
+
+    def sense(self) -> SensorBlock:
+        odo = self.robot.odometry()
+        return SensorBlock(odo.heading_deg, odo.x_m, odo.y_m, obstacle_found(self.robot))
+
+    def none(self) -> SensorBlock:
+        return self._after(Outcome("none", "nothing"), "none")
+
+    def looking_qbo(self) -> LookResult:
+        found, direction, outcome = looking_qbo(self.robot, self.recognizer.detect)
+        self._last_look = {"found": found, "direction_deg": direction,
+                           "images": outcome.detail["images"], "duration_s": outcome.duration_s}
+        if found and not self._saw_target:
+            self._event("target_found")
+            self._fire("target_first_seen")
+        elif not found and self._saw_target:
+            self._event("target_lost")
+        self._saw_target = found
+        return LookResult(found, direction)
+
+    def forward_qbo(self, direction_deg: float) -> SensorBlock:
+        self.robot.begin_action()
+        return self._after(forward_qbo(self.robot, direction_deg), f"forward_Qbo({direction_deg})")
+
+    def search_qbo(self, direction_deg: float) -> SensorBlock:
+        self.robot.begin_action()
+        return self._after(search_qbo(self.robot, direction_deg), f"search_Qbo({direction_deg})")
+
+    def end_status(self) -> str | None:
+        if self.distance_to_target() <= self.scenario.limits.reach_distance_m:
+            return REACHED
+        if self.robot.time_s() >= self.scenario.limits.max_sim_time_s:
+            return BUDGET_EXHAUSTED
+        return None
+
+    def finish(self, status: str, decisions: int) -> None:
+        if status == REACHED:
+            self._event("reached")
+        if self._trace is not None:
+            self._trace.close()
+        if self.out_dir is not None:
+            write_atomically(self.out_dir / "summary.json",
+                             json.dumps(self.summary(status, decisions), indent=2) + "\n")
+        self.world.close()
+
+    # ----------------------------------------------------------- record
+
+    def distance_to_target(self) -> float:
+        x, y, _ = self.robot.true_pose()
+        return math.dist((x, y), self.scenario.target)
+
+    def summary(self, status: str, decisions: int) -> dict:
+        return {
+            "scenario": self.scenario.name, "seed": self.scenario.seed, "status": status,
+            "reached": status == REACHED, "decisions": decisions,
+            "sim_time_s": round(self.robot.time_s(), 3),
+            "wall_time_s": round(time.perf_counter() - self._started_wall, 3),
+            "path_length_m": round(self.robot.path_length_m, 4),
+            "final_distance_m": round(self.distance_to_target(), 4),
+            "collisions": len(self.robot.collisions),
+            "noise_scale": self.scenario.noise_scale,
+            "events": self.events,
+        }
+
+    def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
+        self.decisions += 1
+        block = self.sense()
+        if block.obstacle and not self._obstacle:
+            self._event("obstacle_found")
+        elif not block.obstacle and self._obstacle and outcome.action == "search_Qbo":
+            self._event("obstacle_avoided")
+        self._obstacle = block.obstacle
+        self._record_pose()
+        if self._trace is not None:
+            x, y, yaw = self.robot.true_pose()
+            left, right = self.robot.sonar_ranges()
+            self._trace.write(json.dumps({
+                "decision": self.decisions, "sim_time_s": round(self.robot.time_s(), 3),
+                "truth": {"x_m": x, "y_m": y, "yaw_deg": yaw},
+                "odometry": {"x_m": block.x_m, "y_m": block.y_m,
+                             "heading_deg": block.direction_deg},
+                "sonar_m": [left, right], "obstacle": block.obstacle, "look": self._last_look,
+                "operator": operator, "ended_by": outcome.ended_by,
+                "moved_m": round(outcome.moved_m, 4), "action_s": round(outcome.duration_s, 3),
+                "detail": outcome.detail, "distance_to_target_m": self.distance_to_target(),
+            }) + "\n")
+        self._last_look = None
+        return block
+
+    def _record_pose(self) -> None:
+        x, y, _ = self.robot.true_pose()
+        odo = self.robot.odometry()
+        self.trajectory.append((self.robot.time_s(), x, y, odo.x_m, odo.y_m))
+
+    def _event(self, kind: str) -> None:
+        self.events.append({"decision": self.decisions,
+                            "sim_time_s": round(self.robot.time_s(), 3), "kind": kind})
+
+    def _fire(self, when: str) -> None:
+        """Place the obstacles of the events that happen now (ground truth geometry)."""
+        for event in [e for e in self._pending_events if e.when == when]:
+            self._pending_events.remove(event)
+            x, y, _ = self.robot.true_pose()
+            tx, ty = self.scenario.target
+            heading = math.atan2(ty - y, tx - x)
+            cx = x + event.ahead * math.cos(heading) - event.lateral * math.sin(heading)
+            cy = y + event.ahead * math.sin(heading) + event.lateral * math.cos(heading)
+            self.world.add_obstacle(Box(cx, cy, event.size, math.degrees(heading)), placed=True)
+            self._event("obstacle_placed")
