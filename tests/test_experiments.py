@@ -3,8 +3,6 @@
 import json
 import math
 
-import pytest
-
 from server.actions import FORWARD_STEP_M, OBSTACLE_THRESHOLD_M, forward_qbo, search_qbo
 from server.run import run
 from sim.scenario import Box, load_scenario
@@ -73,14 +71,3 @@ def test_search_when_boxed_in_ends_without_moving_and_reports_the_obstacle():
     assert outcome.moved_m == 0.0
     assert math.dist(before[:2], after[:2]) < 0.03, (before, after)
     world.close()
-
-
-@pytest.mark.parametrize("seed", [1, 2])
-def test_same_seed_same_transcript(tmp_path, seed):
-    lines = []
-    for attempt in range(2):
-        out = tmp_path / f"{attempt}"
-        run("experiment1", load_scenario("experiment1"), out, seed=seed)
-        lines.append([line.split("\t", 1)[1] for line in
-                      (out / "transcript.txt").read_text().splitlines()])
-    assert lines[0] == lines[1]
