@@ -24,7 +24,7 @@ from sim.disturbances import Disturbances
 from sim.qbo import CAMERA_FAR_M, CAMERA_NEAR_M, vertical_fov_deg
 from sim.robot import CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH
 from sim.scenario import Box, Distractor, Pose, Scenario
-from sim.world import TARGET_BANDS, Light, World
+from sim.world import TARGET_BANDS, TARGET_RADIUS_M, Light, World
 
 REPO = Path(__file__).resolve().parents[1]
 IMAGE_DIR = REPO / "data" / "images"
@@ -33,8 +33,8 @@ EYE_HEIGHT_M = 0.415  # the left eye above the floor (sim/urdf/qbo.urdf)
 RENDERER = "pybullet ER_TINY_RENDERER"
 # What each split holds: (case, label, count).  Training: the paper's ~40 + ~40.
 PLAN = {
-    "train": (("near", 1, 14), ("mid", 1, 14), ("far", 1, 6), ("edge", 1, 3),
-              ("occluded", 1, 3), ("distractors", 0, 16), ("obstacles", 0, 12),
+    "train": (("near", 1, 12), ("mid", 1, 12), ("far", 1, 6), ("edge", 1, 4),
+              ("occluded", 1, 8), ("distractors", 0, 16), ("obstacles", 0, 12),
               ("empty", 0, 6), ("target_behind", 0, 6)),
     "test": (("near", 1, 25), ("mid", 1, 30), ("far", 1, 25), ("edge", 1, 20),
              ("occluded", 1, 20), ("distractors", 0, 45), ("obstacles", 0, 30),
@@ -42,6 +42,8 @@ PLAN = {
 }
 SPLIT_SEEDS = {"train": 1000, "test": 5000}  # different seeds: the test set is held out
 MIN_VISIBLE_PIXELS = 30  # fewer target pixels than this is not "in view"
+HALF_HIDDEN = (0.3, 0.8)  # the visible fraction an "occluded" image must have
+OCCLUDER_HALF_WIDTH_M = 0.15
 
 
 @dataclass
@@ -90,14 +92,16 @@ def _layout(case: str, rng: np.random.Generator):
         bearing = rng.uniform(-half_fov + 6, half_fov - 6)
     target = (d * math.cos(math.radians(bearing)), d * math.sin(math.radians(bearing)))
     obstacles, distractors = [], []
-    if case == "occluded":  # a box covering part of the target, between it and the eye
+    if case == "occluded":  # a box hiding part of the target, its edge near the middle
         at = rng.uniform(0.35, 0.6) * d
+        half_angle = math.atan(TARGET_RADIUS_M / d)
+        edge = rng.uniform(-0.5, 0.5) * half_angle  # where the box's edge crosses the target
         side = rng.choice([-1, 1])
-        shift = side * rng.uniform(0.05, 0.12) * at / d  # covers about a third to two thirds
+        shift = at * math.tan(edge) + side * OCCLUDER_HALF_WIDTH_M
         angle = math.radians(bearing)
         obstacles.append(Box(at * math.cos(angle) - shift * math.sin(angle),
                              at * math.sin(angle) + shift * math.cos(angle),
-                             (0.2, 0.2 * at / d + 0.1, rng.uniform(0.6, 0.9)), bearing))
+                             (0.2, 2 * OCCLUDER_HALF_WIDTH_M, rng.uniform(0.7, 0.9)), bearing))
     n_distractors = {"distractors": rng.integers(1, 4)}.get(case, rng.integers(0, 2))
     for _ in range(int(n_distractors)):
         dd, db = rng.uniform(0.8, 3.5), rng.uniform(-half_fov, half_fov)
@@ -145,7 +149,9 @@ def render_sample(split: str, case: str, label: int, index: int, seed: int) -> t
     image = Disturbances(seed + index, 1.0).camera(image)  # the robot's camera noise
     n_full, n_visible = int(full.sum()), int(visible.sum())
     in_view = n_visible >= MIN_VISIBLE_PIXELS
-    if bool(in_view) != bool(label):
+    fraction = n_visible / n_full if n_full else 0.0
+    half_hidden = HALF_HIDDEN[0] <= fraction <= HALF_HIDDEN[1]
+    if bool(in_view) != bool(label) or (case == "occluded" and not half_hidden):
         return None  # this draw does not show what the case asks for: the caller redraws
     box = None
     if n_full:
@@ -157,7 +163,7 @@ def render_sample(split: str, case: str, label: int, index: int, seed: int) -> t
         file=f"{split}/{case}_{index:03d}.png", split=split, case=case, label=int(label),
         bearing_deg=round(bearing, 4) if label else None,
         distance_m=round(distance, 4) if label else None, box=box if label else None,
-        visible_fraction=round(n_visible / n_full, 4) if n_full else 0.0,
+        visible_fraction=round(fraction, 4),
         camera={"x": 0.0, "y": 0.0, "z": EYE_HEIGHT_M, "yaw_deg": 0.0, "tilt_deg": 0.0},
         seed=seed + index)
     return sample, image

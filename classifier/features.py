@@ -110,6 +110,73 @@ def scan(image: np.ndarray, channels: tuple[str, ...], scales=SCALES,
                    np.concatenate(grids))
 
 
+@dataclass
+class ScoreMap:
+    """A linear model's score for every window of one pyramid scale."""
+
+    scores: np.ndarray  # n_rows x n_cols
+    scale: float
+    top: int  # first row of the strip, in the scaled image
+
+
+_STRIP_HOGS: dict[tuple[int, int], cv2.HOGDescriptor] = {}
+
+
+def strip_blocks(plane: np.ndarray) -> np.ndarray:
+    """HOG blocks of a whole strip as a grid: (blocks across, blocks down, 36).
+
+    OpenCV orders a descriptor's blocks column by column; a window's blocks are the
+    same numbers as the strip's blocks under it, so one strip descriptor gives every
+    window's (checked exactly in tests/test_recognizer.py).
+    """
+    height, width = plane.shape
+    size = (8 + (width - 8) // STRIDE * STRIDE, 8 + (height - 8) // STRIDE * STRIDE)
+    hog = _STRIP_HOGS.get(size)
+    if hog is None:
+        hog = _STRIP_HOGS[size] = cv2.HOGDescriptor(size, (8, 8), (4, 4), (4, 4), 9)
+    across, down = (size[0] - 8) // STRIDE + 1, (size[1] - 8) // STRIDE + 1
+    # the whole plane, not a crop: the gradients at the window's edge need the pixels
+    # beyond it; the plane is less than a stride larger, so this is one descriptor
+    return hog.compute(plane)[:across * down * 36].reshape(across, down, 36)
+
+
+def score_maps(image: np.ndarray, channels: tuple[str, ...], weights: np.ndarray, bias: float,
+               scales=SCALES, row_range=ROW_RANGE) -> list[ScoreMap]:
+    """The linear score `features @ weights + bias` of every window that `scan` makes,
+    without building the features: per block, then summed over each window's blocks."""
+    check_image(image)
+    blocks_across = (WINDOW_W - 8) // STRIDE + 1
+    blocks_down = (WINDOW_H - 8) // STRIDE + 1
+    templates = weights.reshape(len(channels), blocks_across, blocks_down, 36)
+    maps = []
+    for scale in scales:
+        resized = cv2.resize(image, None, fx=scale, fy=scale,
+                             interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
+        height, width = resized.shape[:2]
+        top = max(0, int(row_range[0] * scale) - WINDOW_H // 2)
+        bottom = min(height, math.ceil(row_range[1] * scale) + WINDOW_H // 2)
+        if bottom - top < WINDOW_H or width < WINDOW_W:
+            continue
+        n_cols = (width - WINDOW_W) // STRIDE + 1
+        n_rows = (bottom - top - WINDOW_H) // STRIDE + 1
+        total = np.full((n_cols, n_rows), bias, dtype=np.float32)
+        for plane, template in zip(channel_images(resized[top:bottom], channels), templates,
+                                   strict=True):
+            per_block = np.tensordot(strip_blocks(plane), template, axes=([2], [2]))
+            for bx in range(blocks_across):
+                for by in range(blocks_down):
+                    total += per_block[bx:bx + n_cols, by:by + n_rows, bx, by]
+        maps.append(ScoreMap(total.T, scale, top))
+    return maps
+
+
+def window_box(score_map: ScoreMap, row: int, col: int) -> tuple[float, float, float, float]:
+    """A window of a score map, in full-image pixels."""
+    x0 = col * STRIDE / score_map.scale
+    y0 = (score_map.top + row * STRIDE) / score_map.scale
+    return x0, y0, x0 + WINDOW_W / score_map.scale, y0 + WINDOW_H / score_map.scale
+
+
 def bearing_deg(x_centre: float, width: int, hfov_deg: float = CAMERA_HFOV_DEG) -> float:
     """Degrees from the camera axis of an image column, counter-clockwise (left) positive."""
     focal = (width / 2) / math.tan(math.radians(hfov_deg) / 2)

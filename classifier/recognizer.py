@@ -28,12 +28,15 @@ from classifier.dataset import Sample, load_image, load_manifest
 from classifier.features import (
     CHANNELS,
     SCALES,
+    STRIDE,
     WINDOW_H,
     WINDOW_W,
+    ScoreMap,
     Windows,
     bearing_deg,
-    check_image,
     scan,
+    score_maps,
+    window_box,
     window_features,
 )
 
@@ -64,16 +67,15 @@ class Recognizer:
         return windows.features @ self.weights + self.bias
 
     def detect(self, image: np.ndarray) -> Detection:
-        check_image(image)
-        windows = scan(image, self.channels)
-        scores = self.scores(windows)
-        best = int(np.argmax(scores))
-        score = float(scores[best])
+        maps = score_maps(image, self.channels, self.weights, self.bias)
+        best_map = max(maps, key=lambda m: float(m.scores.max()))
+        row, col = np.unravel_index(int(np.argmax(best_map.scores)), best_map.scores.shape)
+        score = float(best_map.scores[row, col])
         if score <= 0:
             return Detection(False, score, 0.0, None)
-        x_centre = _refined_centre(windows, scores, best)
+        x_centre = _refined_centre(best_map, int(row), int(col))
         return Detection(True, score, bearing_deg(x_centre, image.shape[1]),
-                         tuple(float(v) for v in windows.boxes[best]))
+                         window_box(best_map, int(row), int(col)))
 
     # ------------------------------------------------------------ persistence
 
@@ -92,13 +94,15 @@ class Recognizer:
                        tuple(meta["channels"]))
 
 
-def _refined_centre(windows: Windows, scores: np.ndarray, best: int) -> float:
-    """Score-weighted centre of the positive windows next to the best one, same scale."""
-    same = windows.scale_index == windows.scale_index[best]
-    near = np.abs(windows.grid - windows.grid[best]).max(axis=1) <= 2
-    pick = same & near & (scores > 0)
-    centres = (windows.boxes[pick, 0] + windows.boxes[pick, 2]) / 2
-    return float(np.average(centres, weights=scores[pick]))
+def _refined_centre(score_map: ScoreMap, row: int, col: int) -> float:
+    """Score-weighted centre of the positive windows within two strides of the best."""
+    scores = score_map.scores
+    rows = slice(max(0, row - 2), row + 3)
+    cols = np.arange(max(0, col - 2), min(scores.shape[1], col + 3))
+    weights = np.clip(scores[rows, cols[0]:cols[-1] + 1], 0, None).sum(axis=0)
+    x0 = cols * STRIDE / score_map.scale
+    centres = x0 + WINDOW_W / score_map.scale / 2
+    return float(np.average(centres, weights=weights))
 
 
 # ---------------------------------------------------------------- training

@@ -66,7 +66,7 @@ class InstantExecutor:
     def end_status(self) -> str | None:
         return None
 
-    def finish(self, status: str, decisions: int) -> None:
+    def finish(self, result) -> None:
         self.ended = time.perf_counter()
 
 
@@ -183,9 +183,60 @@ def bench_body() -> list[Row]:
     return rows
 
 
+def bench_eye() -> list[Row]:
+    """Recogniser ms per 320x240 image, next to one bare HOG pass over the image."""
+    import cv2
+
+    from classifier.dataset import load_image, load_manifest
+    from classifier.features import strip_blocks
+    from classifier.recognizer import load_or_train
+
+    images = [load_image(s) for s in load_manifest("test")][:120]
+    started = time.perf_counter()
+    for image in images:  # the least any HOG recogniser does: one pass of HOG blocks
+        strip_blocks(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
+    ceiling = (time.perf_counter() - started) / len(images) * 1000
+    rows = [Row("eye", "HOG blocks of one gray 320x240 (reference)", ceiling, "ms/image")]
+    for method in ("svm", "opencv-svm"):
+        recognizer = load_or_train(method)
+        started = time.perf_counter()
+        for image in images:
+            recognizer.detect(image)
+        ms = (time.perf_counter() - started) / len(images) * 1000
+        rows.append(Row("eye", f"recogniser {method} ({'+'.join(recognizer.channels)})", ms,
+                        "ms/image", "<= 2", ms / ceiling, ms <= 2))
+    return rows
+
+
+def bench_experiment() -> list[Row]:
+    """`qbo run experiment1` from the command to exit: wall time, real-time factor, split."""
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        started = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", tmp],
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        wall = time.perf_counter() - started
+        summary = json.loads((Path(tmp) / "summary.json").read_text())
+    rtf = summary["sim_time_s"] / wall
+    rows = [Row("experiment", "make run-experiment1, command to exit", wall, "s wall", "<= 15",
+                None, wall <= 15),
+            Row("experiment", "real-time factor, command to exit", rtf, "x real time", ">= 20",
+                None, rtf >= 20),
+            Row("experiment", "start-up and pictures (outside the episode)",
+                wall - summary["wall_time_s"], "s wall")]
+    rows += [Row("experiment", f"  in the episode: {name.replace('_', ' ')}", seconds, "s wall",
+                 "", seconds / summary["wall_time_s"])
+             for name, seconds in summary["wall_time_split_s"].items()]
+    return rows
+
+
 PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,
     "body": bench_body,
+    "eye": bench_eye,
+    "experiment": bench_experiment,
 }
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import socket
+import time
 from dataclasses import dataclass
 
 from server.executor import (
@@ -94,6 +95,7 @@ class EpisodeResult:
     status: str
     decisions: int
     bad_lines: int
+    client_wait_s: float  # wall time spent waiting for the client's lines
 
 
 class Episode:
@@ -113,6 +115,7 @@ class Episode:
         self.idle_timeout_s = idle_timeout_s
         self.decisions = 0  # operators answered with a sensor block, bad lines included
         self.bad_lines = 0
+        self.client_wait_s = 0.0
 
     def run(self, conn: socket.socket) -> EpisodeResult:
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -132,8 +135,9 @@ class Episode:
             self.transcript.record("end", status)
             self.transcript.close()
             _close(conn)
-            self.executor.finish(status, self.decisions)
-        return EpisodeResult(status, self.decisions, self.bad_lines)
+            result = EpisodeResult(status, self.decisions, self.bad_lines, self.client_wait_s)
+            self.executor.finish(result)
+        return result
 
     def _converse(self, conn: socket.socket, reader: LineReader) -> str:
         self._send(conn, format_sensor_block(self.executor.sense()))
@@ -162,11 +166,14 @@ class Episode:
 
     def _receive(self, reader: LineReader) -> Operator | None:
         """The next operator, or None for a bad line (recorded and logged)."""
+        started = time.perf_counter()
         try:
             line = reader.read_line()
         except BadLine as overlong:
             self.transcript.record("client", escape(overlong.line) + "...")
             return self._reject(overlong)
+        finally:
+            self.client_wait_s += time.perf_counter() - started
         self.transcript.record("client", escape(line))
         try:
             return parse_operator(line)

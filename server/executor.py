@@ -8,9 +8,12 @@ obstacle flag, never ground truth).
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from server.protocol import LookResult, SensorBlock
+
+if TYPE_CHECKING:
+    from server.episode import EpisodeResult
 
 REACHED = "reached"
 BUDGET_EXHAUSTED = "budget_exhausted"
@@ -44,5 +47,5 @@ class Executor(Protocol):
     def end_status(self) -> str | None:
         """`reached` or `budget_exhausted` once the episode should end, else None."""
 
-    def finish(self, status: str, decisions: int) -> None:
+    def finish(self, result: EpisodeResult) -> None:
         """Called once when the episode has ended, however it ended."""

@@ -22,6 +22,7 @@ from server.actions import (
     obstacle_found,
     search_qbo,
 )
+from server.episode import EpisodeResult
 from server.executor import BUDGET_EXHAUSTED, REACHED
 from server.protocol import LookResult, SensorBlock
 from sim.disturbances import Disturbances
@@ -52,15 +53,17 @@ class SimExecutor:
         self._pending_events = list(scenario.events)
         self.events: list[dict] = []
         self.decisions = 0
+        self.recognition_s = 0.0
         self._last_look: dict | None = None
         self._saw_target = False
+        self._targets_found = 0
         self._obstacle = obstacle_found(self.robot)
-        self.trajectory: list[tuple[float, float, float, float, float]] = []  # t, true xy, odo xy
+        self.snapshots: list[tuple[str, object]] = []
         self._trace = None
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
             self._trace = (out_dir / "trace.jsonl").open("w", encoding="utf-8", buffering=1)
-        self._record_pose()
+            self._snapshot("start")
 
     # ----------------------------------------------------------- the Executor protocol
 
@@ -75,11 +78,13 @@ class SimExecutor:
         return self._after(Outcome("none", "nothing"), "none")
 
     def looking_qbo(self) -> LookResult:
-        found, direction, outcome = looking_qbo(self.robot, self.recognizer.detect)
+        found, direction, outcome = looking_qbo(self.robot, self._recognise)
         self._last_look = {"found": found, "direction_deg": direction,
                            "images": outcome.detail["images"], "duration_s": outcome.duration_s}
         if found and not self._saw_target:
-            self._event("target_found")
+            self._targets_found += 1
+            self._event("target_found",
+                        "target_found" if self._targets_found == 1 else "target_found_again")
             self._fire("target_first_seen")
         elif not found and self._saw_target:
             self._event("target_lost")
@@ -101,15 +106,28 @@ class SimExecutor:
             return BUDGET_EXHAUSTED
         return None
 
-    def finish(self, status: str, decisions: int) -> None:
-        if status == REACHED:
-            self._event("reached")
-        if self._trace is not None:
-            self._trace.close()
-        if self.out_dir is not None:
-            write_atomically(self.out_dir / "summary.json",
-                             json.dumps(self.summary(status, decisions), indent=2) + "\n")
-        self.world.close()
+    def finish(self, result: EpisodeResult) -> None:
+        try:
+            if result.status == REACHED:
+                self._event("reached")
+            if self._trace is not None:
+                self._trace.close()
+            if self.out_dir is not None:
+                summary = self.summary(result)
+                write_atomically(self.out_dir / "summary.json",
+                                 json.dumps(summary, indent=2) + "\n")
+                self.draw(result.status)
+        finally:
+            self.world.close()
+
+    def draw(self, status: str) -> None:
+        """trajectory.png and figure.png beside the summary."""
+        from server.pictures import draw_snapshots, draw_trajectory
+
+        obstacles = [(box, placed) for _, box, placed in self.world.obstacles]
+        draw_trajectory(self.out_dir / "trajectory.png", self.scenario, obstacles,
+                        self.robot.path, self.events, status)
+        draw_snapshots(self.out_dir / "figure.png", self.scenario, self.snapshots, status)
 
     # ----------------------------------------------------------- record
 
@@ -117,12 +135,18 @@ class SimExecutor:
         x, y, _ = self.robot.true_pose()
         return math.dist((x, y), self.scenario.target)
 
-    def summary(self, status: str, decisions: int) -> dict:
+    def summary(self, result: EpisodeResult) -> dict:
+        wall = time.perf_counter() - self._started_wall
+        spent = {"physics": self.robot.wall_s["physics"], "camera": self.robot.wall_s["camera"],
+                 "recognition": self.recognition_s,
+                 "decision_program_and_protocol": result.client_wait_s}
+        spent["other"] = wall - sum(spent.values())
         return {
-            "scenario": self.scenario.name, "seed": self.scenario.seed, "status": status,
-            "reached": status == REACHED, "decisions": decisions,
-            "sim_time_s": round(self.robot.time_s(), 3),
-            "wall_time_s": round(time.perf_counter() - self._started_wall, 3),
+            "scenario": self.scenario.name, "seed": self.scenario.seed,
+            "status": result.status, "reached": result.status == REACHED,
+            "decisions": result.decisions, "bad_lines": result.bad_lines,
+            "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
+            "wall_time_split_s": {k: round(v, 3) for k, v in spent.items()},
             "path_length_m": round(self.robot.path_length_m, 4),
             "final_distance_m": round(self.distance_to_target(), 4),
             "collisions": len(self.robot.collisions),
@@ -138,7 +162,6 @@ class SimExecutor:
         elif not block.obstacle and self._obstacle and outcome.action == "search_Qbo":
             self._event("obstacle_avoided")
         self._obstacle = block.obstacle
-        self._record_pose()
         if self._trace is not None:
             x, y, yaw = self.robot.true_pose()
             left, right = self.robot.sonar_ranges()
@@ -155,14 +178,24 @@ class SimExecutor:
         self._last_look = None
         return block
 
-    def _record_pose(self) -> None:
-        x, y, _ = self.robot.true_pose()
-        odo = self.robot.odometry()
-        self.trajectory.append((self.robot.time_s(), x, y, odo.x_m, odo.y_m))
+    def _recognise(self, image):
+        started = time.perf_counter()
+        detection = self.recognizer.detect(image)
+        self.recognition_s += time.perf_counter() - started
+        return detection
 
-    def _event(self, kind: str) -> None:
+    def _event(self, kind: str, picture: str | None = None) -> None:
+        """Record an event (where the robot truly was), with a snapshot the first time."""
+        x, y, _ = self.robot.true_pose()
         self.events.append({"decision": self.decisions,
-                            "sim_time_s": round(self.robot.time_s(), 3), "kind": kind})
+                            "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
+                            "x_m": round(x, 4), "y_m": round(y, 4)})
+        self._snapshot(picture or kind)
+
+    def _snapshot(self, key: str) -> None:
+        """A third-person picture for figure.png, once per kind of moment."""
+        if self.out_dir is not None and key not in {k for k, _ in self.snapshots}:
+            self.snapshots.append((key, self.world.snapshot()))
 
     def _fire(self, when: str) -> None:
         """Place the obstacles of the events that happen now (ground truth geometry)."""

@@ -11,6 +11,7 @@ sometimes missed.  Camera: the left eye, rendered with the tiny renderer.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -88,6 +89,8 @@ class SimQbo:
         self.collisions: list[tuple[float, int]] = []  # (time, body) when a contact began
         self.path_length_m = 0.0
         self._last_xy = self.true_pose()[:2]
+        self.wall_s = {"physics": 0.0, "camera": 0.0}  # where the wall time went
+        self.path: list[tuple[float, float, float, float, float]] = []  # t, true xy, odo xy
         fov = vertical_fov_deg(CAMERA_HFOV_DEG, CAMERA_WIDTH, CAMERA_HEIGHT)
         self._projection = b.computeProjectionMatrixFOV(fov, CAMERA_WIDTH / CAMERA_HEIGHT,
                                                         CAMERA_NEAR_M, CAMERA_FAR_M)
@@ -124,12 +127,14 @@ class SimQbo:
     # ---------------------------------------------------------------- time
 
     def tick(self) -> None:
+        started = time.perf_counter()
         self._drive()
         for _ in range(STEPS_PER_TICK):
             self.bullet.stepSimulation()
         self._steps += STEPS_PER_TICK
         self._integrate_odometry()
         self._track_truth()
+        self.wall_s["physics"] += time.perf_counter() - started
 
     def time_s(self) -> float:
         return self._steps * PHYSICS_STEP_S
@@ -217,9 +222,12 @@ class SimQbo:
         return view, self._projection
 
     def camera_image(self) -> np.ndarray:
+        started = time.perf_counter()
         view, projection = self.eye_matrices()
         image, _ = self.world.render(view, projection, CAMERA_WIDTH, CAMERA_HEIGHT)
-        return self.disturbances.camera(image)
+        image = self.disturbances.camera(image)
+        self.wall_s["camera"] += time.perf_counter() - started
+        return image
 
     # ---------------------------------------------------------------- truth (scoring only)
 
@@ -236,6 +244,7 @@ class SimQbo:
         x, y, _ = self.true_pose()
         self.path_length_m += math.dist((x, y), self._last_xy)
         self._last_xy = (x, y)
+        self.path.append((self.time_s(), x, y, self._odometry.x_m, self._odometry.y_m))
         touching = {body for body in self.world.solid_bodies()
                     if self.bullet.getContactPoints(self.body, body)}
         for body in touching - self._contacts:

@@ -56,9 +56,9 @@ class ScriptedExecutor:
     def end_status(self) -> str | None:
         return REACHED if self._ran_out else None
 
-    def finish(self, status: str, decisions: int) -> None:
+    def finish(self, result) -> None:
         assert self.finished is None, "finish called twice"
-        self.finished = (status, decisions)
+        self.finished = (result.status, result.decisions)
 
     def _next_block(self) -> SensorBlock:
         if self._blocks:

@@ -1,0 +1,125 @@
+"""The pictures of an episode's record, like the paper's Figs. 3 and 5.
+
+trajectory.png: a top-down map: the target, the obstacles (those placed by an event
+hatched), the distractors, the true path and the odometry path, numbered markers at
+the events.  figure.png: third-person snapshots taken at the events, captioned like
+the panels of the paper's figures.  Both use ground truth: they are for people, never
+for the decision program.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display
+import matplotlib.pyplot as plt
+from matplotlib.patches import Circle, Polygon
+
+from sim.scenario import Box, Scenario
+
+CAPTIONS = {
+    "start": "Initial state",
+    "target_found": "Q.bo found target and went towards it",
+    "target_found_again": "Q.bo found target again",
+    "obstacle_placed": "an obstacle was put on the way",
+    "obstacle_found": "Q.bo found obstacle",
+    "target_lost": "Q.bo could not see target",
+    "obstacle_avoided": "Q.bo avoided obstacle",
+    "reached": "Q.bo reached a point in front of target",
+}
+
+
+def _corners(box: Box) -> list[tuple[float, float]]:
+    yaw = math.radians(box.yaw_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    hx, hy = box.size[0] / 2, box.size[1] / 2
+    return [(box.x + c * dx - s * dy, box.y + s * dx + c * dy)
+            for dx, dy in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
+
+
+def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
+                    track: list[tuple[float, float, float, float, float]],
+                    events: list[dict], status: str) -> None:
+    """`track`: (t, true x, true y, odometry x, odometry y); odometry drawn in the world
+    frame through the start pose, which is where the odometry frame begins."""
+    figure, axes = plt.subplots(figsize=(8.0, 6.4), dpi=100)
+    for box, placed in obstacles:
+        axes.add_patch(Polygon(_corners(box), closed=True, facecolor="#8c7b6b" if not placed
+                               else "#5566aa", hatch="//" if placed else None,
+                               edgecolor="black", alpha=0.8,
+                               label="placed obstacle" if placed else "obstacle"))
+    for d in scenario.distractors:
+        axes.add_patch(Polygon(_corners(Box(d.x, d.y, d.size, d.yaw_deg)), closed=True,
+                               facecolor="none", edgecolor="#cc2222", label="red distractor"))
+    axes.add_patch(Circle(scenario.target, 0.1, facecolor="#cc2222", edgecolor="white",
+                          label="target"))
+    axes.add_patch(Circle(scenario.target, scenario.limits.reach_distance_m, fill=False,
+                          linestyle=":", edgecolor="#cc2222"))
+    start = scenario.robot
+    yaw = math.radians(start.yaw_deg)
+    true_x = [p[1] for p in track]
+    true_y = [p[2] for p in track]
+    odo_x = [start.x + math.cos(yaw) * p[3] - math.sin(yaw) * p[4] for p in track]
+    odo_y = [start.y + math.sin(yaw) * p[3] + math.cos(yaw) * p[4] for p in track]
+    axes.plot(true_x, true_y, color="black", linewidth=1.6, label="true path")
+    axes.plot(odo_x, odo_y, color="#2277cc", linewidth=1.0, linestyle="--",
+              label="odometry path")
+    for number, event in enumerate(events, 1):
+        axes.plot(event["x_m"], event["y_m"], "o", color="#ffaa00", markersize=5,
+                  markeredgecolor="black")
+        # numbers fan out around their marker: events at one place stay readable
+        angle = 2.4 * number
+        axes.annotate(str(number), (event["x_m"], event["y_m"]),
+                      xytext=(12 * math.cos(angle), 12 * math.sin(angle)),
+                      textcoords="offset points", ha="center", va="center", fontsize=7,
+                      arrowprops={"arrowstyle": "-", "linewidth": 0.5})
+    legend_text = "\n".join(f"{n}. {e['kind']} (decision {e['decision']})"
+                            for n, e in enumerate(events, 1))
+    axes.text(1.02, 1.0, legend_text, transform=axes.transAxes, va="top", fontsize=7)
+    handles, labels = axes.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    axes.legend(unique.values(), unique.keys(), loc="upper center", fontsize=7, ncol=3,
+                bbox_to_anchor=(0.5, -0.14))
+    reach = scenario.limits.reach_distance_m
+    xs = [*true_x, *odo_x, scenario.target[0] - reach, scenario.target[0] + reach] + \
+        [x for box, _ in obstacles for x, _ in _corners(box)]
+    ys = [*true_y, *odo_y, scenario.target[1] - reach, scenario.target[1] + reach] + \
+        [y for box, _ in obstacles for _, y in _corners(box)]
+    centre = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
+    half = max(max(xs) - min(xs), max(ys) - min(ys), 2.0) / 2 + 0.3
+    axes.set_xlim(centre[0] - half, centre[0] + half)
+    axes.set_ylim(centre[1] - half, centre[1] + half)
+    axes.set_aspect("equal")
+    axes.set_xlabel("x (m, world)")
+    axes.set_ylabel("y (m, world)")
+    axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}")
+    figure.tight_layout()
+    _save(figure, path)
+
+
+def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, object]],
+                   status: str) -> None:
+    """`snapshots`: (caption key, RGB image), in the order they were taken."""
+    count = max(len(snapshots), 1)
+    columns = min(count, 4)
+    rows = math.ceil(count / columns)
+    figure, grid = plt.subplots(rows, columns, figsize=(3.2 * columns, 2.8 * rows),
+                                dpi=100, squeeze=False)
+    for axes in grid.ravel():
+        axes.axis("off")
+    for number, ((key, image), axes) in enumerate(zip(snapshots, grid.ravel(), strict=False), 1):
+        axes.imshow(image)
+        axes.set_title(f"({number}) {CAPTIONS.get(key, key)}", fontsize=8)
+    figure.suptitle(f"{scenario.name}, seed {scenario.seed}: {status}", fontsize=10)
+    figure.tight_layout()
+    _save(figure, path)
+
+
+def _save(figure, path: Path) -> None:
+    tmp = path.with_name(path.stem + ".tmp.png")
+    figure.savefig(tmp)
+    plt.close(figure)
+    tmp.replace(path)
