@@ -90,3 +90,31 @@ def test_swipl_wrapper_raises_with_the_program_message():
             pytest.raises(DecisionProgramError) as caught:
         run_swipl(*address)
     assert NOT_A_NUMBER in str(caught.value)
+
+
+def _look_answer_maybe(conn):
+    reader = conn.makefile("rb")
+    conn.sendall(b"0.0\n0.0\n0.0\n0\n")
+    reader.readline()  # none
+    conn.sendall(b"0.0\n0.0\n0.0\n0\n")
+    reader.readline()  # looking_Qbo
+    conn.sendall(b"maybe\n0.0\n")
+    reader.readline()
+    reader.close()
+
+
+def _block_cut_short(conn):
+    conn.sendall(b"0.0\n0.0\n")
+
+
+@pytest.mark.parametrize("script, message", [
+    (_look_answer_maybe, 'looking_Qbo answer is neither true nor false: "maybe"'),
+    (_block_cut_short, "sensor block cut short: the server closed the connection before "
+                       "line 3 (Current_Ycoodination)"),
+])
+@pytest.mark.parametrize("client", ["swipl", "pyswip"])
+def test_bad_server_input_is_a_one_line_error_naming_what_arrived(client, script, message):
+    with raw_server(script) as address, pytest.raises(DecisionProgramError) as caught:
+        (run_swipl if client == "swipl" else run_pyswip)(*address)
+    assert message in str(caught.value)
+    assert len(str(caught.value).strip().splitlines()) == 1, str(caught.value)

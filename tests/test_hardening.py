@@ -1,0 +1,339 @@
+"""Hardening: hostile input, lost connections, interrupted runs, bounded actions.
+
+Counts are in the test names' docstrings; each failing assertion prints what the
+server or the robot did.
+"""
+
+import json
+import math
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from server.actions import (
+    LOOK_BOUND_S,
+    MOVE_BOUND_S,
+    SEARCH_SCAN_BOUND_S,
+    SETTLE_TICKS,
+    TURN_BOUND_S,
+    forward_qbo,
+    looking_qbo,
+    search_qbo,
+)
+from server.episode import Episode
+from server.listener import ActionServer
+from server.protocol import (
+    BARE_OPERATORS,
+    MAX_LINE_BYTES,
+    BadLine,
+    LookResult,
+    SensorBlock,
+    format_look_reply,
+    format_sensor_block,
+    parse_operator,
+)
+from server.transcript import Transcript
+from sim.disturbances import Disturbances
+from sim.qbo import SimQbo
+from sim.scenario import Box, Pose, Scenario
+from sim.world import World
+
+BLOCK = SensorBlock(12.5, 0.25, -0.5, False)
+
+
+class EndlessExecutor:
+    """Answers every operator at once with the same block; counts what the robot did."""
+
+    def __init__(self):
+        self.moves = 0  # forward/search: the robot would move
+        self.nones = 0
+
+    def sim_time_s(self):
+        return 0.0
+
+    def sense(self):
+        return BLOCK
+
+    def none(self):
+        self.nones += 1
+        return BLOCK
+
+    def looking_qbo(self):
+        return LookResult(True, 33.25)
+
+    def forward_qbo(self, direction_deg):
+        self.moves += 1
+        return BLOCK
+
+    search_qbo = forward_qbo
+
+    def end_status(self):
+        return None
+
+    def finish(self, result):
+        self.result = result
+
+
+@pytest.fixture(scope="module")
+def fuzz_server():
+    executor = EndlessExecutor()
+    transcript = Transcript(None)
+    server = ActionServer("127.0.0.1", 0)
+    thread = threading.Thread(target=server.serve,
+                              args=(Episode(executor, transcript).run, 1), daemon=True)
+    thread.start()
+    conn = socket.create_connection(server.address, timeout=10)
+    reader = conn.makefile("rb")
+    assert [reader.readline() for _ in range(4)] == format_sensor_block(BLOCK).splitlines(True)
+    yield conn, reader, executor, transcript
+    reader.close()
+    conn.close()
+    thread.join(10)
+    server.close()
+    assert not thread.is_alive(), "the server did not end when the client left"
+    assert executor.result.status == "client_disconnected"
+
+
+LINES = st.one_of(
+    st.binary(max_size=64),
+    st.sampled_from([b"none", b"looking_Qbo", b"forward_Qbo(0.0)", b"search_Qbo(-18.5)",
+                     b"forward_Qbo(nan)", b"forward_Qbo(inf)", b"forward_Qbo(1e400)",
+                     b"search_Qbo(" + b"9" * 400 + b")", b"forward_Qbo((1)", b"search_Qbo(1",
+                     b"", b"\r", b"none\r", b"x" * (MAX_LINE_BYTES + 10), "é".encode(),
+                     b"forward_Qbo(1.0e-5)", b"jump(1)", b"halt"]),
+    st.builds(lambda name, number: f"{name}({number!r})".encode(),
+              st.sampled_from(["forward_Qbo", "search_Qbo", "none", "walk"]),
+              st.one_of(st.floats(), st.integers(-10**30, 10**30))),
+    st.text(max_size=30).map(lambda t: t.encode("utf-8")),
+).map(lambda line: line.replace(b"\n", b""))
+
+
+@settings(max_examples=10_000, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(line=LINES)
+def test_fuzzed_operator_lines(fuzz_server, line):
+    """10,000 generated lines: the server answers each as PROTOCOL.md says, a bad one
+    never moves the robot and is logged with the line and the reason."""
+    conn, reader, executor, transcript = fuzz_server
+    moves_before, errors_before = executor.moves, len(transcript.entries)
+    conn.sendall(line + b"\n")
+    try:
+        operator = parse_operator(line)
+    except BadLine as bad:
+        operator, reason = None, bad.reason
+    if operator is not None and operator.name == "looking_Qbo":
+        assert [reader.readline() for _ in range(2)] == \
+            format_look_reply(LookResult(True, 33.25)).splitlines(True)
+        return
+    reply = [reader.readline() for _ in range(4)]
+    assert reply == format_sensor_block(BLOCK).splitlines(True), (line, reply)
+    if operator is None:
+        assert executor.moves == moves_before, f"a bad line moved the robot: {line!r}"
+        errors = [text for side, text in transcript.entries[errors_before:] if side == "error"]
+        assert len(errors) == 1 and reason in errors[0], (line, errors)
+        conn.sendall(b"none\n")  # a good line, so that bad ones never come 3 in a row
+        assert len([reader.readline() for _ in range(4)]) == 4
+    elif operator.name not in BARE_OPERATORS:
+        assert executor.moves == moves_before + 1
+        assert math.isfinite(operator.direction_deg)
+
+
+def _serve(tmp_path, *extra):
+    """`qbo serve experiment1` on a free port; returns the process and its address."""
+    errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")  # never a full pipe
+    server = subprocess.Popen(
+        [sys.executable, "-m", "server.cli", "serve", "experiment1", "--port", "0",
+         "--out", str(tmp_path), *extra],
+        stdout=subprocess.PIPE, stderr=errors, text=True)
+    line = server.stdout.readline()
+    assert line.startswith("qbo serve: listening on"), (line, errors.name)
+    host, port = line.split()[4].rsplit(":", 1)
+    return server, (host, int(port))
+
+
+class _Client:
+    """A socket and its line reader, closed together (the reader holds the socket open)."""
+
+    def __init__(self, address):
+        self.conn = socket.create_connection(address, timeout=30)
+        self.reader = self.conn.makefile("rb")
+
+    def lines(self, n):
+        return [self.reader.readline() for _ in range(n)]
+
+    def close(self):
+        self.reader.close()
+        self.conn.close()
+
+
+def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
+    """A client that leaves during forward_Qbo leaves a complete record; the next one is
+    served within a second of the first record being written."""
+    server, address = _serve(tmp_path, "--episodes", "2")
+    try:
+        client = _Client(address)
+        client.lines(4)
+        client.conn.sendall(b"forward_Qbo(0.0)\n")
+        client.close()
+        summary = tmp_path / "episode1" / "summary.json"
+        deadline = time.monotonic() + 30
+        while not summary.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        written = time.monotonic()
+        while True:  # `busy` while the first episode draws its pictures, then served
+            client = _Client(address)
+            first = client.lines(1)
+            client.close()
+            if first != [b"busy\n"] or time.monotonic() - written > 1.0:
+                break
+            time.sleep(0.05)
+        assert first == [b"0.0\n"], "the next client was not served within a second"
+        server.wait(60)
+    finally:
+        server.kill()
+    record = json.loads(summary.read_text())
+    assert record["status"] == "client_disconnected", record
+    assert record["decisions"] == 1
+    transcript = (tmp_path / "episode1" / "transcript.txt").read_text().splitlines()
+    assert transcript[-1].endswith("end\tclient_disconnected"), transcript[-3:]
+    assert (tmp_path / "episode1" / "trajectory.png").exists()
+
+
+@pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_server_records_interrupted(tmp_path, how):
+    """SIGINT or SIGTERM during an action: summary.json says `interrupted`, the transcript
+    runs to its last line."""
+    server, address = _serve(tmp_path, "--episodes", "1")
+    try:
+        client = _Client(address)
+        client.lines(4)
+        client.conn.sendall(b"search_Qbo(0.0)\n")  # a long action: seconds of robot time
+        time.sleep(0.3)
+        server.send_signal(how)
+        assert server.wait(60) == 130
+        client.close()
+    finally:
+        server.kill()
+    record = json.loads((tmp_path / "summary.json").read_text())
+    assert record["status"] == "interrupted", record
+    transcript = (tmp_path / "transcript.txt").read_text().splitlines()
+    assert transcript[-2].endswith("client\tsearch_Qbo(0.0)")
+    assert transcript[-1].endswith("end\tinterrupted")
+    assert not list(tmp_path.glob("*.tmp*")), "a half-written file was left"
+
+
+def test_port_in_use_is_a_clear_error_exit_2():
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        done = subprocess.run([sys.executable, "-m", "server.cli", "serve", "experiment1",
+                               "--port", str(port)], capture_output=True, text=True,
+                              timeout=120)
+    assert done.returncode == 2
+    assert f"cannot listen on 127.0.0.1:{port}: address already in use" in done.stderr
+
+
+def test_non_loopback_host_needs_allow_remote():
+    done = subprocess.run([sys.executable, "-m", "server.cli", "serve", "experiment1",
+                           "--host", "0.0.0.0", "--port", "0"], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2
+    assert "not a loopback address" in done.stderr and "--allow-remote" in done.stderr
+
+
+@pytest.mark.parametrize("body, reason", [
+    ("name = \n", "not valid TOML"),
+    ('name = "x"\n[target]\nx = 1.0\ny = 0.0\nspeed = 3\n', "target.speed: unknown key"),
+    ('name = "x"\n[target]\nx = "far"\ny = 0.0\n', "target.x: must be a number"),
+    ('name = "x"\n[target]\nx = 2.0\ny = 0.0\n[noise]\nscale = -1\n', "noise.scale: must be >="),
+    ('name = "x"\n', "target: missing"),
+])
+def test_malformed_scenario_file_exits_2_and_runs_nothing(tmp_path, body, reason):
+    path = tmp_path / "bad.toml"
+    path.write_text(body)
+    done = subprocess.run([sys.executable, "-m", "server.cli", "run", str(path), "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert str(path) in done.stderr and reason in done.stderr, done.stderr
+    assert not (tmp_path / "out").exists(), "nothing should have run"
+
+
+# ------------------------------------------------------------------ actions always end
+
+ACTION_BOUND_S = {
+    "forward": TURN_BOUND_S + MOVE_BOUND_S + 4 * SETTLE_TICKS * 0.05,
+    "search": SEARCH_SCAN_BOUND_S + TURN_BOUND_S + MOVE_BOUND_S + 6 * SETTLE_TICKS * 0.05,
+    "looking": LOOK_BOUND_S + 3.0 + 0.1,
+}
+
+WORLDS = st.fixed_dictionaries({
+    "kind": st.sampled_from(["random", "boxed_in", "touching", "shadow"]),
+    "boxes": st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(0.1, 0.8),
+                                st.floats(0.1, 0.8), st.floats(0.1, 1.0), st.floats(-90, 90)),
+                      max_size=4),
+    "action": st.sampled_from(sorted(ACTION_BOUND_S)),
+    "direction": st.floats(-720, 720),
+    "noise": st.sampled_from([0.0, 1.0, 3.0]),
+    "seed": st.integers(0, 2**16),
+})
+
+
+def _world(spec):
+    if spec["kind"] == "boxed_in":  # walls on all four sides, 0.45 m from the centre
+        boxes = [Box(0.45, 0, (0.1, 1.0, 0.5)), Box(-0.45, 0, (0.1, 1.0, 0.5)),
+                 Box(0, 0.45, (1.0, 0.1, 0.5)), Box(0, -0.45, (1.0, 0.1, 0.5))]
+    elif spec["kind"] == "touching":  # a box against the robot's front
+        boxes = [Box(0.32, 0.0, (0.2, 0.6, 0.4))]
+    elif spec["kind"] == "shadow":  # the target right behind a tall box
+        boxes = [Box(1.0, 0.0, (0.3, 0.6, 0.9))]
+    else:
+        boxes = [Box(x, y, (sx, sy, sz), yaw) for x, y, sx, sy, sz, yaw in spec["boxes"]
+                 if math.hypot(x, y) > 0.7]
+    scenario = Scenario(name="property", seed=spec["seed"], robot=Pose(), target=(1.6, 0.0),
+                        obstacles=tuple(boxes), noise_scale=spec["noise"])
+    world = World(scenario)
+    robot = SimQbo(world, scenario.robot, Disturbances(spec["seed"], spec["noise"]))
+    return world, robot
+
+
+class _Never:
+    present, bearing_deg = False, 0.0
+
+
+@settings(max_examples=500, deadline=None)
+@given(spec=WORLDS)
+def test_every_action_ends_within_its_bound(spec):
+    """500 random worlds (some boxed in, touching an obstacle, or with the target in an
+    obstacle's shadow): each action ends within its bound and senses only finite numbers;
+    search_Qbo boxed in ends without moving and reports the obstacle."""
+    world, robot = _world(spec)
+    try:
+        started = robot.time_s()
+        before = robot.true_pose()
+        if spec["action"] == "forward":
+            outcome = forward_qbo(robot, spec["direction"])
+        elif spec["action"] == "search":
+            outcome = search_qbo(robot, spec["direction"])
+        else:
+            outcome = looking_qbo(robot, lambda image: _Never())[2]
+        took = robot.time_s() - started
+        assert took <= ACTION_BOUND_S[spec["action"]], (spec, outcome, took)
+        odometry = robot.odometry()
+        sensed = (odometry.x_m, odometry.y_m, odometry.heading_deg, *robot.sonar_ranges())
+        assert all(math.isfinite(v) for v in sensed), (spec, sensed)
+        format_sensor_block(SensorBlock(odometry.heading_deg, odometry.x_m, odometry.y_m,
+                                        False))
+        if spec["kind"] == "boxed_in" and spec["action"] == "search":
+            assert outcome.ended_by == "boxed_in", (spec, outcome)
+            assert math.dist(before[:2], robot.true_pose()[:2]) < 0.05, (spec, outcome)
+            assert min(robot.sonar_ranges()) < 0.6
+    finally:
+        world.close()
