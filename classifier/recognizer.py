@@ -27,12 +27,10 @@ import numpy as np
 from classifier.dataset import Sample, load_image, load_manifest
 from classifier.features import (
     CHANNELS,
-    SCALES,
     STRIDE,
     WINDOW_H,
     WINDOW_W,
     ScoreMap,
-    Windows,
     bearing_deg,
     scan,
     score_maps,
@@ -62,9 +60,6 @@ class Recognizer:
         self.weights = np.asarray(weights, dtype=np.float32)
         self.bias = float(bias)
         self.channels = tuple(channels)
-
-    def scores(self, windows: Windows) -> np.ndarray:
-        return windows.features @ self.weights + self.bias
 
     def detect(self, image: np.ndarray) -> Detection:
         maps = score_maps(image, self.channels, self.weights, self.bias)
@@ -216,6 +211,3 @@ def load_or_train(method: str = "svm") -> Recognizer:
     print(f"qbo: trained the {method} recogniser in {time.perf_counter() - started:.1f} s "
           f"(saved to {path})", flush=True)
     return recognizer
-
-
-__all__ = ["METHODS", "SCALES", "Detection", "Recognizer", "load_or_train", "train"]

@@ -7,7 +7,6 @@ expected output cannot drift apart.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,5 +42,5 @@ def fig4_script() -> Script:
             i += 1
         operators.append(parse_operator(log[i].encode()))
         i += 1
-    assert re.fullmatch(r"none", str(operators[0]))
+    assert str(operators[0]) == "none", "Fig. 4 begins with the first-time `none`"
     return Script(blocks, looks, operators, log)
