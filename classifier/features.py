@@ -77,16 +77,13 @@ class Windows:
 
     features: np.ndarray  # n x d float32
     boxes: np.ndarray  # n x 4 (x0, y0, x1, y1), full-image pixels
-    scale_index: np.ndarray  # n
-    grid: np.ndarray  # n x 2 (column, row) of the window in its scale's grid
 
 
-def scan(image: np.ndarray, channels: tuple[str, ...], scales=SCALES,
-         row_range=ROW_RANGE) -> Windows:
-    """Every window of the pyramid whose centre row is in row_range (full-image rows)."""
+def strips(image: np.ndarray, scales, row_range):
+    """Per pyramid scale: (scale, the strip of rows searched, its top row in the scaled
+    image, rows and columns of windows in it); scales too small for a window are skipped."""
     check_image(image)
-    feats, boxes, scale_ids, grids = [], [], [], []
-    for k, scale in enumerate(scales):
+    for scale in scales:
         resized = cv2.resize(image, None, fx=scale, fy=scale,
                              interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
         height, width = resized.shape[:2]
@@ -94,9 +91,15 @@ def scan(image: np.ndarray, channels: tuple[str, ...], scales=SCALES,
         bottom = min(height, math.ceil(row_range[1] * scale) + WINDOW_H // 2)
         if bottom - top < WINDOW_H or width < WINDOW_W:
             continue
-        strip = resized[top:bottom]
-        n_cols = (width - WINDOW_W) // STRIDE + 1
-        n_rows = (bottom - top - WINDOW_H) // STRIDE + 1
+        yield (scale, resized[top:bottom], top, (bottom - top - WINDOW_H) // STRIDE + 1,
+               (width - WINDOW_W) // STRIDE + 1)
+
+
+def scan(image: np.ndarray, channels: tuple[str, ...], scales=SCALES,
+         row_range=ROW_RANGE) -> Windows:
+    """Every window of the pyramid whose centre row is in row_range (full-image rows)."""
+    feats, boxes = [], []
+    for scale, strip, top, n_rows, n_cols in strips(image, scales, row_range):
         per_channel = [HOG.compute(plane, (STRIDE, STRIDE)).reshape(n_rows, n_cols, HOG_DIM)
                        for plane in channel_images(strip, channels)]
         feats.append(np.concatenate(per_channel, axis=2).reshape(n_rows * n_cols, -1))
@@ -104,10 +107,7 @@ def scan(image: np.ndarray, channels: tuple[str, ...], scales=SCALES,
         x0 = cols.ravel() * STRIDE / scale
         y0 = (top + rows.ravel() * STRIDE) / scale
         boxes.append(np.stack([x0, y0, x0 + WINDOW_W / scale, y0 + WINDOW_H / scale], axis=1))
-        scale_ids.append(np.full(n_rows * n_cols, k))
-        grids.append(np.stack([cols.ravel(), rows.ravel()], axis=1))
-    return Windows(np.concatenate(feats), np.concatenate(boxes), np.concatenate(scale_ids),
-                   np.concatenate(grids))
+    return Windows(np.concatenate(feats), np.concatenate(boxes))
 
 
 @dataclass
@@ -144,24 +144,13 @@ def score_maps(image: np.ndarray, channels: tuple[str, ...], weights: np.ndarray
                scales=SCALES, row_range=ROW_RANGE) -> list[ScoreMap]:
     """The linear score `features @ weights + bias` of every window that `scan` makes,
     without building the features: per block, then summed over each window's blocks."""
-    check_image(image)
     blocks_across = (WINDOW_W - 8) // STRIDE + 1
     blocks_down = (WINDOW_H - 8) // STRIDE + 1
     templates = weights.reshape(len(channels), blocks_across, blocks_down, 36)
     maps = []
-    for scale in scales:
-        resized = cv2.resize(image, None, fx=scale, fy=scale,
-                             interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
-        height, width = resized.shape[:2]
-        top = max(0, int(row_range[0] * scale) - WINDOW_H // 2)
-        bottom = min(height, math.ceil(row_range[1] * scale) + WINDOW_H // 2)
-        if bottom - top < WINDOW_H or width < WINDOW_W:
-            continue
-        n_cols = (width - WINDOW_W) // STRIDE + 1
-        n_rows = (bottom - top - WINDOW_H) // STRIDE + 1
+    for scale, strip, top, n_rows, n_cols in strips(image, scales, row_range):
         total = np.full((n_cols, n_rows), bias, dtype=np.float32)
-        for plane, template in zip(channel_images(resized[top:bottom], channels), templates,
-                                   strict=True):
+        for plane, template in zip(channel_images(strip, channels), templates, strict=True):
             per_block = np.tensordot(strip_blocks(plane), template, axes=([2], [2]))
             for bx in range(blocks_across):
                 for by in range(blocks_down):
