@@ -16,10 +16,10 @@ from pathlib import Path
 
 from classifier.recognizer import Recognizer
 from server.actions import (
+    OBSTACLE_THRESHOLD_M,
     Outcome,
     forward_qbo,
     looking_qbo,
-    obstacle_found,
     search_qbo,
 )
 from server.episode import EpisodeResult
@@ -57,7 +57,8 @@ class SimExecutor:
         self._last_look: dict | None = None
         self._saw_target = False
         self._targets_found = 0
-        self._obstacle = obstacle_found(self.robot)
+        self._sonar = self.robot.sonar_ranges()
+        self._obstacle = min(self._sonar) < OBSTACLE_THRESHOLD_M
         self.snapshots: list[tuple[str, object]] = []
         self._trace = None
         if out_dir is not None:
@@ -72,7 +73,11 @@ class SimExecutor:
 
     def sense(self) -> SensorBlock:
         odo = self.robot.odometry()
-        return SensorBlock(odo.heading_deg, odo.x_m, odo.y_m, obstacle_found(self.robot))
+        # one sonar reading, kept for the trace: the record must not draw sonar noise
+        # of its own, or recording would change the run
+        self._sonar = self.robot.sonar_ranges()
+        return SensorBlock(odo.heading_deg, odo.x_m, odo.y_m,
+                           min(self._sonar) < OBSTACLE_THRESHOLD_M)
 
     def none(self) -> SensorBlock:
         return self._after(Outcome("none", "nothing"), "none")
@@ -164,7 +169,7 @@ class SimExecutor:
         self._obstacle = block.obstacle
         if self._trace is not None:
             x, y, yaw = self.robot.true_pose()
-            left, right = self.robot.sonar_ranges()
+            left, right = self._sonar
             self._trace.write(json.dumps({
                 "decision": self.decisions, "sim_time_s": round(self.robot.time_s(), 3),
                 "truth": {"x_m": x, "y_m": y, "yaw_deg": yaw},
