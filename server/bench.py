@@ -6,24 +6,25 @@ same run).  Numbers come from this run on this machine, never from a constant.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import socket
 import subprocess
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from server.decision_client import DECIDE_PL, REPO, run_pyswip, top_goal
+from server.decision_client import REPO, run_pyswip, run_swipl
 from server.episode import Episode
+from server.files import write_atomically
 from server.listener import ActionServer
 from server.machine import describe_machine
 from server.protocol import LookResult, SensorBlock
 from server.transcript import Transcript
+from sim.quiet import stdout_to
 
 PINGPONG_PL = REPO / "prolog" / "pingpong.pl"
 
@@ -70,34 +71,16 @@ class InstantExecutor:
         self.ended = time.perf_counter()
 
 
-@contextlib.contextmanager
-def _devnull_stdout() -> Iterator[None]:
-    """Send fd 1 to /dev/null (decide.pl logs six lines a cycle there)."""
-    saved = os.dup(1)
-    with open(os.devnull, "wb") as null:
-        os.dup2(null.fileno(), 1)
-    try:
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
 def _decision_cycles_per_s(run_client: Callable[[str, int], None], cycles: int) -> float:
     executor = InstantExecutor()
     with ActionServer("127.0.0.1", 0) as server:
         episode = Episode(executor, Transcript(None), max_decisions=cycles)
         thread = threading.Thread(target=server.serve, args=(episode.run, 1), daemon=True)
         thread.start()
-        with _devnull_stdout():
-            run_client(*server.address)
+        with open(os.devnull, "wb") as null, stdout_to(null.fileno()):
+            run_client(*server.address)  # decide.pl logs six lines a cycle (swipl inherits)
         thread.join(60)
     return cycles / (executor.ended - executor.started)
-
-
-def _run_swipl_quietly(host: str, port: int) -> None:
-    subprocess.run(["swipl", "-q", "-g", top_goal(host, port), "-t", "halt", str(DECIDE_PL)],
-                   stdout=subprocess.DEVNULL, check=True)
 
 
 def _pingpong_round_trips_per_s(round_trips: int) -> float:
@@ -126,7 +109,7 @@ def bench_protocol(cycles: int = 20000) -> list[Row]:
     """Decision cycles per second (block, looking_Qbo, reply, operator) vs ping-pong."""
     ceiling = _pingpong_round_trips_per_s(2 * cycles) / 2  # a cycle is two round trips
     rows = [Row("protocol", "ping-pong ceiling (2 round trips)", ceiling, "cycles/s")]
-    for name, client in (("swipl", _run_swipl_quietly), ("pyswip", run_pyswip)):
+    for name, client in (("swipl", run_swipl), ("pyswip", run_pyswip)):
         rate = _decision_cycles_per_s(client, cycles)
         rows.append(Row("protocol", f"decide.pl via {name}", rate, "cycles/s",
                         ">= 10000 and >= 0.5 of ceiling", rate / ceiling,
@@ -264,8 +247,6 @@ def run_benchmarks(out: Path, parts: list[str] | None = None) -> int:
     print(format_table(rows))
     record = {"date": datetime.now(UTC).isoformat(timespec="seconds"), "machine": machine,
               "rows": [asdict(row) for row in rows]}
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
-    tmp.replace(out)
+    write_atomically(out, json.dumps(record, indent=2) + "\n")
     print(f"\nwritten: {out}")
     return 0

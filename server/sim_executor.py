@@ -24,17 +24,12 @@ from server.actions import (
 )
 from server.episode import EpisodeResult
 from server.executor import BUDGET_EXHAUSTED, REACHED
+from server.files import write_atomically
 from server.protocol import LookResult, SensorBlock
 from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
 from sim.scenario import Box, Scenario
 from sim.world import World
-
-
-def write_atomically(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
 
 
 class SimExecutor:

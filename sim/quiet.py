@@ -14,16 +14,21 @@ from collections.abc import Iterator
 
 
 @contextlib.contextmanager
-def stdout_to_stderr() -> Iterator[None]:
+def stdout_to(fd: int) -> Iterator[None]:
+    """File descriptor 1 goes to `fd` for the duration of a block."""
     sys.stdout.flush()
     saved = os.dup(1)
-    os.dup2(2, 1)
+    os.dup2(fd, 1)
     try:
         yield
     finally:
         sys.stdout.flush()
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def stdout_to_stderr():
+    return stdout_to(2)
 
 
 def import_pybullet():
