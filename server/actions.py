@@ -45,6 +45,12 @@ class Outcome:
     duration_s: float = 0.0
     detail: dict = field(default_factory=dict)
 
+    @property
+    def found_obstacle(self) -> bool:
+        """The action itself stopped for an obstacle: the report must say so even when the
+        one sonar reading taken afterwards misses its echo."""
+        return self.ended_by in ("obstacle", "boxed_in")
+
 
 def heading_error_deg(target_deg: float, heading_deg: float) -> float:
     return normalize_degrees(target_deg - heading_deg)

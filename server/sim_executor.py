@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from classifier.recognizer import Recognizer
@@ -157,6 +158,8 @@ class SimExecutor:
     def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
         self.decisions += 1
         block = self.sense()
+        if outcome.found_obstacle:
+            block = replace(block, obstacle=True)
         if block.obstacle and not self._obstacle:
             self._event("obstacle_found")
         elif not block.obstacle and self._obstacle and outcome.action == "search_Qbo":

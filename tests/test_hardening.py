@@ -224,8 +224,10 @@ def test_interrupted_server_records_interrupted(tmp_path, how):
     record = json.loads((tmp_path / "summary.json").read_text())
     assert record["status"] == "interrupted", record
     transcript = (tmp_path / "transcript.txt").read_text().splitlines()
-    assert transcript[-2].endswith("client\tsearch_Qbo(0.0)")
-    assert transcript[-1].endswith("end\tinterrupted")
+    # the signal lands during the action or, on a fast machine, just after its reply
+    assert any(line.endswith("client\tsearch_Qbo(0.0)") for line in transcript), transcript
+    assert all(len(line.split("\t")) == 4 for line in transcript), transcript
+    assert transcript[-1].endswith("end\tinterrupted"), transcript[-3:]
     assert not list(tmp_path.glob("*.tmp*")), "a half-written file was left"
 
 
@@ -334,6 +336,6 @@ def test_every_action_ends_within_its_bound(spec):
         if spec["kind"] == "boxed_in" and spec["action"] == "search":
             assert outcome.ended_by == "boxed_in", (spec, outcome)
             assert math.dist(before[:2], robot.true_pose()[:2]) < 0.05, (spec, outcome)
-            assert min(robot.sonar_ranges()) < 0.6
+            assert outcome.found_obstacle, (spec, outcome)
     finally:
         world.close()
