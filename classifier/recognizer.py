@@ -32,6 +32,7 @@ from classifier.features import (
     WINDOW_W,
     ScoreMap,
     bearing_deg,
+    range_m,
     scan,
     score_maps,
     window_box,
@@ -50,6 +51,7 @@ class Detection:
     score: float  # the best window's SVM decision value; > 0 means present
     bearing_deg: float  # from the camera axis, counter-clockwise positive (0 when absent)
     box: tuple[float, float, float, float] | None  # best window, full-image pixels
+    range_m: float | None = None  # the target's distance from the window's height
 
 
 class Recognizer:
@@ -69,8 +71,9 @@ class Recognizer:
         if score <= 0:
             return Detection(False, score, 0.0, None)
         x_centre = _refined_centre(best_map, int(row), int(col))
-        return Detection(True, score, bearing_deg(x_centre, image.shape[1]),
-                         window_box(best_map, int(row), int(col)))
+        box = window_box(best_map, int(row), int(col))
+        return Detection(True, score, bearing_deg(x_centre, image.shape[1]), box,
+                         range_m(box[3] - box[1], image.shape[1]))
 
     # ------------------------------------------------------------ persistence
 

@@ -23,6 +23,11 @@ FREE_CLEARANCE_M = 0.5  # search_Qbo: a direction is free when the sonars see no
 TURN_RATE_RADPS = 0.6  # in-place turns (faster ones scrub: see sim/disturbances.py)
 HEADING_TOLERANCE_DEG = 2.0
 SEARCH_TURN_RATE_RADPS = 0.5
+TURN_CLEARANCE_M = 0.4  # search_Qbo backs off to this sonar range before turning round
+BACK_OFF_MAX_M = 0.15
+BACK_OFF_SPEED_MPS = 0.1
+SIDE_LOYALTY_DEG = 60.0  # search_Qbo keeps going round on its last side unless the
+# other side's free direction is this much nearer the wanted one
 SEARCH_MARGIN_DEG = 20.0  # a chosen direction must be free this far to either side too:
 # the sonar cones are narrower than the path the body sweeps near an obstacle
 LOOK_PANS_DEG = (0.0, 22.0, 44.0, HEAD_PAN_LIMIT_DEG, -22.0, -44.0, -HEAD_PAN_LIMIT_DEG)
@@ -85,20 +90,22 @@ def turn_to(robot: Robot, direction_deg: float) -> bool:
     return False
 
 
-def move_ahead(robot: Robot, distance_m: float = FORWARD_STEP_M) -> tuple[str, float]:
-    """Drive straight until `distance_m` (odometry), an obstacle, or the bound."""
+def move_ahead(robot: Robot, distance_m: float = FORWARD_STEP_M, *,
+               speed_mps: float = FORWARD_SPEED_MPS, watch: bool = True) -> tuple[str, float]:
+    """Drive straight (backwards at a negative speed) until `distance_m` (odometry), an
+    obstacle (when watching the front sonars), or the bound."""
     start = robot.odometry()
     deadline = robot.time_s() + MOVE_BOUND_S
     ended_by = "bound"
     while robot.time_s() < deadline:
-        if obstacle_found(robot):
+        if watch and obstacle_found(robot):
             ended_by = "obstacle"
             break
         odo = robot.odometry()
         if math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m)) >= distance_m:
             ended_by = "distance"
             break
-        robot.set_base_velocity(FORWARD_SPEED_MPS, 0.0)
+        robot.set_base_velocity(speed_mps, 0.0)
         robot.tick()
     _stop(robot)
     odo = robot.odometry()
@@ -112,6 +119,19 @@ def forward_qbo(robot: Robot, direction_deg: float) -> Outcome:
     ended_by, moved = move_ahead(robot)
     return Outcome("forward_Qbo", ended_by if turned else "bound", moved,
                    robot.time_s() - started, {"turned": turned})
+
+
+def back_off(robot: Robot) -> float:
+    """With an echo nearer than TURN_CLEARANCE_M, reverse a little (the way the robot
+    came, so known free) to have room to turn in place: the body's front swings
+    0.16 m round the axle, and a turn that scrapes an obstacle slips, which corrupts
+    the odometry heading.  Returns the distance reversed (odometry)."""
+    nearest = nearest_obstacle_m(robot)
+    if nearest >= TURN_CLEARANCE_M:
+        return 0.0
+    _, moved = move_ahead(robot, min(BACK_OFF_MAX_M, TURN_CLEARANCE_M - nearest),
+                          speed_mps=-BACK_OFF_SPEED_MPS, watch=False)
+    return moved
 
 
 def scan_free_directions(robot: Robot) -> list[tuple[float, float]]:
@@ -132,36 +152,60 @@ def scan_free_directions(robot: Robot) -> list[tuple[float, float]]:
     return samples
 
 
-def choose_free_direction(samples: list[tuple[float, float]], wanted_deg: float) -> float | None:
-    """The free heading closest to the wanted one, with SEARCH_MARGIN_DEG free beside it."""
+def choose_free_direction(samples: list[tuple[float, float]], wanted_deg: float,
+                          keep_side: int = 0) -> float | None:
+    """The free heading closest to the wanted one, with SEARCH_MARGIN_DEG free beside it.
+
+    `keep_side` (+1 left of the wanted direction, -1 right, 0 either) is the side the
+    last search went round: it is kept unless the other side is SIDE_LOYALTY_DEG nearer,
+    so that a wide obstacle is passed on one side instead of stepping back and forth.
+    """
     if not samples:
         return None
     headings = np.array([h for h, _ in samples])
     free = np.array([r >= FREE_CLEARANCE_M for _, r in samples])
-    best, best_error = None, math.inf
+    best: dict[int, tuple[float, float]] = {}  # side -> (error, heading)
     for heading in headings[free]:
         near = np.abs([heading_error_deg(h, heading) for h in headings]) <= SEARCH_MARGIN_DEG
         if not free[near].all():
             continue
-        error = abs(heading_error_deg(wanted_deg, heading))
-        if error < best_error:
-            best, best_error = float(heading), error
-    return best
+        signed = heading_error_deg(heading, wanted_deg)
+        side = 1 if signed >= 0 else -1
+        if abs(signed) < best.get(side, (math.inf, 0.0))[0]:
+            best[side] = (abs(signed), float(heading))
+    if not best:
+        return None
+    nearest = min(best.values())
+    kept = best.get(keep_side)
+    if kept is not None and kept[0] - nearest[0] <= SIDE_LOYALTY_DEG:
+        return kept[1]
+    return nearest[1]
 
 
-def search_qbo(robot: Robot, direction_deg: float) -> Outcome:
+def side_of(heading_deg: float, wanted_deg: float) -> int:
+    """+1 when the heading is left of (counter-clockwise from) the wanted one, else -1."""
+    return 1 if heading_error_deg(heading_deg, wanted_deg) >= 0 else -1
+
+
+def search_qbo(robot: Robot, direction_deg: float, keep_side: int = 0) -> Outcome:
     """Turn around looking for directions free of obstacles; face the one closest to the
-    wanted direction and move ahead in it.  With no free direction: stay, report it."""
+    wanted direction (on `keep_side` if it is nearly as close) and move ahead in it.
+    With no free direction: stay, report it.  detail["side"] is the side it took."""
     started = robot.time_s()
+    backed = back_off(robot)
     samples = scan_free_directions(robot)
-    chosen = choose_free_direction(samples, direction_deg)
+    chosen = choose_free_direction(samples, direction_deg, keep_side)
     if chosen is None:
+        if backed > 0:  # return to where it was: boxed in, it stays put
+            move_ahead(robot, backed, speed_mps=BACK_OFF_SPEED_MPS, watch=False)
         return Outcome("search_Qbo", "boxed_in", 0.0, robot.time_s() - started,
-                       {"samples": len(samples)})
+                       {"samples": len(samples), "backed_m": round(backed, 3)})
     turned = turn_to(robot, chosen)
     ended_by, moved = move_ahead(robot)
     return Outcome("search_Qbo", ended_by if turned else "bound", moved,
-                   robot.time_s() - started, {"chosen_deg": chosen, "samples": len(samples)})
+                   robot.time_s() - started, {"chosen_deg": chosen, "samples": len(samples),
+                                              "side": side_of(chosen, direction_deg),
+                                              "backed_m": round(backed, 3)})
 
 
 def looking_qbo(robot: Robot, recognise: Callable) -> tuple[bool, float, Outcome]:
@@ -170,7 +214,7 @@ def looking_qbo(robot: Robot, recognise: Callable) -> tuple[bool, float, Outcome
     image) or when the sweep is done.  The head returns to centre either way."""
     started = robot.time_s()
     deadline = started + LOOK_BOUND_S
-    found, direction, images = False, 0.0, 0
+    found, direction, images, distance = False, 0.0, 0, None
     for pan in LOOK_PANS_DEG:
         robot.set_head(pan, 0.0)
         while abs(robot.head_position()[0] - pan) > PAN_TOLERANCE_DEG \
@@ -184,11 +228,11 @@ def looking_qbo(robot: Robot, recognise: Callable) -> tuple[bool, float, Outcome
             measured_pan = robot.head_position()[0]
             direction = normalize_degrees(robot.odometry().heading_deg + measured_pan
                                           + detection.bearing_deg)
-            found = True
+            found, distance = True, detection.range_m
             break
     robot.set_head(0.0, 0.0)
     while abs(robot.head_position()[0]) > PAN_TOLERANCE_DEG and robot.time_s() < deadline + 3:
         robot.tick()
     ended_by = "looked" if robot.time_s() < deadline else "bound"
     return found, direction, Outcome("looking_Qbo", ended_by, 0.0, robot.time_s() - started,
-                                     {"images": images})
+                                     {"images": images, "range_m": distance})

@@ -215,11 +215,48 @@ def bench_experiment() -> list[Row]:
     return rows
 
 
+def bench_evaluation(n: int = 5) -> list[Row]:
+    """A short `qbo eval`: paper and paper-python on n worlds per suite, 2 workers."""
+    import tempfile
+
+    from server.evaluation import evaluate, plan_jobs
+
+    jobs_list = plan_jobs(["static", "dynamic"], n, 1, ["paper", "paper-python"], [1.0])
+    with tempfile.TemporaryDirectory() as tmp:
+        started = time.perf_counter()
+        summary = evaluate(jobs_list, Path(tmp), jobs=2, pictures=False, progress=None)
+        wall = time.perf_counter() - started
+    rows = []
+    for group in summary["table"]:
+        if group["method"] == "paper":
+            rate = group["success_rate"]
+            rows.append(Row("eval", f"paper reaches the target, {group['suite']} (n={n})",
+                            100 * rate, "%", ">= 90", None, rate >= 0.9))
+    walls = {g["method"]: g["median_wall_s"] for g in summary["table"]
+             if g["suite"] == "static"}
+    # 4n episodes ran two at a time; a paper episode costs about what a paper-python one does
+    per_hundred = 100 * wall / len(jobs_list)
+    rows += [
+        Row("eval", f"{len(jobs_list)} episodes, 2 workers", wall, "s wall"),
+        Row("eval", "projected: 100 episodes of a suite, 2 workers", per_hundred, "s wall",
+            "<= 600", None, per_hundred <= 600),
+        Row("eval", "paper episode, median (static)", walls["paper"], "s wall", "",
+            walls["paper"] / walls["paper-python"]),
+        Row("eval", "paper-python episode, median (static)", walls["paper-python"], "s wall"),
+        Row("eval", "operators equal, paper vs paper-python",
+            summary["paper_vs_paper_python"]["equal"], "worlds",
+            f"= {summary['paper_vs_paper_python']['compared']}", None,
+            not summary["paper_vs_paper_python"]["different"]),
+    ]
+    return rows
+
+
 PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,
     "body": bench_body,
     "eye": bench_eye,
     "experiment": bench_experiment,
+    "eval": bench_evaluation,
 }
 
 

@@ -3,6 +3,8 @@
     qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--episodes N] [--gui]
     qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl] [--gui]
     qbo train [--method svm|opencv-svm ...] [--out report.json]
+    qbo eval [--suite static|dynamic|all] [--n N] [--seed S] [--jobs J] [--noise SCALE ...]
+             [--method NAME ...] [--out DIR] [--timeout S]
     qbo bench [--out bench.json] [--part NAME ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
@@ -63,6 +65,33 @@ def _run(args: argparse.Namespace) -> int:
                client=args.client, gui=args.gui)
 
 
+def _eval(args: argparse.Namespace) -> int:
+    from server.evaluation import evaluate, format_table, plan_jobs
+    from server.methods import METHODS
+
+    suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
+    try:
+        jobs_list = plan_jobs(suites, args.n, args.seed, args.method or list(METHODS),
+                              args.noise)
+    except ValueError as error:
+        print(f"qbo eval: {error}", file=sys.stderr)
+        return USAGE_ERROR
+    if args.jobs < 1 or args.timeout <= 0:
+        print("qbo eval: --jobs must be at least 1 and --timeout positive", file=sys.stderr)
+        return USAGE_ERROR
+    print(f"qbo eval: {len(jobs_list)} episodes in {args.jobs} workers; record in {args.out}",
+          file=sys.stderr)
+    summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout)
+    print(format_table(summary))
+    agreement = summary["paper_vs_paper_python"]
+    if agreement["compared"]:
+        print(f"paper vs paper-python: equal operators on {agreement['equal']} of "
+              f"{agreement['compared']} worlds")
+    print(f"{summary['episodes']} episodes in {summary['wall_time_s']:.0f} s wall; "
+          f"record in {args.out}")
+    return 130 if summary["interrupted"] else 0
+
+
 def _train(args: argparse.Namespace) -> int:
     from classifier.evaluate import train_and_report
 
@@ -101,6 +130,20 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--method", action="append", choices=("svm", "opencv-svm"))
     train.add_argument("--out", type=Path, default=Path("runs/recogniser-report.json"))
     train.set_defaults(handler=_train)
+
+    evaluation = commands.add_parser("eval", help="every method on the same random worlds")
+    evaluation.add_argument("--suite", choices=("static", "dynamic", "all"), default="all")
+    evaluation.add_argument("--n", type=int, default=20, help="worlds per suite (default 20)")
+    evaluation.add_argument("--seed", type=int, default=1, help="first world's seed")
+    evaluation.add_argument("--jobs", type=int, default=2, help="worker processes")
+    evaluation.add_argument("--noise", type=float, nargs="+", default=[1.0],
+                            help="disturbance scale(s): 0 ideal, 1 default (default 1)")
+    evaluation.add_argument("--method", action="append",
+                            help="a method (repeatable); default: all of them")
+    evaluation.add_argument("--out", type=Path, default=Path("runs/eval"))
+    evaluation.add_argument("--timeout", type=float, default=300.0,
+                            help="wall seconds after which an episode counts as hung")
+    evaluation.set_defaults(handler=_eval)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))

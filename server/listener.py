@@ -53,6 +53,7 @@ class ActionServer:
         self.address: tuple[str, int] = self._listening.getsockname()
         self._waiting: queue.Queue[socket.socket] = queue.Queue()
         self._active = threading.Event()
+        self._closed = threading.Event()
         self._acceptor = threading.Thread(target=self._accept_forever, daemon=True,
                                           name="qbo-acceptor")
         self._acceptor.start()
@@ -64,6 +65,8 @@ class ActionServer:
         try:
             while max_episodes is None or served < max_episodes:
                 conn = self._next_client()
+                if conn is None:  # closed from another thread
+                    return
                 try:
                     run_episode(conn)
                 finally:
@@ -74,6 +77,8 @@ class ActionServer:
             self.close()
 
     def close(self) -> None:
+        """Stop listening; a serve() waiting for its next client returns."""
+        self._closed.set()
         self._listening.close()
 
     def __enter__(self) -> ActionServer:
@@ -82,12 +87,13 @@ class ActionServer:
     def __exit__(self, *exc_info) -> None:
         self.close()
 
-    def _next_client(self) -> socket.socket:
-        while True:
-            try:  # a timeout, so that KeyboardInterrupt is seen while waiting
+    def _next_client(self) -> socket.socket | None:
+        while not self._closed.is_set():
+            try:  # a timeout, so that KeyboardInterrupt and close() are seen while waiting
                 return self._waiting.get(timeout=0.2)
             except queue.Empty:
                 continue
+        return None
 
     def _accept_forever(self) -> None:
         while True:

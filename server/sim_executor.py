@@ -12,8 +12,10 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import NamedTuple
 
 from classifier.recognizer import Recognizer
 from server.actions import (
@@ -29,14 +31,24 @@ from server.files import write_atomically
 from server.protocol import LookResult, SensorBlock
 from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
+from sim.robot import Robot
 from sim.scenario import Box, Scenario
 from sim.world import World
 
 
+class Sighting(NamedTuple):
+    """What one looking_Qbo saw: the protocol's answer plus the camera's range estimate."""
+
+    found: bool
+    direction_deg: float
+    range_m: float | None
+
+
 class SimExecutor:
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
-                 gui: bool = False):
+                 gui: bool = False, pictures: bool = True):
         self.scenario = scenario
+        self.pictures = pictures  # trajectory.png, figure.png and the snapshots they need
         self.recognizer = recognizer
         self.out_dir = out_dir
         self.world = World(scenario, gui=gui)
@@ -49,6 +61,9 @@ class SimExecutor:
         self._pending_events = list(scenario.events)
         self.events: list[dict] = []
         self.decisions = 0
+        self.operators: list[str] = []  # every action performed, as its operator
+        self._search_side = 0  # the side search_Qbo last went round an obstacle (+1 left)
+        self.final_summary: dict | None = None  # set by finish()
         self.recognition_s = 0.0
         self._last_look: dict | None = None
         self._saw_target = False
@@ -79,8 +94,14 @@ class SimExecutor:
         return self._after(Outcome("none", "nothing"), "none")
 
     def looking_qbo(self) -> LookResult:
+        sighting = self.look()
+        return LookResult(sighting.found, sighting.direction_deg)
+
+    def look(self) -> Sighting:
+        """looking_Qbo, with the target's range estimate too (for the baselines)."""
         found, direction, outcome = looking_qbo(self.robot, self._recognise)
-        self._last_look = {"found": found, "direction_deg": direction,
+        distance = outcome.detail["range_m"]
+        self._last_look = {"found": found, "direction_deg": direction, "range_m": distance,
                            "images": outcome.detail["images"], "duration_s": outcome.duration_s}
         if found and not self._saw_target:
             self._targets_found += 1
@@ -90,15 +111,28 @@ class SimExecutor:
         elif not found and self._saw_target:
             self._event("target_lost")
         self._saw_target = found
-        return LookResult(found, direction)
+        return Sighting(found, direction, distance)
 
     def forward_qbo(self, direction_deg: float) -> SensorBlock:
-        self.robot.begin_action()
-        return self._after(forward_qbo(self.robot, direction_deg), f"forward_Qbo({direction_deg})")
+        block = self.perform(f"forward_Qbo({direction_deg})",
+                             lambda robot: forward_qbo(robot, direction_deg))
+        if not block.obstacle:
+            self._search_side = 0  # a free step: whatever was being gone round is passed
+        return block
 
     def search_qbo(self, direction_deg: float) -> SensorBlock:
+        def search(robot: Robot) -> Outcome:
+            outcome = search_qbo(robot, direction_deg, self._search_side)
+            self._search_side = outcome.detail.get("side", self._search_side)
+            return outcome
+
+        return self.perform(f"search_Qbo({direction_deg})", search)
+
+    def perform(self, operator: str, action: Callable[[Robot], Outcome]) -> SensorBlock:
+        """Run one action on the robot as a decision: new motor gains, the trace, events.
+        The atomic actions come through here, and so do the baselines' own moves."""
         self.robot.begin_action()
-        return self._after(search_qbo(self.robot, direction_deg), f"search_Qbo({direction_deg})")
+        return self._after(action(self.robot), operator)
 
     def end_status(self) -> str | None:
         if self.distance_to_target() <= self.scenario.limits.reach_distance_m:
@@ -113,11 +147,12 @@ class SimExecutor:
                 self._event("reached")
             if self._trace is not None:
                 self._trace.close()
+            self.final_summary = self.summary(result)
             if self.out_dir is not None:
-                summary = self.summary(result)
                 write_atomically(self.out_dir / "summary.json",
-                                 json.dumps(summary, indent=2) + "\n")
-                self.draw(result.status)
+                                 json.dumps(self.final_summary, indent=2) + "\n")
+                if self.pictures:
+                    self.draw(result.status)
         finally:
             self.world.close()
 
@@ -157,6 +192,7 @@ class SimExecutor:
 
     def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
         self.decisions += 1
+        self.operators.append(operator)
         block = self.sense()
         if outcome.found_obstacle:
             block = replace(block, obstacle=True)
@@ -197,7 +233,8 @@ class SimExecutor:
 
     def _snapshot(self, key: str) -> None:
         """A third-person picture for figure.png, once per kind of moment."""
-        if self.out_dir is not None and key not in {k for k, _ in self.snapshots}:
+        if self.out_dir is not None and self.pictures \
+                and key not in {k for k, _ in self.snapshots}:
             self.snapshots.append((key, self.world.snapshot()))
 
     def _fire(self, when: str) -> None:

@@ -45,6 +45,8 @@ HEAD_TORQUE_NM = 10.0  # a servo that holds its position (the sim head has no ba
 WHEEL_TORQUE_NM = 4.0  # enough for 1 m/s^2 on 8 kg with 0.102 m wheels, with margin
 SONAR_FAN_DEG = (-15.0, -7.5, 0.0, 7.5, 15.0)  # SRF10 beam: a cone some 30 deg wide
 CAMERA_NEAR_M, CAMERA_FAR_M = 0.02, 15.0
+SHELL_FRICTION = 0.3  # the moulded plastic shell slides along what it scrapes (estimate)
+FLOOR_GROUP, WHEEL_GROUP = 1, 2  # collision filter bits: wheels meet only the floor
 START_HEIGHT_M = WHEEL_RADIUS_M + 0.001  # the axle, just above resting height
 
 
@@ -71,6 +73,12 @@ class SimQbo:
                   for j in range(b.getNumJoints(self.body))}
         self.left_wheel, self.right_wheel = joints["left_wheel_joint"], joints["right_wheel_joint"]
         self.pan_joint, self.tilt_joint = joints["head_pan_joint"], joints["head_tilt_joint"]
+        # a wheel's contact sphere (r 0.102 m) sticks out 0.09 m beyond the real tyre's
+        # side: it may touch the floor only, and the base's box stands for the wheels
+        b.setCollisionFilterGroupMask(world.floor, -1, FLOOR_GROUP | WHEEL_GROUP, -1)
+        for wheel in (self.left_wheel, self.right_wheel):
+            b.setCollisionFilterGroupMask(self.body, wheel, WHEEL_GROUP, WHEEL_GROUP)
+        b.changeDynamics(self.body, -1, lateralFriction=SHELL_FRICTION)
         self.eye_link = joints["left_eye_joint"]  # a fixed joint's index is its child link's
         self.sonar_links = (joints["front_left_srf10_joint"], joints["front_right_srf10_joint"])
         inertial_offset = b.getDynamicsInfo(self.body, -1)[3]

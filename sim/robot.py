@@ -24,6 +24,9 @@ HEAD_SPEED_RADPS = 1.17  # dynamixel joint_speed
 CAMERA_WIDTH, CAMERA_HEIGHT = 320, 240  # qbo_camera launch
 CAMERA_HFOV_DEG = 62.0  # calibrations give about 60-70 deg horizontally
 SONAR_MIN_M, SONAR_MAX_M = 0.03, 2.1  # SRF10, firmware range register 48
+# (forward, left) of each sonar from the base centre in metres, and its yaw in degrees:
+# front left then front right, as sim/urdf/qbo.urdf mounts them (community URDF figures)
+SONAR_MOUNTS = ((0.1556, 0.0336, 15.0), (0.1556, -0.0336, -15.0))
 MAX_ACCEL_MPS2 = 1.0  # motor firmware limit (motores.h)
 
 

@@ -272,7 +272,8 @@ def test_malformed_scenario_file_exits_2_and_runs_nothing(tmp_path, body, reason
 
 ACTION_BOUND_S = {
     "forward": TURN_BOUND_S + MOVE_BOUND_S + 4 * SETTLE_TICKS * 0.05,
-    "search": SEARCH_SCAN_BOUND_S + TURN_BOUND_S + MOVE_BOUND_S + 6 * SETTLE_TICKS * 0.05,
+    # back off, scan, (return when boxed in), face the free way, move ahead
+    "search": SEARCH_SCAN_BOUND_S + TURN_BOUND_S + 3 * MOVE_BOUND_S + 8 * SETTLE_TICKS * 0.05,
     "looking": LOOK_BOUND_S + 3.0 + 0.1,
 }
 

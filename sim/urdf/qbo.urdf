@@ -25,8 +25,11 @@
   <material name="eye_black"><color rgba="0.05 0.05 0.05 1"/></material>
 
   <link name="base_link">
+    <!-- The mass centre sits low, at the axle's height plus 4 cm (estimate): the
+         batteries and the two motors are in the bottom of the base. At the shell's
+         middle (0.098 m) the robot tipped over whenever it scraped a box. -->
     <inertial>
-      <origin xyz="0.03 0 0.098"/>
+      <origin xyz="0.03 0 0.04"/>
       <mass value="6.4"/>
       <!-- solid cylinder r 0.13, h 0.32: Ixx = m(3r^2 + h^2)/12, Izz = m r^2 / 2 -->
       <inertia ixx="0.0817" iyy="0.0817" izz="0.0541" ixy="0" ixz="0" iyz="0"/>
@@ -39,6 +42,13 @@
     <collision>
       <origin xyz="0.03 0 0.098"/>
       <geometry><cylinder radius="0.13" length="0.32"/></geometry>
+    </collision>
+    <!-- The wheels' true outline (2 x 0.102 m long, 0.2736 + 0.025 m across), clear of
+         the floor: what obstacles touch, since the wheels' contact spheres (below)
+         collide with the floor only (sim/qbo.py sets their collision filter). -->
+    <collision>
+      <origin xyz="0 0 -0.01"/>
+      <geometry><box size="0.204 0.2986 0.09"/></geometry>
     </collision>
   </link>
 

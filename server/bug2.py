@@ -1,0 +1,150 @@
+"""Bug2, the classical reactive navigator, as the reference a robotics user would reach for.
+
+Find the target (looking_Qbo and the camera's range estimate) and draw the m-line from
+here to it.  Go along it in sensed steps; when the sonars find an obstacle, follow its
+boundary keeping it on the right, and leave it where the m-line is met again nearer
+the target than where the obstacle was hit.  With only two front sonars, following a
+boundary is done by probing: swing toward the obstacle until an echo, away until
+clear, step ahead.  At the estimated target, look again and correct the goal.
+"""
+
+from __future__ import annotations
+
+import math
+
+from server.actions import (
+    FORWARD_STEP_M,
+    TURN_RATE_RADPS,
+    Outcome,
+    back_off,
+    heading_error_deg,
+    move_ahead,
+    turn_to,
+)
+from server.executor import BUDGET_EXHAUSTED
+from server.navigation import bearing_to_deg, target_estimate
+from server.planner import PLAN_FAILED, TARGET_NOT_FOUND, distance_to_segment
+from sim.robot import Robot
+
+FOLLOW_CLEAR_M = 0.5  # boundary following keeps the sonars' nearest echo beyond this
+FOLLOW_STEP_M = 0.2
+PROBE_DEG = 50.0  # how far each follow step swings toward the obstacle looking for it
+CLEAR_MARGIN_DEG = 30.0  # turn this much further once clear: the cones are narrow
+M_LINE_TOLERANCE_M = 0.12
+LEAVE_GAIN_M = 0.15  # the leave point must be this much nearer the target than the hit
+ARRIVED_M = 0.25  # believed distance to the estimated target that counts as there
+MAX_LOOKS = 6
+LOOP_TRAVEL_M = 1.0  # boundary travelled before being back at the hit point means a loop
+
+
+def turn_while(robot: Robot, sign: float, keep_turning, max_deg: float) -> float:
+    """Turn in place (sign +1 left) while `keep_turning()` holds, at most `max_deg`;
+    returns the degrees turned (odometry)."""
+    turned, last = 0.0, robot.odometry().heading_deg
+    deadline = robot.time_s() + 1.5 * math.radians(max_deg) / TURN_RATE_RADPS + 2.0
+    while turned < max_deg and keep_turning() and robot.time_s() < deadline:
+        robot.set_base_velocity(0.0, math.copysign(TURN_RATE_RADPS, sign))
+        robot.tick()
+        heading = robot.odometry().heading_deg
+        turned += abs(heading_error_deg(heading, last))
+        last = heading
+    robot.set_base_velocity(0.0, 0.0)
+    for _ in range(6):
+        robot.tick()
+    return turned
+
+
+def follow_step(robot: Robot) -> Outcome:
+    """One probe of the boundary on the right: swing right until an echo, left until
+    clear (plus a margin), then step ahead watching the sonars."""
+    started = robot.time_s()
+    backed = back_off(robot)  # room to turn: pressed on an obstacle, a turn only slips
+
+    def clear() -> bool:
+        return min(robot.sonar_ranges()) >= FOLLOW_CLEAR_M
+
+    swung = turn_while(robot, -1.0, clear, PROBE_DEG)
+    away = turn_while(robot, +1.0, lambda: not clear(), 360.0)
+    if away > 0:
+        turn_to(robot, robot.odometry().heading_deg + CLEAR_MARGIN_DEG)
+    ended_by, moved = move_ahead(robot, FOLLOW_STEP_M)
+    return Outcome("follow", ended_by, moved, robot.time_s() - started,
+                   {"swung_deg": round(swung, 1), "away_deg": round(away, 1),
+                    "backed_m": round(backed, 3)})
+
+
+def go_step(robot: Robot, heading_deg: float, distance_m: float) -> Outcome:
+    """Face the goal, step toward it watching the sonars (forward_Qbo's way of moving)."""
+    started = robot.time_s()
+    turned = turn_to(robot, heading_deg)
+    ended_by, moved = move_ahead(robot, distance_m)
+    return Outcome("go", ended_by if turned else "bound", moved, robot.time_s() - started)
+
+
+class Bug2:
+    """One episode of Bug2 on a SimExecutor (its look/perform/robot/end_status)."""
+
+    def __init__(self, executor, max_decisions: int):
+        self.executor = executor
+        self.robot = executor.robot
+        self.max_decisions = max_decisions
+
+    def run(self) -> str:
+        for _ in range(MAX_LOOKS):
+            goal = target_estimate(self.executor)
+            if (status := self._ended()) is not None:
+                return status
+            if goal is None:
+                return TARGET_NOT_FOUND
+            status = self._towards(goal)
+            if status is not None:
+                return status
+        return PLAN_FAILED
+
+    def _where(self) -> tuple[float, float]:
+        odo = self.robot.odometry()
+        return odo.x_m, odo.y_m
+
+    def _towards(self, goal: tuple[float, float]) -> str | None:
+        """Bug2 to the believed goal: None when there (look again), else the end status."""
+        start = self._where()
+        while math.dist(self._where(), goal) > ARRIVED_M:
+            heading = bearing_to_deg(self._where(), goal)
+            step = min(FORWARD_STEP_M, math.dist(self._where(), goal))
+            block = self.executor.perform(
+                "go", lambda robot, h=heading, d=step: go_step(robot, h, d))
+            if (status := self._ended()) is not None:
+                return status
+            if block.obstacle and (status := self._follow(start, goal)) is not None:
+                return status
+        return None
+
+    def _follow(self, start: tuple[float, float], goal: tuple[float, float]) -> str | None:
+        """Follow the boundary until the m-line is met nearer the goal: None, or the end."""
+        hit = self._where()
+        hit_distance = math.dist(hit, goal)
+        travelled = 0.0
+        while True:
+            before = self._where()
+            self.executor.perform("follow", follow_step)
+            if (status := self._ended()) is not None:
+                return status
+            here = self._where()
+            travelled += math.dist(before, here)
+            if travelled > LOOP_TRAVEL_M and math.dist(here, hit) < 2 * FOLLOW_STEP_M:
+                return PLAN_FAILED  # round the obstacle and back: the goal is enclosed
+            if travelled > FOLLOW_STEP_M and _on_line(here, start, goal) \
+                    and math.dist(here, goal) < hit_distance - LEAVE_GAIN_M:
+                return None
+
+    def _ended(self) -> str | None:
+        if (status := self.executor.end_status()) is not None:
+            return status
+        if self.executor.decisions >= self.max_decisions:
+            return BUDGET_EXHAUSTED
+        return None
+
+
+def _on_line(point, start, goal) -> bool:
+    """Within M_LINE_TOLERANCE_M of the segment start-goal."""
+    return distance_to_segment(point, start, goal) <= M_LINE_TOLERANCE_M

@@ -1,0 +1,88 @@
+"""The evaluation's pictures: success rate per method and suite, the time-to-goal
+distribution, and every trajectory of a suite overlaid (one panel per method)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from server.evaluation import wilson_interval
+
+
+def draw_all(out: Path, rows: list[dict], paths: list[dict]) -> None:
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    groups = list(dict.fromkeys((r["suite"], r["noise"]) for r in rows))
+    _success(out / "success_rate.png", rows, methods, groups)
+    _time_to_goal(out / "time_to_goal.png", rows, methods, groups)
+    for suite in dict.fromkeys(r["suite"] for r in rows):
+        _trajectories(out / f"trajectories_{suite}.png", suite,
+                      [p for p in paths if p["suite"] == suite], methods)
+
+
+def _save(figure, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp.png")
+    figure.savefig(tmp, dpi=110, bbox_inches="tight")
+    plt.close(figure)
+    tmp.replace(path)
+
+
+def _success(path: Path, rows, methods, groups) -> None:
+    figure, axes = plt.subplots(figsize=(2.2 + 1.6 * len(groups), 4))
+    width = 0.8 / len(methods)
+    for m, method in enumerate(methods):
+        rates, errors = [], [[], []]
+        for suite, noise in groups:
+            members = [r for r in rows if (r["method"], r["suite"], r["noise"])
+                       == (method, suite, noise)]
+            wins = sum(1 for r in members if r["reached"])
+            rate = wins / len(members) if members else 0.0
+            low, high = wilson_interval(wins, len(members))
+            rates.append(100 * rate)
+            errors[0].append(100 * max(0.0, rate - low))  # rounding can put low above 0/n
+            errors[1].append(100 * max(0.0, high - rate))
+        axes.bar([g + m * width for g in range(len(groups))], rates, width, yerr=errors,
+                 capsize=2, label=method)
+    axes.set_xticks([g + 0.4 - width / 2 for g in range(len(groups))],
+                    [f"{suite}\nnoise {noise:g}" for suite, noise in groups])
+    axes.set_ylabel("target reached (% of episodes, 95 % CI)")
+    axes.set_ylim(0, 105)
+    axes.legend(fontsize=7, loc="lower left")
+    _save(figure, path)
+
+
+def _time_to_goal(path: Path, rows, methods, groups) -> None:
+    figure, axes = plt.subplots(figsize=(2.2 + 1.6 * len(groups), 4))
+    data, labels = [], []
+    for suite, noise in groups:
+        for method in methods:
+            data.append([r["sim_time_s"] for r in rows if r["reached"] and
+                         (r["method"], r["suite"], r["noise"]) == (method, suite, noise)])
+            labels.append(f"{method}\n{suite} {noise:g}")
+    axes.boxplot([d if d else [float("nan")] for d in data], tick_labels=labels)
+    axes.tick_params(axis="x", labelsize=6, rotation=90)
+    axes.set_ylabel("robot time to reach the target (s), reached episodes")
+    _save(figure, path)
+
+
+def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
+    figure, panels = plt.subplots(1, len(methods), figsize=(3.2 * len(methods), 3.4),
+                                  squeeze=False, sharex=True, sharey=True)
+    for panel, method in zip(panels[0], methods, strict=True):
+        for episode in (p for p in paths if p["method"] == method):
+            xs = [x for x, _ in episode["path"]]
+            ys = [y for _, y in episode["path"]]
+            panel.plot(xs, ys, lw=0.6, alpha=0.6, color="tab:green" if episode["reached"]
+                       else "tab:red")
+            panel.plot(*episode["target"], marker="*", color="tab:orange", ms=4)
+        panel.plot(0, 0, marker="o", color="black", ms=4)
+        panel.set_title(method, fontsize=9)
+        panel.set_aspect("equal")
+        panel.set_xlim(-1.5, 4.0)
+        panel.set_ylim(-3.0, 3.0)
+    panels[0][0].set_ylabel(f"{suite} suite: y (m); green reached, red not")
+    _save(figure, path)
+

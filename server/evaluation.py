@@ -1,0 +1,277 @@
+"""`qbo eval`: every method on the same randomized worlds, in parallel, with a record.
+
+The worlds come from sim/generator.py (seeds S, S+1, ...; one list per suite), so the
+same seed gives the same worlds and, PyBullet being deterministic, the same results
+(wall times aside).  Each episode runs in a supervised worker process
+(server/workers.py); a crash or a hang is recorded as that episode's status and the
+evaluation goes on.  In DIR:
+
+- results.csv: one row per episode and method, appended as episodes end (so that an
+  interrupted evaluation keeps what it did), sorted when the evaluation ends;
+- paths.jsonl: each episode's true path, for the trajectory plots;
+- episodes/<suite>-<seed>-<method>-noise<scale>/: summary.json, trace.jsonl (and for
+  `paper` transcript.txt, log.txt), the traces to learn from;
+- summary.json: success rate (with a 95 % Wilson interval), time to goal and the rest
+  per method, suite and noise scale; paper vs paper-python operator agreement;
+- success_rate.png, time_to_goal.png, trajectories_<suite>.png.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from server.files import write_atomically
+from server.methods import METHODS
+from server.workers import OK, TaskEnd, run_supervised
+from sim.generator import SUITES
+
+COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
+           "sim_time_s", "wall_time_s", "path_length_m", "collisions", "final_distance_m",
+           "operators_sha1", "error")
+EPISODE_TIMEOUT_S = 300.0  # wall seconds; an episode that takes longer has hung
+
+
+@dataclass(frozen=True)
+class Job:
+    suite: str
+    seed: int
+    method: str
+    noise: float
+
+    @property
+    def key(self) -> str:
+        return f"{self.suite}-{self.seed}-{self.method}-noise{self.noise:g}"
+
+
+def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
+              noises: list[float]) -> list[Job]:
+    for suite in suites:
+        if suite not in SUITES:
+            raise ValueError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
+    for method in methods:
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}, expected one of {', '.join(METHODS)}")
+    if n < 1:
+        raise ValueError(f"--n must be at least 1, not {n}")
+    for noise in noises:
+        if not (math.isfinite(noise) and noise >= 0):
+            raise ValueError(f"--noise must be a finite scale >= 0, not {noise}")
+    return [Job(suite, seed + i, method, noise) for noise in noises for suite in suites
+            for i in range(n) for method in methods]
+
+
+# ------------------------------------------------------------------ in a worker
+
+_recognizer = None
+
+
+def run_job(job_and_out: tuple[Job, str]) -> dict:
+    """One episode (in a worker process): its results.csv row, path and operators."""
+    global _recognizer
+    from classifier.recognizer import load_or_train
+    from server.methods import run_method
+    from sim.generator import random_scenario
+
+    job, out = job_and_out
+    if _recognizer is None:  # the first task of this worker process
+        _quiet_into(Path(out) / "workers.log")
+        _recognizer = load_or_train("svm")
+    scenario = random_scenario(job.seed, job.suite, job.noise)
+    folder = Path(out) / "episodes" / job.key
+    run = run_method(job.method, scenario, _recognizer, folder)
+    write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
+    s = run.summary
+    row = {**_job_fields(job), "status": s["status"], "reached": s["reached"],
+           "decisions": s["decisions"], "sim_time_s": s["sim_time_s"],
+           "wall_time_s": s["wall_time_s"], "path_length_m": s["path_length_m"],
+           "collisions": s["collisions"], "final_distance_m": s["final_distance_m"],
+           "operators_sha1": hashlib.sha1("\n".join(run.operators).encode()).hexdigest()[:12],
+           "error": run.error.splitlines()[0] if run.error else ""}
+    return {"row": row, "path": run.path, "target": list(scenario.target)}
+
+
+def _quiet_into(log: Path) -> None:
+    """Send this worker's fd 1 and 2 (PyBullet prints from C) to a log, not the terminal
+    where the progress bar is."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with log.open("a") as file:
+        os.dup2(file.fileno(), 1)
+        os.dup2(file.fileno(), 2)
+
+
+def _job_fields(job: Job) -> dict:
+    return {"suite": job.suite, "seed": job.seed, "method": job.method, "noise": job.noise}
+
+
+# ------------------------------------------------------------------ the supervisor
+
+def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
+             timeout_s: float = EPISODE_TIMEOUT_S, work=run_job, pictures: bool = True,
+             progress=sys.stderr) -> dict:
+    """Run every job; write the record in `out`; return summary.json's content."""
+    out.mkdir(parents=True, exist_ok=True)
+    results_path, paths_path = out / "results.csv", out / "paths.jsonl"
+    rows: list[dict] = []
+    started = time.perf_counter()
+    bar = _Progress(len(jobs_list), progress)
+    with results_path.open("w", newline="") as results, paths_path.open("w") as paths:
+        writer = csv.DictWriter(results, COLUMNS)
+        writer.writeheader()
+        results.flush()
+
+        def on_end(task: tuple[Job, str], end: TaskEnd) -> None:
+            job = task[0]
+            if end.kind == OK:
+                row = end.value["row"]
+                paths.write(json.dumps({"key": job.key, **_job_fields(job),
+                                        "reached": row["reached"], "target": end.value["target"],
+                                        "path": end.value["path"]}) + "\n")
+                paths.flush()
+            else:  # the episode never gave a row: record how it ended instead
+                row = {**_job_fields(job), "status": end.kind, "reached": False,
+                       "error": end.error.strip().splitlines()[-1]}
+            rows.append(row)
+            writer.writerow(row)
+            results.flush()
+            bar.step(job, row["status"])
+
+        interrupted = False
+        try:
+            run_supervised([(job, str(out)) for job in jobs_list], work, jobs=jobs,
+                           timeout_s=timeout_s, on_end=on_end)
+        except KeyboardInterrupt:
+            interrupted = True
+    bar.close()
+    rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], METHODS.index(r["method"])
+                             if r["method"] in METHODS else 0))
+    _write_rows(results_path, rows)
+    summary = summarize(rows, jobs_list, time.perf_counter() - started, jobs, interrupted)
+    write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if pictures and rows:
+        from server.eval_plots import draw_all
+        draw_all(out, rows, [json.loads(line) for line in paths_path.open()])
+    return summary
+
+
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as file:
+        writer = csv.DictWriter(file, COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    tmp.replace(path)
+
+
+def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
+              interrupted: bool = False) -> dict:
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["method"], row["suite"], row["noise"]), []).append(row)
+    table = []
+    for (method, suite, noise), members in sorted(groups.items(), key=lambda kv: (
+            kv[0][2], kv[0][1], METHODS.index(kv[0][0]) if kv[0][0] in METHODS else 0)):
+        reached = [r for r in members if r["reached"]]
+        low, high = wilson_interval(len(reached), len(members))
+        statuses: dict[str, int] = {}
+        for r in members:
+            statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+        ran = [r for r in members if "sim_time_s" in r]
+        table.append({
+            "method": method, "suite": suite, "noise": noise, "episodes": len(members),
+            "reached": len(reached), "success_rate": round(len(reached) / len(members), 4),
+            "success_95ci": [round(low, 4), round(high, 4)],
+            "median_time_to_goal_s": _median([r["sim_time_s"] for r in reached]),
+            "median_decisions_to_goal": _median([r["decisions"] for r in reached]),
+            "median_path_to_goal_m": _median([r["path_length_m"] for r in reached]),
+            "median_wall_s": _median([r["wall_time_s"] for r in ran]),
+            "episodes_with_collisions": sum(1 for r in ran if r["collisions"]),
+            "statuses": statuses,
+        })
+    return {"episodes": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
+            "jobs": jobs, "wall_time_s": round(wall_s, 1), "table": table,
+            "plan": {"suites": sorted({j.suite for j in jobs_list}),
+                     "seeds": sorted({j.seed for j in jobs_list}),
+                     "methods": [m for m in METHODS if m in {j.method for j in jobs_list}],
+                     "noises": sorted({j.noise for j in jobs_list})},
+            "paper_vs_paper_python": _agreement(rows)}
+
+
+def _agreement(rows: list[dict]) -> dict:
+    """On how many worlds paper-python sent exactly paper's operators."""
+    by_world: dict[tuple, dict] = {}
+    for row in rows:
+        if row["method"] in ("paper", "paper-python") and row.get("operators_sha1"):
+            by_world.setdefault((row["suite"], row["seed"], row["noise"]), {})[row["method"]] = \
+                row["operators_sha1"]
+    pairs = [w for w in by_world.values() if len(w) == 2]
+    differ = [key for key, w in by_world.items() if len(w) == 2
+              and w["paper"] != w["paper-python"]]
+    return {"compared": len(pairs), "equal": len(pairs) - len(differ),
+            "different": [f"{s}-{seed}-noise{n:g}" for s, seed, n in differ]}
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a success rate."""
+    if n == 0:
+        return 0.0, 0.0
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _median(values: list[float]) -> float | None:
+    return round(statistics.median(values), 3) if values else None
+
+
+def format_table(summary: dict) -> str:
+    """The summary as a Markdown table (for the terminal and the README)."""
+    lines = ["| noise | suite | method | reached | success (95 % CI) | median time to goal (s) "
+             "| median decisions | episodes with collisions | other ends |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for g in summary["table"]:
+        others = ", ".join(f"{k} {v}" for k, v in sorted(g["statuses"].items()) if k != "reached")
+        time_to_goal = "-" if g["median_time_to_goal_s"] is None \
+            else f"{g['median_time_to_goal_s']:.0f}"
+        decisions = "-" if g["median_decisions_to_goal"] is None \
+            else f"{g['median_decisions_to_goal']:.0f}"
+        low, high = g["success_95ci"]
+        lines.append(f"| {g['noise']:g} | {g['suite']} | {g['method']} | {g['reached']}/"
+                     f"{g['episodes']} | {100 * g['success_rate']:.0f} % ({100 * low:.0f}-"
+                     f"{100 * high:.0f}) | {time_to_goal} | {decisions} | "
+                     f"{g['episodes_with_collisions']} | {others or '-'} |")
+    return "\n".join(lines)
+
+
+class _Progress:
+    """A progress bar on a terminal; one line per episode otherwise (logs, CI)."""
+
+    def __init__(self, total: int, stream):
+        self.total, self.done, self.reached, self.stream = total, 0, 0, stream
+        self.tty = stream is not None and stream.isatty()
+        self.started = time.perf_counter()
+
+    def step(self, job: Job, status: str) -> None:
+        if self.stream is None:
+            return
+        self.done += 1
+        self.reached += status == "reached"
+        elapsed = time.perf_counter() - self.started
+        filled = int(30 * self.done / self.total)
+        text = (f"[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} "
+                f"reached {self.reached}  {elapsed:5.0f} s  {job.key}: {status}")
+        self.stream.write(f"\r{text:<110}" if self.tty else text + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.stream is not None and self.tty:
+            self.stream.write("\n")

@@ -1,0 +1,112 @@
+"""`qbo eval`: the supervised workers, the record, and short real evaluations."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from server.evaluation import Job, evaluate, format_table, plan_jobs, wilson_interval
+from server.gridmap import GridMap
+from server.workers import CRASHED, ERROR, HUNG, OK, run_supervised
+
+
+def flaky_work(task: int) -> int:
+    """A worker's task that crashes, fails, hangs or succeeds, by its number."""
+    if task == 2:
+        os._exit(3)  # the process dies without a word
+    if task == 3:
+        raise RuntimeError("task 3 failed")
+    if task == 4:
+        time.sleep(60)  # never answers in time
+    return task * 10
+
+
+def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
+    ends = {}
+    run_supervised(range(8), flaky_work, jobs=2, timeout_s=5.0,
+                   on_end=lambda task, end: ends.setdefault(task, end))
+    kinds = {task: end.kind for task, end in ends.items()}
+    assert kinds == {0: OK, 1: OK, 2: CRASHED, 3: ERROR, 4: HUNG, 5: OK, 6: OK, 7: OK}, ends
+    assert "exit code 3" in ends[2].error
+    assert "task 3 failed" in ends[3].error
+    assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]
+
+
+def fake_episode(task: tuple[Job, str]) -> dict:
+    """An evaluation worker that dies on seed 2 and answers a fixed row otherwise."""
+    job, _ = task
+    if job.seed == 2:
+        os._exit(9)
+    row = {"suite": job.suite, "seed": job.seed, "method": job.method, "noise": job.noise,
+           "status": "reached", "reached": True, "decisions": 5, "sim_time_s": 40.0,
+           "wall_time_s": 1.0, "path_length_m": 2.0, "collisions": 0,
+           "final_distance_m": 0.4, "operators_sha1": "x", "error": ""}
+    return {"row": row, "path": [(0.0, 0.0), (1.0, 0.5)], "target": [2.0, 0.0]}
+
+
+def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):
+    jobs = plan_jobs(["static"], 3, 1, ["bug2"], [1.0])
+    summary = evaluate(jobs, tmp_path, jobs=2, work=fake_episode, progress=None)
+    rows = list(csv.DictReader((tmp_path / "results.csv").open()))
+    assert [(r["seed"], r["status"]) for r in rows] == [("1", "reached"), ("2", "crashed"),
+                                                        ("3", "reached")], rows
+    assert "exit code 9" in rows[1]["error"]
+    assert summary["table"][0]["reached"] == 2 and summary["table"][0]["episodes"] == 3
+    for picture in ("success_rate.png", "time_to_goal.png", "trajectories_static.png"):
+        assert (tmp_path / picture).stat().st_size > 1000, picture
+
+
+def test_bad_evaluation_arguments_are_named():
+    with pytest.raises(ValueError, match="unknown method 'nope'"):
+        plan_jobs(["static"], 1, 1, ["nope"], [1.0])
+    with pytest.raises(ValueError, match="unknown suite"):
+        plan_jobs(["windy"], 1, 1, ["paper"], [1.0])
+    with pytest.raises(ValueError, match="noise"):
+        plan_jobs(["static"], 1, 1, ["paper"], [float("nan")])
+    done = subprocess.run([sys.executable, "-m", "server.cli", "eval", "--method", "nope"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "unknown method 'nope'" in done.stderr, done.stderr
+
+
+def test_wilson_interval():
+    assert wilson_interval(0, 0) == (0.0, 0.0)
+    low, high = wilson_interval(9, 10)
+    assert 0.59 < low < 0.60 and 0.98 < high < 0.99  # the textbook figures for 9/10
+    assert wilson_interval(10, 10)[1] == 1.0
+
+
+def test_the_grid_planner_goes_round_a_wall_it_has_seen():
+    grid = GridMap((0.0, 0.0))
+    for y in [i * 0.02 - 0.6 for i in range(61)]:  # echoes off a wall at x = 1 m
+        grid.add_echo(0.0, y, 0.0, 1.0)
+    path = grid.plan((0.0, 0.0), (2.0, 0.0), 0.2)
+    assert path is not None
+    assert max(abs(y) for _, y in path) > 0.6, path  # round the end of the wall
+    assert all(not grid.blocked()[grid.cell(x, y)] for x, y in path), path
+
+
+def test_a_short_real_evaluation_agrees_and_repeats(tmp_path):
+    """paper and paper-python on two worlds agree operator for operator; the baselines run;
+    the same seed gives the same results."""
+    jobs = plan_jobs(["static"], 2, 3, ["paper", "paper-python"], [1.0]) \
+        + plan_jobs(["dynamic"], 1, 5, ["planner-replan", "bug2"], [1.0])
+    first = evaluate(jobs, tmp_path / "a", jobs=2, pictures=False, progress=None)
+    evaluate(jobs[-2:], tmp_path / "b", jobs=2, pictures=False, progress=None)
+    table = format_table(first)
+    assert first["paper_vs_paper_python"] == {"compared": 2, "equal": 2, "different": []}, table
+    rows = {(r["seed"], r["method"]): r for r in csv.DictReader((tmp_path / "a" /
+                                                                 "results.csv").open())}
+    assert len(rows) == 6 and all(r["status"] for r in rows.values()), table
+    repeated = list(csv.DictReader((tmp_path / "b" / "results.csv").open()))
+    for row in repeated:
+        before = rows[(row["seed"], row["method"])]
+        same = {k: v for k, v in row.items() if k != "wall_time_s"}
+        assert same == {k: v for k, v in before.items() if k != "wall_time_s"}, (before, row)
+    episode = tmp_path / "a" / "episodes" / "static-3-paper-noise1"
+    assert json.loads((episode / "summary.json").read_text())["status"] == rows[("3", "paper")][
+        "status"]
+    assert (episode / "transcript.txt").exists() and (episode / "operators.txt").exists()
