@@ -46,7 +46,7 @@ train: setup
 	$(QBO) train
 
 eval: setup
-	$(QBO) eval --out runs/eval
+	$(QBO) eval --n 30 --noise 0 1 --out runs/eval
 
 bench: setup
 	$(QBO) bench --out bench.json

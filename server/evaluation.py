@@ -35,8 +35,8 @@ from server.workers import OK, TaskEnd, run_supervised
 from sim.generator import SUITES
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
-           "sim_time_s", "wall_time_s", "path_length_m", "collisions", "final_distance_m",
-           "operators_sha1", "error")
+           "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
+           "final_distance_m", "odometry_heading_error_deg", "operators_sha1", "error")
 EPISODE_TIMEOUT_S = 300.0  # wall seconds; an episode that takes longer has hung
 
 
@@ -93,7 +93,9 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
     row = {**_job_fields(job), "status": s["status"], "reached": s["reached"],
            "decisions": s["decisions"], "sim_time_s": s["sim_time_s"],
            "wall_time_s": s["wall_time_s"], "path_length_m": s["path_length_m"],
-           "collisions": s["collisions"], "final_distance_m": s["final_distance_m"],
+           "collisions": s["collisions"], "start_distance_m": s["start_distance_m"],
+           "final_distance_m": s["final_distance_m"],
+           "odometry_heading_error_deg": s["odometry_heading_error_deg"],
            "operators_sha1": hashlib.sha1("\n".join(run.operators).encode()).hexdigest()[:12],
            "error": run.error.splitlines()[0] if run.error else ""}
     return {"row": row, "path": run.path, "target": list(scenario.target)}
@@ -194,6 +196,13 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             "median_path_to_goal_m": _median([r["path_length_m"] for r in reached]),
             "median_wall_s": _median([r["wall_time_s"] for r in ran]),
             "episodes_with_collisions": sum(1 for r in ran if r["collisions"]),
+            # of the episodes that did not reach it: ended farther than they started
+            "failed_farther_than_start": sum(1 for r in ran if not r["reached"]
+                                             and r["final_distance_m"] > r["start_distance_m"]),
+            "median_abs_heading_error_deg": {
+                "reached": _median([abs(r["odometry_heading_error_deg"]) for r in reached]),
+                "failed": _median([abs(r["odometry_heading_error_deg"]) for r in ran
+                                   if not r["reached"]])},
             "statuses": statuses,
         })
     return {"episodes": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
@@ -236,8 +245,9 @@ def _median(values: list[float]) -> float | None:
 def format_table(summary: dict) -> str:
     """The summary as a Markdown table (for the terminal and the README)."""
     lines = ["| noise | suite | method | reached | success (95 % CI) | median time to goal (s) "
-             "| median decisions | episodes with collisions | other ends |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| median decisions | episodes with collisions | other ends "
+             "| failures ending farther than they started |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for g in summary["table"]:
         others = ", ".join(f"{k} {v}" for k, v in sorted(g["statuses"].items()) if k != "reached")
         time_to_goal = "-" if g["median_time_to_goal_s"] is None \
@@ -248,7 +258,8 @@ def format_table(summary: dict) -> str:
         lines.append(f"| {g['noise']:g} | {g['suite']} | {g['method']} | {g['reached']}/"
                      f"{g['episodes']} | {100 * g['success_rate']:.0f} % ({100 * low:.0f}-"
                      f"{100 * high:.0f}) | {time_to_goal} | {decisions} | "
-                     f"{g['episodes_with_collisions']} | {others or '-'} |")
+                     f"{g['episodes_with_collisions']} | {others or '-'} | "
+                     f"{g['failed_farther_than_start']} |")
     return "\n".join(lines)
 
 

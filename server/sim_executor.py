@@ -28,7 +28,7 @@ from server.actions import (
 from server.episode import EpisodeResult
 from server.executor import BUDGET_EXHAUSTED, REACHED
 from server.files import write_atomically
-from server.protocol import LookResult, SensorBlock
+from server.protocol import LookResult, SensorBlock, normalize_degrees
 from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
 from sim.robot import Robot
@@ -171,6 +171,12 @@ class SimExecutor:
         x, y, _ = self.robot.true_pose()
         return math.dist((x, y), self.scenario.target)
 
+    def odometry_heading_error_deg(self) -> float:
+        """How far the odometry heading is from the truth (slip, scrapes, drift)."""
+        _, _, yaw = self.robot.true_pose()
+        believed = self.robot.odometry().heading_deg + self.scenario.robot.yaw_deg
+        return normalize_degrees(yaw - believed)
+
     def summary(self, result: EpisodeResult) -> dict:
         wall = time.perf_counter() - self._started_wall
         spent = {"physics": self.robot.wall_s["physics"], "camera": self.robot.wall_s["camera"],
@@ -184,7 +190,10 @@ class SimExecutor:
             "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
             "wall_time_split_s": {k: round(v, 3) for k, v in spent.items()},
             "path_length_m": round(self.robot.path_length_m, 4),
+            "start_distance_m": round(math.dist((self.scenario.robot.x, self.scenario.robot.y),
+                                                self.scenario.target), 4),
             "final_distance_m": round(self.distance_to_target(), 4),
+            "odometry_heading_error_deg": round(self.odometry_heading_error_deg(), 2),
             "collisions": len(self.robot.collisions),
             "noise_scale": self.scenario.noise_scale,
             "events": self.events,

@@ -43,8 +43,9 @@ def fake_episode(task: tuple[Job, str]) -> dict:
         os._exit(9)
     row = {"suite": job.suite, "seed": job.seed, "method": job.method, "noise": job.noise,
            "status": "reached", "reached": True, "decisions": 5, "sim_time_s": 40.0,
-           "wall_time_s": 1.0, "path_length_m": 2.0, "collisions": 0,
-           "final_distance_m": 0.4, "operators_sha1": "x", "error": ""}
+           "wall_time_s": 1.0, "path_length_m": 2.0, "collisions": 0, "start_distance_m": 2.0,
+           "final_distance_m": 0.4, "odometry_heading_error_deg": 1.5, "operators_sha1": "x",
+           "error": ""}
     return {"row": row, "path": [(0.0, 0.0), (1.0, 0.5)], "target": [2.0, 0.0]}
 
 
