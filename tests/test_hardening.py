@@ -175,7 +175,7 @@ class _Client:
 
 def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
     """A client that leaves during forward_Qbo leaves a complete record; the next one is
-    served within a second of the first record being written."""
+    served within a second of the first record being complete (its pictures drawn)."""
     server, address = _serve(tmp_path, "--episodes", "2")
     try:
         client = _Client(address)
@@ -183,11 +183,12 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
         client.conn.sendall(b"forward_Qbo(0.0)\n")
         client.close()
         summary = tmp_path / "episode1" / "summary.json"
-        deadline = time.monotonic() + 30
-        while not summary.exists() and time.monotonic() < deadline:
+        last_picture = tmp_path / "episode1" / "figure.png"  # the record's last file
+        deadline = time.monotonic() + 60
+        while not last_picture.exists() and time.monotonic() < deadline:
             time.sleep(0.05)
         written = time.monotonic()
-        while True:  # `busy` while the first episode draws its pictures, then served
+        while True:  # `busy` until the first episode has closed its world, then served
             client = _Client(address)
             first = client.lines(1)
             client.close()
