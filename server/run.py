@@ -37,7 +37,10 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
     server = ActionServer(host, port, allow_remote=allow_remote)
     print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
           f"(scenario {scenario.name}, seed {scenario.seed})", flush=True)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)  # record `interrupted`
+    # both end the episode as `interrupted`; SIGINT explicitly, because a process started
+    # in the background by a shell inherits SIGINT ignored and Python then leaves it so
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     count = 0
 
     def episode(conn) -> None:
