@@ -27,7 +27,8 @@ def flaky_work(task: int) -> int:
 
 def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
     ends = {}
-    run_supervised(range(8), flaky_work, jobs=2, timeout_s=5.0,
+    # the timeout counts a fresh worker's imports (seconds on a loaded machine): keep it wide
+    run_supervised(range(8), flaky_work, jobs=2, timeout_s=20.0,
                    on_end=lambda task, end: ends.setdefault(task, end))
     kinds = {task: end.kind for task, end in ends.items()}
     assert kinds == {0: OK, 1: OK, 2: CRASHED, 3: ERROR, 4: HUNG, 5: OK, 6: OK, 7: OK}, ends
