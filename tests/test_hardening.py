@@ -337,7 +337,11 @@ def test_every_action_ends_within_its_bound(spec):
                                         False))
         if spec["kind"] == "boxed_in" and spec["action"] == "search":
             assert outcome.ended_by == "boxed_in", (spec, outcome)
-            assert math.dist(before[:2], robot.true_pose()[:2]) < 0.05, (spec, outcome)
+            # it may have backed off up to 0.15 m to turn, then driven back: at 3x the
+            # default disturbances (wheel gains 9 % sd, slip) that round trip lands a few cm
+            # from where it began, at the default level within 5 cm
+            tolerance = 0.05 if spec["noise"] <= 1.0 else 0.10
+            assert math.dist(before[:2], robot.true_pose()[:2]) < tolerance, (spec, outcome)
             assert outcome.found_obstacle, (spec, outcome)
     finally:
         world.close()
