@@ -312,7 +312,7 @@ class _Never:
     present, bearing_deg = False, 0.0
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=500, deadline=None, derandomize=True)  # the same 500 worlds every run
 @given(spec=WORLDS)
 def test_every_action_ends_within_its_bound(spec):
     """500 random worlds (some boxed in, touching an obstacle, or with the target in an
