@@ -69,7 +69,8 @@ def obstacle_found(robot: Robot) -> bool:
     return nearest_obstacle_m(robot) < OBSTACLE_THRESHOLD_M
 
 
-def _stop(robot: Robot) -> None:
+def stop(robot: Robot) -> None:
+    """Command zero and let the wheels come to rest."""
     robot.set_base_velocity(0.0, 0.0)
     for _ in range(SETTLE_TICKS):
         robot.tick()
@@ -81,12 +82,12 @@ def turn_to(robot: Robot, direction_deg: float) -> bool:
     while robot.time_s() < deadline:
         error = heading_error_deg(direction_deg, robot.odometry().heading_deg)
         if abs(error) <= HEADING_TOLERANCE_DEG:
-            _stop(robot)
+            stop(robot)
             return True
         rate = min(TURN_RATE_RADPS, max(0.15, 1.5 * abs(math.radians(error))))
         robot.set_base_velocity(0.0, math.copysign(rate, error))
         robot.tick()
-    _stop(robot)
+    stop(robot)
     return False
 
 
@@ -107,7 +108,7 @@ def move_ahead(robot: Robot, distance_m: float = FORWARD_STEP_M, *,
             break
         robot.set_base_velocity(speed_mps, 0.0)
         robot.tick()
-    _stop(robot)
+    stop(robot)
     odo = robot.odometry()
     return ended_by, math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m))
 
@@ -134,21 +135,28 @@ def back_off(robot: Robot) -> float:
     return moved
 
 
-def scan_free_directions(robot: Robot) -> list[tuple[float, float]]:
-    """Turn a full circle reading the sonars: (odometry heading, nearest echo) samples."""
-    samples = []
-    start = robot.odometry().heading_deg
-    turned = 0.0
-    last = start
-    deadline = robot.time_s() + SEARCH_SCAN_BOUND_S
-    while turned < 360.0 and robot.time_s() < deadline:
+def turn_full_circle(robot: Robot, each_tick: Callable[[float], None],
+                     deadline_s: float) -> bool:
+    """Turn in place at SEARCH_TURN_RATE_RADPS until 360 deg by odometry or the deadline
+    (robot time), calling `each_tick(heading)` after every tick; then stop.  True when
+    the whole circle was turned."""
+    turned, last = 0.0, robot.odometry().heading_deg
+    while turned < 360.0 and robot.time_s() < deadline_s:
         robot.set_base_velocity(0.0, SEARCH_TURN_RATE_RADPS)
         robot.tick()
         heading = robot.odometry().heading_deg
         turned += abs(heading_error_deg(heading, last))
         last = heading
-        samples.append((heading, nearest_obstacle_m(robot)))
-    _stop(robot)
+        each_tick(heading)
+    stop(robot)
+    return turned >= 360.0
+
+
+def scan_free_directions(robot: Robot) -> list[tuple[float, float]]:
+    """Turn a full circle reading the sonars: (odometry heading, nearest echo) samples."""
+    samples: list[tuple[float, float]] = []
+    turn_full_circle(robot, lambda heading: samples.append((heading, nearest_obstacle_m(robot))),
+                     robot.time_s() + SEARCH_SCAN_BOUND_S)
     return samples
 
 

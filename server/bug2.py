@@ -19,11 +19,11 @@ from server.actions import (
     back_off,
     heading_error_deg,
     move_ahead,
+    stop,
     turn_to,
 )
-from server.executor import BUDGET_EXHAUSTED
-from server.navigation import bearing_to_deg, target_estimate
-from server.planner import PLAN_FAILED, TARGET_NOT_FOUND, distance_to_segment
+from server.navigation import bearing_to_deg, distance_to_segment, episode_end, target_estimate
+from server.planner import PLAN_FAILED, TARGET_NOT_FOUND
 from sim.robot import Robot
 
 FOLLOW_CLEAR_M = 0.5  # boundary following keeps the sonars' nearest echo beyond this
@@ -48,9 +48,7 @@ def turn_while(robot: Robot, sign: float, keep_turning, max_deg: float) -> float
         heading = robot.odometry().heading_deg
         turned += abs(heading_error_deg(heading, last))
         last = heading
-    robot.set_base_velocity(0.0, 0.0)
-    for _ in range(6):
-        robot.tick()
+    stop(robot)
     return turned
 
 
@@ -138,11 +136,7 @@ class Bug2:
                 return None
 
     def _ended(self) -> str | None:
-        if (status := self.executor.end_status()) is not None:
-            return status
-        if self.executor.decisions >= self.max_decisions:
-            return BUDGET_EXHAUSTED
-        return None
+        return episode_end(self.executor, self.max_decisions)
 
 
 def _on_line(point, start, goal) -> bool:

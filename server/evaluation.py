@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import math
 import os
@@ -153,8 +154,7 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
         except KeyboardInterrupt:
             interrupted = True
     bar.close()
-    rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], METHODS.index(r["method"])
-                             if r["method"] in METHODS else 0))
+    rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], METHODS.index(r["method"])))
     _write_rows(results_path, rows)
     summary = summarize(rows, jobs_list, time.perf_counter() - started, jobs, interrupted)
     write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
@@ -165,12 +165,11 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="") as file:
-        writer = csv.DictWriter(file, COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(path)
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, COLUMNS)
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomically(path, text.getvalue())
 
 
 def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
@@ -179,8 +178,8 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
     for row in rows:
         groups.setdefault((row["method"], row["suite"], row["noise"]), []).append(row)
     table = []
-    for (method, suite, noise), members in sorted(groups.items(), key=lambda kv: (
-            kv[0][2], kv[0][1], METHODS.index(kv[0][0]) if kv[0][0] in METHODS else 0)):
+    for (method, suite, noise), members in sorted(
+            groups.items(), key=lambda kv: (kv[0][2], kv[0][1], METHODS.index(kv[0][0]))):
         reached = [r for r in members if r["reached"]]
         low, high = wilson_interval(len(reached), len(members))
         statuses: dict[str, int] = {}

@@ -14,19 +14,19 @@ from dataclasses import dataclass
 
 from server.actions import (
     SEARCH_SCAN_BOUND_S,
-    SEARCH_TURN_RATE_RADPS,
     TURN_RATE_RADPS,
     Outcome,
     back_off,
-    heading_error_deg,
     search_qbo,
+    stop,
+    turn_full_circle,
     turn_to,
 )
+from server.executor import BUDGET_EXHAUSTED
 from server.protocol import normalize_degrees
 from sim.robot import SONAR_MOUNTS, Robot
 
 DRIVE_SPEED_MPS = 0.2  # as forward_Qbo drives
-RAMP_TICKS = 6  # after a move: the 1 m/s^2 ramp brings the wheels to rest
 MIN_RANGE_M, MAX_RANGE_M = 0.3, 5.0  # what a range estimate from the camera is trusted to
 
 
@@ -44,12 +44,6 @@ def _ticks_for(duration_s: float, robot: Robot) -> int:
     return max(0, round(duration_s / robot.control_period_s))
 
 
-def _settle(robot: Robot) -> None:
-    robot.set_base_velocity(0.0, 0.0)
-    for _ in range(RAMP_TICKS):
-        robot.tick()
-
-
 def open_loop_turn(robot: Robot, angle_deg: float) -> Outcome:
     """Turn by an angle at TURN_RATE_RADPS for the time it takes; no sensing."""
     started = robot.time_s()
@@ -57,7 +51,7 @@ def open_loop_turn(robot: Robot, angle_deg: float) -> Outcome:
     robot.set_base_velocity(0.0, math.copysign(TURN_RATE_RADPS, angle_deg))
     for _ in range(ticks):
         robot.tick()
-    _settle(robot)
+    stop(robot)
     return Outcome("turn", "time", 0.0, robot.time_s() - started, {"angle_deg": angle_deg})
 
 
@@ -68,7 +62,7 @@ def open_loop_drive(robot: Robot, distance_m: float) -> Outcome:
     robot.set_base_velocity(DRIVE_SPEED_MPS, 0.0)
     for _ in range(_ticks_for(distance_m / DRIVE_SPEED_MPS, robot)):
         robot.tick()
-    _settle(robot)
+    stop(robot)
     odo = robot.odometry()
     return Outcome("drive", "time", math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m)),
                    robot.time_s() - started, {"distance_m": distance_m})
@@ -91,18 +85,10 @@ def sonar_sweep(robot: Robot, into: list[Echo]) -> Outcome:
     (backing off first when pressed on an obstacle, as search_Qbo does)."""
     started = robot.time_s()
     back_off(robot)
-    deadline = started + SEARCH_SCAN_BOUND_S
-    turned, last = 0.0, robot.odometry().heading_deg
     count = len(into)
-    while turned < 360.0 and robot.time_s() < deadline:
-        robot.set_base_velocity(0.0, SEARCH_TURN_RATE_RADPS)
-        robot.tick()
-        heading = robot.odometry().heading_deg
-        turned += abs(heading_error_deg(heading, last))
-        last = heading
-        into.extend(sensor_echoes(robot))
-    _settle(robot)
-    return Outcome("sweep", "turned" if turned >= 360.0 else "bound", 0.0,
+    whole = turn_full_circle(robot, lambda _: into.extend(sensor_echoes(robot)),
+                             started + SEARCH_SCAN_BOUND_S)
+    return Outcome("sweep", "turned" if whole else "bound", 0.0,
                    robot.time_s() - started, {"readings": len(into) - count})
 
 
@@ -133,6 +119,25 @@ def _turned(robot: Robot, heading_deg: float) -> Outcome:
     started = robot.time_s()
     done = turn_to(robot, heading_deg)
     return Outcome("turn", "heading" if done else "bound", 0.0, robot.time_s() - started)
+
+
+def episode_end(executor, max_decisions: int) -> str | None:
+    """A baseline's episode is over: reached or out of time (the executor's judgement),
+    or out of decisions."""
+    if (status := executor.end_status()) is not None:
+        return status
+    if executor.decisions >= max_decisions:
+        return BUDGET_EXHAUSTED
+    return None
+
+
+def distance_to_segment(point, a, b) -> float:
+    """Metres from a point to the segment a-b."""
+    (px, py), (ax, ay), (bx, by) = point, a, b
+    length2 = (bx - ax) ** 2 + (by - ay) ** 2
+    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - ax) * (bx - ax)
+                                                     + (py - ay) * (by - ay)) / length2))
+    return math.dist(point, (ax + t * (bx - ax), ay + t * (by - ay)))
 
 
 def bearing_to_deg(start: tuple[float, float], goal: tuple[float, float]) -> float:

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 
-from server.executor import BUDGET_EXHAUSTED
 from server.gridmap import INFLATION_M, NO_ECHO_M, GridMap
 from server.navigation import (
     Echo,
     bearing_to_deg,
+    distance_to_segment,
+    episode_end,
     open_loop_drive,
     open_loop_turn,
     sensor_echoes,
@@ -103,11 +104,7 @@ class Planner:
         return self._ended()
 
     def _ended(self) -> str | None:
-        if (status := self.executor.end_status()) is not None:
-            return status
-        if self.executor.decisions >= self.max_decisions:
-            return BUDGET_EXHAUSTED
-        return None
+        return episode_end(self.executor, self.max_decisions)
 
     def _deviates(self, heading: float | None = None,
                   position: tuple[float, float] | None = None) -> bool:
@@ -133,14 +130,6 @@ class Planner:
                     and not self.grid.near_occupied(*hit, MAP_EXPLAINS_M):
                 return True
         return False
-
-
-def distance_to_segment(point, a, b) -> float:
-    (px, py), (ax, ay), (bx, by) = point, a, b
-    length2 = (bx - ax) ** 2 + (by - ay) ** 2
-    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - ax) * (bx - ax)
-                                                     + (py - ay) * (by - ay)) / length2))
-    return math.dist(point, (ax + t * (bx - ax), ay + t * (by - ay)))
 
 
 def _cut(path: list[tuple[float, float]], start: tuple[float, float]) \
