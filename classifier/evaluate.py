@@ -16,6 +16,7 @@ import numpy as np
 
 from classifier.dataset import load_image, load_manifest
 from classifier.recognizer import METHODS, Recognizer, model_path, train
+from sim.files import write_atomically
 
 
 @dataclass
@@ -83,9 +84,7 @@ def train_and_report(methods=METHODS, channel_sets=(("gray",), ("gray", "red")),
     print(format_reports(reports))
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(out.name + ".tmp")
-        tmp.write_text(json.dumps([asdict(r) for r in reports], indent=2) + "\n")
-        tmp.replace(out)
+        write_atomically(out, json.dumps([asdict(r) for r in reports], indent=2) + "\n")
         print(f"written: {out}")
     return reports
 

@@ -16,7 +16,9 @@ and one round of hard-negative mining adds the windows the first model got wrong
 
 from __future__ import annotations
 
+import io
 import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from classifier.dataset import Sample, load_image, load_manifest
+from classifier.dataset import IMAGE_DIR, Sample, load_image, load_manifest
 from classifier.features import (
     CHANNELS,
     STRIDE,
@@ -38,6 +40,7 @@ from classifier.features import (
     window_box,
     window_features,
 )
+from sim.files import write_atomically
 
 REPO = Path(__file__).resolve().parents[1]
 MODEL_DIR = REPO / "data" / "models"
@@ -79,10 +82,10 @@ class Recognizer:
 
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, weights=self.weights, bias=np.float64(self.bias),
+        buffer = io.BytesIO()
+        np.savez(buffer, weights=self.weights, bias=np.float64(self.bias),
                  meta=json.dumps({"method": self.method, "channels": self.channels}))
-        tmp.replace(path)
+        write_atomically(path, buffer.getvalue())
 
     @classmethod
     def load(cls, path: Path) -> Recognizer:
@@ -208,9 +211,14 @@ def load_or_train(method: str = "svm") -> Recognizer:
     path = model_path(method)
     if path.exists():
         return Recognizer.load(path)
+    images = len(load_manifest("train"))
+    # said before it starts: a first run is otherwise silent for a quarter of a minute
+    print(f"qbo: no saved {method} recogniser ({path}): training one now from the {images} "
+          f"training images in {IMAGE_DIR} (about 15 s, once; later runs load it)",
+          file=sys.stderr, flush=True)
     started = time.perf_counter()
     recognizer = train(method)
     recognizer.save(path)
     print(f"qbo: trained the {method} recogniser in {time.perf_counter() - started:.1f} s "
-          f"(saved to {path})", flush=True)
+          f"(saved to {path})", file=sys.stderr, flush=True)
     return recognizer

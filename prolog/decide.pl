@@ -1,33 +1,27 @@
-/*  decide.pl -- the action decision making program of the paper, Sec. 4.2
+/** <module> The action decision making program of the paper, Sec. 4.2
 
-    This is the paper's program made runnable in SWI-Prolog 9, with its
-    structure and its names kept: top/2 -> client/2 -> searching/3 ->
-    search_target/7 -> (get_directions/2, around_search/4 ->
-    recognize_target/3, decide_action/6 -> go_forward/4).  The paper's
-    pseudo calls read_line_to_codes/5 and name/8 became read_sensor_block/2
-    and look_answer/4.  The wire format is ../shared/PROTOCOL.md.
+This is the paper's program made runnable in SWI-Prolog 9, with its
+structure and its names kept: top/2 -> client/2 -> searching/3 ->
+search_target/7 -> (get_directions/2, around_search/4 ->
+recognize_target/3, decide_action/6 -> go_forward/4).  The paper's
+pseudo calls read_line_to_codes/5 and name/8 became read_sensor_block/2
+and look_answer/4.  The wire format is ../shared/PROTOCOL.md.
 
-    Run it by hand against a server (`make serve`):
+Run it by hand against a server (`make serve`):
 
-        $ swipl prolog/decide.pl
-        ?- top(localhost, 50001).
+    $ swipl prolog/decide.pl
+    ?- top(localhost, 50001).
 
-    or in one go, exiting 0 when the server ends the episode:
+or in one go, exiting 0 when the server ends the episode:
 
-        $ swipl -g 'top(localhost,50001)' -t halt prolog/decide.pl
+    $ swipl -g 'top(localhost,50001)' -t halt prolog/decide.pl
+
+Only top/2 and run_top/3 are exported; the tests (decide.plt) reach the
+paper's other predicates as `decide:Name(...)`.
 */
 
 :- module(decide,
           [ top/2,                  % +Host, +Port
-            client/2,               % +Host, +Port
-            searching/3,            % +Socket, +In, +Out
-            search_target/7,        % +D, +X, +Y, -Op, +Obj, +In, +Out
-            get_directions/2,       % +Direction, -InitialDirection
-            around_search/4,        % -Found, -FoundDirection, +In, +Out
-            recognize_target/3,     % -Found, -FoundDirection, +In
-            decide_action/6,        % +F, +FD, +D, +I, -Op, +Obj
-            go_forward/4,           % +Direction, +InitialDirection, -Op, +Obj
-            initialize/0,
             run_top/3               % +Host, +Port, -Error (for pyswip)
           ]).
 
@@ -38,9 +32,10 @@
 
 %!  connect_attempts(-Count, -PauseSeconds) is det.
 %
-%   How hard client/2 tries a refused connection: 10 tries 0.5 s apart,
-%   about 5 s in all, so that a client started just before its server
-%   still finds it.
+%   How hard client/2 tries a refused connection, or a server busy with
+%   another client: 10 tries 0.5 s apart, about 5 s in all, so that a
+%   client started just before its server (or just as the previous
+%   client leaves) still finds it.
 connect_attempts(10, 0.5).
 
 
@@ -182,30 +177,52 @@ go_forward(_Direction, Initial_Direction, Operator, _Obj) :-
 %!  connect(+Host, +Port, -Socket, -In, -Out) is det.
 %
 %   tcp_connect/4 as in the paper, retried per connect_attempts/2 while
-%   the server refuses; then qbo_error/1.
+%   the server refuses or answers `busy` (PROTOCOL.md: it serves one
+%   client at a time); then qbo_error/1.
 connect(Host, Port, S, I, O) :-
     connect_attempts(Tries, Pause),
     connect(Host, Port, Tries, Pause, S, I, O).
 
+%!  connect(+Host, +Port, +Tries, +Pause, -Socket, -In, -Out) is det.
 connect(Host, Port, Tries, Pause, S, I, O) :-
     tcp_socket(S0),
     catch(tcp_connect(S0, Host:Port, I0, O0), error(Error, _), true),
     (   var(Error)
-    ->  S = S0, I = I0, O = O0
-    ;   tcp_close_socket(S0),
-        (   Tries > 1
-        ->  sleep(Pause),
-            Left is Tries - 1,
-            connect(Host, Port, Left, Pause, S, I, O)
-        ;   connect_attempts(All, _),
-            error_text(Error, Why),
-            format(string(Msg),
-                   "cannot connect to the action server at ~w:~w: ~w \c
-                    (~w tries, ~w s apart)", [Host, Port, Why, All, Pause]),
-            throw(qbo_error(Msg))
+    ->  (   busy(I0)
+        ->  close_streams(I0, O0),
+            Why = "the action server is busy with another client"
+        ;   S = S0, I = I0, O = O0
         )
+    ;   tcp_close_socket(S0),
+        error_text(Error, Why)
+    ),
+    (   nonvar(I)
+    ->  true
+    ;   Tries > 1
+    ->  sleep(Pause),
+        Left is Tries - 1,
+        connect(Host, Port, Left, Pause, S, I, O)
+    ;   connect_attempts(All, _),
+        format(string(Msg),
+               "cannot connect to the action server at ~w:~w: ~w \c
+                (~w tries, ~w s apart)", [Host, Port, Why, All, Pause]),
+        throw(qbo_error(Msg))
     ).
 
+%!  busy(+In) is semidet.
+%
+%   The server's first line is `busy`: it is serving another client and
+%   has closed this connection.  Peeks only, so a sensor block is left
+%   for read_sensor_block/2 (its first block is longer than 5 characters).
+busy(In) :-
+    catch(peek_string(In, 5, Start), error(_, _), fail),
+    (   Start == "busy\n"
+    ;   Start == "busy"                    % without its newline: the end of stream
+    ;   Start == "busy\r"
+    ),
+    !.
+
+%!  error_text(+Error, -Text) is det.
 error_text(socket_error(_, Text), Text) :- !.
 error_text(Error, Text) :- term_string(Error, Text).
 
@@ -361,15 +378,10 @@ prolog:message(qbo_error(Msg)) -->
 run_top(Host, Port, Error) :-
     catch(( top(Host, Port), Error = '' ), E, error_message(E, Error)).
 
+%!  error_message(+Error, -Message) is det.
+%
+%   The one-line text of an exception: a qbo_error/1's own message, else
+%   what SWI-Prolog prints for it (message_to_string/2).
 error_message(qbo_error(Msg), Msg) :- !.
 error_message(E, Msg) :-
-    message_to_codes(E, Codes),
-    string_codes(Msg, Codes).
-
-message_to_codes(E, Codes) :-
-    catch('$messages':translate_message(E, Lines, []), _, fail),
-    !,
-    with_output_to(codes(Codes),
-                   print_message_lines(current_output, '', Lines)).
-message_to_codes(E, Codes) :-
-    format(codes(Codes), "~q", [E]).
+    message_to_string(E, Msg).

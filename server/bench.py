@@ -7,24 +7,21 @@ same run).  Numbers come from this run on this machine, never from a constant.
 from __future__ import annotations
 
 import json
-import os
 import socket
 import subprocess
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from server.decision_client import REPO, run_pyswip, run_swipl
-from server.episode import Episode
-from server.files import write_atomically
-from server.listener import ActionServer
+from server.actions.executor import SensorBlock, Sighting
 from server.machine import describe_machine
-from server.protocol import LookResult, SensorBlock
-from server.transcript import Transcript
-from sim.quiet import stdout_to
+from server.wire.decision_client import REPO, run_pyswip, run_swipl
+from server.wire.replay import ReplayExecutor
+from server.wire.serving import EpisodeThread
+from sim.files import write_atomically
+from sim.quiet import silenced
 
 PINGPONG_PL = REPO / "prolog" / "pingpong.pl"
 
@@ -40,47 +37,19 @@ class Row:
     met: bool | None = None
 
 
-class InstantExecutor:
-    """An executor whose actions take no time: the protocol's own cost, measured."""
-
-    def __init__(self):
-        self.started = self.ended = 0.0
-        self._turn = 0
-        self._block = SensorBlock(-0.56674860676, 0.421715378761, 0.365578144789, False)
-
-    def sim_time_s(self) -> float:
-        return 0.0
-
-    def sense(self) -> SensorBlock:
-        self.started = time.perf_counter()
-        return self._block
-
-    def none(self) -> SensorBlock:
-        return self._block
-
-    def looking_qbo(self) -> LookResult:
-        self._turn += 1  # alternate, so both branches of decide_action/6 run
-        return LookResult(self._turn % 2 == 0, -18.9268259345)
-
-    forward_qbo = search_qbo = lambda self, direction_deg: self._block
-
-    def end_status(self) -> str | None:
-        return None
-
-    def finish(self, result) -> None:
-        self.ended = time.perf_counter()
+# Fig. 4's first block, and a look that alternates so that both branches of
+# decide_action/6 run
+BENCH_BLOCK = SensorBlock(-0.56674860676, 0.421715378761, 0.365578144789, False)
+BENCH_LOOKS = (Sighting(False), Sighting(True, -18.9268259345))
 
 
 def _decision_cycles_per_s(run_client: Callable[[str, int], None], cycles: int) -> float:
-    executor = InstantExecutor()
-    with ActionServer("127.0.0.1", 0) as server:
-        episode = Episode(executor, Transcript(None), max_decisions=cycles)
-        thread = threading.Thread(target=server.serve, args=(episode.run, 1), daemon=True)
-        thread.start()
-        with open(os.devnull, "wb") as null, stdout_to(null.fileno()):
-            run_client(*server.address)  # decide.pl logs six lines a cycle (swipl inherits)
-        thread.join(60)
-    return cycles / (executor.ended - executor.started)
+    """`cycles` decisions of decide.pl against a replay whose actions take no time."""
+    executor = ReplayExecutor([BENCH_BLOCK], BENCH_LOOKS, cycle=True)
+    with EpisodeThread([executor], max_decisions=cycles, join_timeout_s=60) as served, \
+            silenced(1):
+        run_client(*served.address)  # decide.pl logs six lines a cycle (swipl inherits)
+    return cycles / (executor.finished_s - executor.first_sensed_s)
 
 
 def _pingpong_round_trips_per_s(round_trips: int) -> float:
@@ -215,11 +184,78 @@ def bench_experiment() -> list[Row]:
     return rows
 
 
+class _Client:
+    """A test client: the socket and its line reader, closed together (the reader keeps
+    the connection open after the socket alone is closed)."""
+
+    def __init__(self, address: tuple[str, int]):
+        self.conn = socket.create_connection(address, timeout=30)
+        self.reader = self.conn.makefile("rb")
+
+    def close(self) -> None:
+        self.reader.close()
+        self.conn.close()
+
+
+def _first_block_after(address: tuple[str, int], ended: float) -> float:
+    """Seconds from `ended` until a new client gets a sensor block (`busy` is retried)."""
+    while True:
+        client = _Client(address)
+        first = client.reader.readline()
+        client.close()
+        if first != b"busy\n":
+            return time.perf_counter() - ended
+
+
+def bench_listener(rounds: int = 4) -> list[Row]:
+    """How long the next client waits after an episode ends, for the three ways a
+    client leaves: a quick exit, a protocol error, a disconnect in the middle of an
+    action (`qbo serve experiment1 --out`, pictures drawn)."""
+    import sys
+    import tempfile
+
+    waits: dict[str, list[float]] = {"quick exit": [], "protocol error": [],
+                                     "disconnect mid-action": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        server = subprocess.Popen(
+            [sys.executable, "-m", "server.cli", "serve", "experiment1", "--port", "0",
+             "--out", tmp], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        try:
+            host, port = server.stdout.readline().split()[4].rsplit(":", 1)
+            address = (host, int(port))
+            _first_block_after(address, time.perf_counter())  # the first world is built
+            for _ in range(rounds):
+                for kind, leaving in waits.items():
+                    client = _Client(address)
+                    while client.reader.readline() == b"busy\n":  # the last probe's episode
+                        client.close()
+                        client = _Client(address)
+                    for _ in range(3):
+                        client.reader.readline()
+                    if kind == "protocol error":  # three bad lines: the server closes
+                        client.conn.sendall(b"bad\nbad\nbad\n")
+                        client.reader.read()
+                    elif kind == "disconnect mid-action":
+                        client.conn.sendall(b"forward_Qbo(0.0)\n")
+                        time.sleep(0.05)
+                    client.close()
+                    leaving.append(_first_block_after(address, time.perf_counter()))
+        finally:
+            server.terminate()
+            server.wait(60)
+    rows = []
+    for kind, seconds in waits.items():
+        worst = max(seconds)
+        rows.append(Row("listener", f"next client's first block, {kind} (worst of {rounds})",
+                        worst, "s wall", "<= 0.2", None, worst <= 0.2))
+    return rows
+
+
 def bench_evaluation(n: int = 5) -> list[Row]:
     """A short `qbo eval`: paper and paper-python on n worlds per suite, 2 workers."""
     import tempfile
 
-    from server.evaluation import evaluate, plan_jobs
+    from server.evaluation.harness import evaluate, plan_jobs
 
     jobs_list = plan_jobs(["static", "dynamic"], n, 1, ["paper", "paper-python"], [1.0])
     with tempfile.TemporaryDirectory() as tmp:
@@ -253,6 +289,7 @@ def bench_evaluation(n: int = 5) -> list[Row]:
 
 PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,
+    "listener": bench_listener,
     "body": bench_body,
     "eye": bench_eye,
     "experiment": bench_experiment,

@@ -42,8 +42,8 @@ def _scenario(args: argparse.Namespace):
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from server.listener import ServerError
     from server.run import serve
+    from server.wire.listener import ServerError
 
     try:
         serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
@@ -66,13 +66,13 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from server.evaluation import evaluate, format_table, plan_jobs
-    from server.methods import METHODS
+    from server.evaluation.harness import evaluate, format_table, plan_jobs
+    from server.evaluation.methods import method_names
 
     suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
     try:
-        jobs_list = plan_jobs(suites, args.n, args.seed, args.method or list(METHODS),
-                              args.noise)
+        jobs_list = plan_jobs(suites, args.n, args.seed, args.method or list(method_names()),
+                              args.noise or [1.0])
     except ValueError as error:
         print(f"qbo eval: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -127,7 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(handler=_run)
 
     train = commands.add_parser("train", help="train the recognisers, report them side by side")
-    train.add_argument("--method", action="append", choices=("svm", "opencv-svm"))
+    train.add_argument("--method", nargs="+", action="extend", choices=("svm", "opencv-svm"),
+                       metavar="NAME", help="svm and/or opencv-svm (default both)")
     train.add_argument("--out", type=Path, default=Path("runs/recogniser-report.json"))
     train.set_defaults(handler=_train)
 
@@ -136,10 +137,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--n", type=int, default=20, help="worlds per suite (default 20)")
     evaluation.add_argument("--seed", type=int, default=1, help="first world's seed")
     evaluation.add_argument("--jobs", type=int, default=2, help="worker processes")
-    evaluation.add_argument("--noise", type=float, nargs="+", default=[1.0],
+    # the list flags take one or more values, and may be repeated: --method a b --method c
+    evaluation.add_argument("--noise", type=float, nargs="+", action="extend", metavar="SCALE",
                             help="disturbance scale(s): 0 ideal, 1 default (default 1)")
-    evaluation.add_argument("--method", action="append",
-                            help="a method (repeatable); default: all of them")
+    evaluation.add_argument("--method", nargs="+", action="extend", metavar="NAME",
+                            help="method(s) to compare; default: all of them")
     evaluation.add_argument("--out", type=Path, default=Path("runs/eval"))
     evaluation.add_argument("--timeout", type=float, default=300.0,
                             help="wall seconds after which an episode counts as hung")
@@ -147,8 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
-    bench.add_argument("--part", action="append",
-                       help="run only this part (repeatable); default: all")
+    bench.add_argument("--part", nargs="+", action="extend", metavar="NAME",
+                       help="run only these parts; default: all")
     bench.set_defaults(handler=_bench)
     return parser
 

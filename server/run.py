@@ -1,9 +1,11 @@
 """`qbo serve` and `qbo run`: the action server on a scenario, and one whole episode.
 
 `serve` waits for the decision program and runs one episode per connection, resetting
-the world after each.  `run` starts `serve` in its own process on a free port, runs
-prolog/decide.pl against it (through pyswip, or the swipl executable) with its log on
-stdout and in log.txt, and reports how the episode ended.
+the world after each; the record's pictures are drawn in a background process, so the
+next client is answered at once.  `run` starts `serve` in its own process on a free
+port, runs prolog/decide.pl against it (through pyswip, or the swipl executable) with
+its log on stdout and in log.txt, and reports how the episode ended once the server
+has written the whole record.
 """
 
 from __future__ import annotations
@@ -18,10 +20,10 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-from server.decision_client import DecisionProgramError, run_pyswip, run_swipl
-from server.episode import Episode
-from server.listener import ActionServer
-from server.transcript import Transcript
+from server.wire.decision_client import DecisionProgramError, run_pyswip, run_swipl
+from server.wire.listener import ActionServer
+from server.wire.serving import serve_episode
+from server.wire.transcript import Transcript
 from sim.scenario import Scenario
 
 LISTENING = "qbo serve: listening on"
@@ -31,7 +33,8 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
           episodes: int | None = None, gui: bool = False, idle_timeout_s: float = 300.0,
           allow_remote: bool = False) -> None:
     from classifier.recognizer import load_or_train
-    from server.sim_executor import SimExecutor
+    from server.actions.pictures import PictureQueue
+    from server.actions.sim_executor import SimExecutor
 
     recognizer = load_or_train("svm")
     server = ActionServer(host, port, allow_remote=allow_remote)
@@ -42,21 +45,26 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     count = 0
+    pictures = PictureQueue()
 
     def episode(conn) -> None:
         nonlocal count
         count += 1
         folder = None if out is None else (out if episodes == 1 else out / f"episode{count}")
-        executor = SimExecutor(scenario, recognizer, folder, gui=gui)
+        executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=pictures)
         transcript = Transcript(None if folder is None else folder / "transcript.txt",
                                 executor.sim_time_s)
-        result = Episode(executor, transcript, max_decisions=scenario.limits.max_decisions,
-                         idle_timeout_s=idle_timeout_s).run(conn)
+        result = serve_episode(conn, executor, transcript,
+                               max_decisions=scenario.limits.max_decisions,
+                               idle_timeout_s=idle_timeout_s)
         where = f", record in {folder}" if folder is not None else ""
         print(f"qbo serve: episode {count}: {result.status} after {result.decisions} "
               f"decisions{where}", flush=True)
 
-    server.serve(episode, max_episodes=episodes)
+    try:
+        server.serve(episode, max_episodes=episodes)
+    finally:  # the records are whole before the server exits, interrupted or not
+        pictures.close()
 
 
 @contextlib.contextmanager

@@ -18,7 +18,7 @@ import numpy as np
 
 from sim.disturbances import Disturbances
 from sim.geometry import normalize_degrees
-from sim.quiet import stdout_to_stderr
+from sim.quiet import silenced
 from sim.robot import (
     CAMERA_HEIGHT,
     CAMERA_HFOV_DEG,
@@ -64,7 +64,7 @@ class SimQbo:
         self.world = world
         self.disturbances = disturbances
         b = self.bullet = world.bullet
-        with stdout_to_stderr():  # URDF warnings are printed from C to fd 1
+        with silenced():  # URDF warnings are printed from C to fd 1
             self.body = b.loadURDF(
                 str(URDF), [start.x, start.y, START_HEIGHT_M],
                 b.getQuaternionFromEuler([0, 0, math.radians(start.yaw_deg)]),

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.quiet import import_pybullet, stdout_to_stderr
+from sim.quiet import import_pybullet, silenced
 from sim.scenario import Box, Distractor, Scenario
 
 p = import_pybullet()
@@ -52,7 +52,7 @@ class World:
     """A PyBullet world built from a scenario (headless unless `gui`)."""
 
     def __init__(self, scenario: Scenario, *, gui: bool = False):
-        with stdout_to_stderr():
+        with silenced():
             self.bullet = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
         b = self.bullet
         b.setGravity(0, 0, -9.81)
@@ -157,5 +157,5 @@ class World:
         return self.render(view, projection, width, height)[0]
 
     def close(self) -> None:
-        with stdout_to_stderr():
+        with silenced():
             self.bullet.disconnect()

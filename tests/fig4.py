@@ -10,7 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from server.protocol import LookResult, Operator, SensorBlock, parse_operator
+from server.actions.executor import Operator, SensorBlock, Sighting
+from server.wire.protocol import parse_operator
 
 FIG4_LOG = Path(__file__).parent / "golden" / "fig4.log"
 _LABELS = ("Current_Direction ", "Current_Xcoodination ", "Current_Ycoodination ",
@@ -20,7 +21,7 @@ _LABELS = ("Current_Direction ", "Current_Xcoodination ", "Current_Ycoodination 
 @dataclass
 class Script:
     blocks: list[SensorBlock]
-    looks: list[LookResult]
+    looks: list[Sighting]
     operators: list[Operator]  # what the decision program must send, looking_Qbo included
     log: list[str]
 
@@ -38,7 +39,7 @@ def fig4_script() -> Script:
             operators.append(Operator("looking_Qbo"))
             operator = parse_operator(log[i + 1].encode())
             found = log[i] == "target found"
-            looks.append(LookResult(found, operator.direction_deg if found else 0.0))
+            looks.append(Sighting(found, operator.direction_deg if found else 0.0))
             i += 1
         operators.append(parse_operator(log[i].encode()))
         i += 1

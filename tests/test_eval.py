@@ -9,9 +9,10 @@ import time
 
 import pytest
 
-from server.evaluation import Job, evaluate, format_table, plan_jobs, wilson_interval
-from server.gridmap import GridMap
-from server.workers import CRASHED, ERROR, HUNG, OK, run_supervised
+from server.actions.executor import EndStatus
+from server.evaluation.harness import Job, evaluate, format_table, plan_jobs
+from server.evaluation.stats import wilson_interval
+from server.evaluation.workers import run_supervised
 
 
 def flaky_work(task: int) -> int:
@@ -30,8 +31,9 @@ def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
     # the timeout counts a fresh worker's imports (seconds on a loaded machine): keep it wide
     run_supervised(range(8), flaky_work, jobs=2, timeout_s=20.0,
                    on_end=lambda task, end: ends.setdefault(task, end))
-    kinds = {task: end.kind for task, end in ends.items()}
-    assert kinds == {0: OK, 1: OK, 2: CRASHED, 3: ERROR, 4: HUNG, 5: OK, 6: OK, 7: OK}, ends
+    failures = {task: end.failure for task, end in ends.items()}
+    assert failures == {0: None, 1: None, 2: EndStatus.CRASHED, 3: EndStatus.ERROR,
+                        4: EndStatus.HUNG, 5: None, 6: None, 7: None}, ends
     assert "exit code 3" in ends[2].error
     assert "task 3 failed" in ends[3].error
     assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]
@@ -79,16 +81,6 @@ def test_wilson_interval():
     low, high = wilson_interval(9, 10)
     assert 0.59 < low < 0.60 and 0.98 < high < 0.99  # the textbook figures for 9/10
     assert wilson_interval(10, 10)[1] == 1.0
-
-
-def test_the_grid_planner_goes_round_a_wall_it_has_seen():
-    grid = GridMap((0.0, 0.0))
-    for y in [i * 0.02 - 0.6 for i in range(61)]:  # echoes off a wall at x = 1 m
-        grid.add_echo(0.0, y, 0.0, 1.0)
-    path = grid.plan((0.0, 0.0), (2.0, 0.0), 0.2)
-    assert path is not None
-    assert max(abs(y) for _, y in path) > 0.6, path  # round the end of the wall
-    assert all(not grid.blocked()[grid.cell(x, y)] for x, y in path), path
 
 
 def test_a_short_real_evaluation_agrees_and_repeats(tmp_path):

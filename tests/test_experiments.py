@@ -3,7 +3,7 @@
 import json
 import math
 
-from server.actions import FORWARD_STEP_M, OBSTACLE_THRESHOLD_M, forward_qbo, search_qbo
+from server.actions.atomic import FORWARD_STEP_M, OBSTACLE_THRESHOLD_M, forward_qbo, search_qbo
 from server.run import run
 from sim.scenario import Box, load_scenario
 from tests.test_sim import make_robot

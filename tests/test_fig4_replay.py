@@ -4,9 +4,10 @@ import difflib
 
 import pytest
 
-from server.decision_client import run_pyswip, run_swipl
+from server.wire.decision_client import run_pyswip, run_swipl
+from server.wire.replay import ReplayExecutor
 from tests.fig4 import fig4_script
-from tests.scripted import ScriptedExecutor, server_thread, transcript_text
+from tests.scripted import server_thread, transcript_text
 
 CLIENTS = {"swipl": run_swipl, "pyswip": run_pyswip}
 
@@ -14,7 +15,7 @@ CLIENTS = {"swipl": run_swipl, "pyswip": run_pyswip}
 @pytest.mark.parametrize("client", sorted(CLIENTS))
 def test_fig4_replay(client, tmp_path, capfd):
     script = fig4_script()
-    executor = ScriptedExecutor(script.blocks, script.looks)
+    executor = ReplayExecutor(script.blocks, script.looks)
     with server_thread([executor], tmp_path) as server:
         CLIENTS[client](*server.address)
     printed = capfd.readouterr().out.splitlines()
@@ -26,4 +27,4 @@ def test_fig4_replay(client, tmp_path, capfd):
     assert [str(op) for op in executor.operators] == [str(op) for op in script.operators], \
         transcript
     assert server.results[0].status == "reached", transcript
-    assert executor.finished == ("reached", 14)
+    assert (executor.result.status, executor.result.decisions) == ("reached", 14)

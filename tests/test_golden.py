@@ -7,10 +7,11 @@ import difflib
 
 import pytest
 
-from server.decision_client import run_swipl
-from server.protocol import LookResult, SensorBlock
+from server.actions.executor import SensorBlock, Sighting
+from server.wire.decision_client import run_swipl
+from server.wire.replay import ReplayExecutor
 from tests.regenerate_golden import RUNS, fresh_transcript, golden_path
-from tests.scripted import ScriptedExecutor, server_thread
+from tests.scripted import server_thread
 
 
 def _golden(scenario, seed):
@@ -34,7 +35,7 @@ def script_from(entries):
         if side == "server":
             server_lines.append(text)
             if after_looking and len(server_lines) == 2:
-                looks.append(LookResult(server_lines[0] == "true", float(server_lines[1])))
+                looks.append(Sighting(server_lines[0] == "true", float(server_lines[1])))
                 server_lines = []
             elif not after_looking and len(server_lines) == 4:
                 d, x, y, obstacle = server_lines
@@ -49,7 +50,7 @@ def script_from(entries):
 @pytest.mark.parametrize("scenario, seed", RUNS)
 def test_decide_pl_replays_a_golden_transcript(scenario, seed, capfd):
     blocks, looks, operators = script_from(_golden(scenario, seed))
-    executor = ScriptedExecutor(blocks, looks)
+    executor = ReplayExecutor(blocks, looks)
     with server_thread([executor]) as server:
         run_swipl(*server.address)
     capfd.readouterr()

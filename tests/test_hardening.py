@@ -10,14 +10,13 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from server.actions import (
+from server.actions.atomic import (
     LOOK_BOUND_S,
     MOVE_BOUND_S,
     SEARCH_SCAN_BOUND_S,
@@ -27,77 +26,44 @@ from server.actions import (
     looking_qbo,
     search_qbo,
 )
-from server.episode import Episode
-from server.listener import ActionServer
-from server.protocol import (
+from server.actions.executor import DIRECTED_OPERATORS, SensorBlock, Sighting
+from server.wire.protocol import (
     BARE_OPERATORS,
     MAX_LINE_BYTES,
     BadLine,
-    LookResult,
-    SensorBlock,
     format_look_reply,
     format_sensor_block,
     parse_operator,
 )
-from server.transcript import Transcript
+from server.wire.replay import ReplayExecutor
 from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
 from sim.scenario import Box, Pose, Scenario
 from sim.world import World
+from tests.scripted import server_thread
 
 BLOCK = SensorBlock(12.5, 0.25, -0.5, False)
 
 
-class EndlessExecutor:
-    """Answers every operator at once with the same block; counts what the robot did."""
+LOOK = Sighting(True, 33.25)
 
-    def __init__(self):
-        self.moves = 0  # forward/search: the robot would move
-        self.nones = 0
 
-    def sim_time_s(self):
-        return 0.0
-
-    def sense(self):
-        return BLOCK
-
-    def none(self):
-        self.nones += 1
-        return BLOCK
-
-    def looking_qbo(self):
-        return LookResult(True, 33.25)
-
-    def forward_qbo(self, direction_deg):
-        self.moves += 1
-        return BLOCK
-
-    search_qbo = forward_qbo
-
-    def end_status(self):
-        return None
-
-    def finish(self, result):
-        self.result = result
+def moves(executor: ReplayExecutor) -> int:
+    """forward_Qbo and search_Qbo answered: the times the robot would have moved."""
+    return sum(1 for operator in executor.operators if operator.name in DIRECTED_OPERATORS)
 
 
 @pytest.fixture(scope="module")
 def fuzz_server():
-    executor = EndlessExecutor()
-    transcript = Transcript(None)
-    server = ActionServer("127.0.0.1", 0)
-    thread = threading.Thread(target=server.serve,
-                              args=(Episode(executor, transcript).run, 1), daemon=True)
-    thread.start()
-    conn = socket.create_connection(server.address, timeout=10)
+    executor = ReplayExecutor([BLOCK], [LOOK], cycle=True)
+    served = server_thread([executor], join_timeout_s=10)
+    conn = socket.create_connection(served.address, timeout=10)
     reader = conn.makefile("rb")
     assert [reader.readline() for _ in range(4)] == format_sensor_block(BLOCK).splitlines(True)
-    yield conn, reader, executor, transcript
+    yield conn, reader, executor, served.transcripts[0]
     reader.close()
     conn.close()
-    thread.join(10)
-    server.close()
-    assert not thread.is_alive(), "the server did not end when the client left"
+    served.join()  # raises when the server did not end once the client left
     assert executor.result.status == "client_disconnected"
 
 
@@ -122,7 +88,7 @@ def test_fuzzed_operator_lines(fuzz_server, line):
     """10,000 generated lines: the server answers each as PROTOCOL.md says, a bad one
     never moves the robot and is logged with the line and the reason."""
     conn, reader, executor, transcript = fuzz_server
-    moves_before, errors_before = executor.moves, len(transcript.entries)
+    moves_before, errors_before = moves(executor), len(transcript.entries)
     conn.sendall(line + b"\n")
     try:
         operator = parse_operator(line)
@@ -130,18 +96,18 @@ def test_fuzzed_operator_lines(fuzz_server, line):
         operator, reason = None, bad.reason
     if operator is not None and operator.name == "looking_Qbo":
         assert [reader.readline() for _ in range(2)] == \
-            format_look_reply(LookResult(True, 33.25)).splitlines(True)
+            format_look_reply(LOOK).splitlines(True)
         return
     reply = [reader.readline() for _ in range(4)]
     assert reply == format_sensor_block(BLOCK).splitlines(True), (line, reply)
     if operator is None:
-        assert executor.moves == moves_before, f"a bad line moved the robot: {line!r}"
+        assert moves(executor) == moves_before, f"a bad line moved the robot: {line!r}"
         errors = [text for side, text in transcript.entries[errors_before:] if side == "error"]
         assert len(errors) == 1 and reason in errors[0], (line, errors)
         conn.sendall(b"none\n")  # a good line, so that bad ones never come 3 in a row
         assert len([reader.readline() for _ in range(4)]) == 4
     elif operator.name not in BARE_OPERATORS:
-        assert executor.moves == moves_before + 1
+        assert moves(executor) == moves_before + 1
         assert math.isfinite(operator.direction_deg)
 
 
@@ -174,28 +140,31 @@ class _Client:
 
 
 def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
-    """A client that leaves during forward_Qbo leaves a complete record; the next one is
-    served within a second of the first record being complete (its pictures drawn)."""
+    """A client that leaves during forward_Qbo leaves a complete record, pictures too;
+    the next client is served as soon as the episode has ended, not after its pictures
+    (drawn in the background).  The wait itself is measured in `qbo bench`."""
     server, address = _serve(tmp_path, "--episodes", "2")
     try:
         client = _Client(address)
         client.lines(4)
         client.conn.sendall(b"forward_Qbo(0.0)\n")
         client.close()
-        summary = tmp_path / "episode1" / "summary.json"
-        last_picture = tmp_path / "episode1" / "figure.png"  # the record's last file
+        summary = tmp_path / "episode1" / "summary.json"  # written when the episode ends
         deadline = time.monotonic() + 60
-        while not last_picture.exists() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        written = time.monotonic()
-        while True:  # `busy` until the first episode has closed its world, then served
+        while not summary.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        ended = time.monotonic()
+        busy = 0
+        while True:  # `busy` only while the first episode closes its world
             client = _Client(address)
             first = client.lines(1)
             client.close()
-            if first != [b"busy\n"] or time.monotonic() - written > 1.0:
+            if first != [b"busy\n"] or time.monotonic() - ended > 1.0:
                 break
-            time.sleep(0.05)
-        assert first == [b"0.0\n"], "the next client was not served within a second"
+            busy += 1
+            time.sleep(0.01)
+        assert first == [b"0.0\n"], f"the next client was answered busy {busy} times for " \
+                                     f"a second after the episode ended"
         server.wait(60)
     finally:
         server.kill()
@@ -204,7 +173,10 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
     assert record["decisions"] == 1
     transcript = (tmp_path / "episode1" / "transcript.txt").read_text().splitlines()
     assert transcript[-1].endswith("end\tclient_disconnected"), transcript[-3:]
-    assert (tmp_path / "episode1" / "trajectory.png").exists()
+    for episode in ("episode1", "episode2"):  # drawn before the server exited
+        assert (tmp_path / episode / "trajectory.png").exists(), episode
+        assert (tmp_path / episode / "figure.png").exists(), episode
+    assert not list(tmp_path.glob("*/*.tmp")), "a half-written file was left"
 
 
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGTERM])
@@ -327,7 +299,7 @@ def test_every_action_ends_within_its_bound(spec):
         elif spec["action"] == "search":
             outcome = search_qbo(robot, spec["direction"])
         else:
-            outcome = looking_qbo(robot, lambda image: _Never())[2]
+            _, outcome = looking_qbo(robot, lambda image: _Never())
         took = robot.time_s() - started
         assert took <= ACTION_BOUND_S[spec["action"]], (spec, outcome, took)
         odometry = robot.odometry()

@@ -3,10 +3,10 @@
 import pytest
 
 from classifier.recognizer import load_or_train
-from server.paper_python import run_in_process
+from server.actions.sim_executor import SimExecutor
+from server.baselines.paper_python import run_in_process
 from server.run import run
-from server.sim_executor import SimExecutor
-from server.transcript import read_transcript
+from server.wire.transcript import read_transcript
 from sim.generator import random_scenario
 from sim.scenario import dump_scenario, load_scenario
 

@@ -1,20 +1,23 @@
 """decide.pl: its plunit tests, and its behaviour at the edges as an executable."""
 
 import re
+import socket
 import subprocess
+import threading
 import time
 
 import pytest
 
-from server.decision_client import (
+from server.actions.executor import SensorBlock, Sighting
+from server.wire.decision_client import (
     DECIDE_PL,
     DecisionProgramError,
     run_pyswip,
     run_swipl,
     top_goal,
 )
-from server.protocol import LookResult, SensorBlock
-from tests.scripted import ScriptedExecutor, free_port, raw_server, server_thread
+from server.wire.replay import ReplayExecutor
+from tests.scripted import free_port, raw_server, server_thread
 
 NOT_A_NUMBER = 'sensor block line 1 (Current_Direction) is not a finite number: "north"'
 
@@ -39,7 +42,7 @@ def _send_not_a_number(conn):
 
 
 def test_server_closing_ends_the_goal_with_exit_0():
-    executor = ScriptedExecutor([SensorBlock(0.0, 0.0, 0.0, False)], [])
+    executor = ReplayExecutor([SensorBlock(0.0, 0.0, 0.0, False)], [])
     with server_thread([executor]) as server:
         done = _swipl(server.address)
     assert done.returncode == 0, done.stderr
@@ -65,12 +68,50 @@ def test_connection_refused_retries_then_fails():
     assert 3.5 < waited < 15, f"retried for {waited:.1f} s, expected about 5 s"
 
 
+def _hold_the_server(address, seconds):
+    """A first client that stays connected for `seconds`, then leaves."""
+    client = socket.create_connection(address, timeout=30)
+    reader = client.makefile("rb")
+    [reader.readline() for _ in range(4)]
+    time.sleep(seconds)
+    reader.close()
+    client.close()
+
+
+def test_busy_server_is_retried_until_free():
+    """While another client holds the server, decide.pl is answered `busy`; it retries as
+    for a refused connection and plays its episode once the first client has left."""
+    first = ReplayExecutor([SensorBlock(0.0, 0.0, 0.0, False)])
+    second = ReplayExecutor([SensorBlock(0.0, 0.0, 0.0, False)])
+    with server_thread([first, second]) as server:
+        holder = threading.Thread(target=_hold_the_server, args=(server.address, 1.5))
+        holder.start()
+        time.sleep(0.3)  # the holder is connected: decide.pl meets `busy`
+        done = _swipl(server.address)
+        holder.join()
+    assert done.returncode == 0, done.stderr
+    assert [str(op) for op in second.operators] == ["none"], done.stdout
+    assert [r.status for r in server.results] == ["client_disconnected", "reached"]
+
+
+def test_busy_for_every_try_is_a_clear_error():
+    with server_thread([ReplayExecutor([SensorBlock(0.0, 0.0, 0.0, False)])]) as server:
+        holder = threading.Thread(target=_hold_the_server, args=(server.address, 8.0))
+        holder.start()
+        time.sleep(0.3)
+        done = _swipl(server.address)
+        holder.join()
+    assert done.returncode != 0
+    assert "the action server is busy with another client (10 tries, 0.5 s apart)" \
+        in done.stderr, done.stderr
+
+
 def test_pyswip_runs_twice_in_one_process(capfd):
     for _ in range(2):  # first/0 and initial_state/3 are reset by top/2
-        executor = ScriptedExecutor([SensorBlock(0.0, 0.0, 0.0, False),
+        executor = ReplayExecutor([SensorBlock(0.0, 0.0, 0.0, False),
                                      SensorBlock(5.0, 0.1, 0.0, True),
                                      SensorBlock(6.0, 0.2, 0.0, True)],
-                                    [LookResult(True, 7.5)])
+                                    [Sighting(True, 7.5)])
         with server_thread([executor]) as server:
             run_pyswip(*server.address)
         assert [str(op) for op in executor.operators] == \

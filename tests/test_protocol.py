@@ -7,14 +7,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from server.protocol import (
+from server.actions.executor import Operator, SensorBlock, Sighting, format_number
+from server.wire.protocol import (
     MAX_LINE_BYTES,
     BadLine,
-    LookResult,
-    Operator,
-    SensorBlock,
     format_look_reply,
-    format_number,
     format_sensor_block,
     normalize_degrees,
     parse_operator,
@@ -78,8 +75,8 @@ def test_sensor_block_format():
 
 
 def test_look_reply_format():
-    assert format_look_reply(LookResult(True, -18.9268259345)) == b"true\n-18.9268259345\n"
-    assert format_look_reply(LookResult(False, 33.0)) == b"false\n0.0\n"
+    assert format_look_reply(Sighting(True, -18.9268259345)) == b"true\n-18.9268259345\n"
+    assert format_look_reply(Sighting(False, 33.0)) == b"false\n0.0\n"
 
 
 def test_non_finite_numbers_are_never_sent():

@@ -3,10 +3,10 @@
 import socket
 import time
 
-from server.executor import CLIENT_DISCONNECTED, PROTOCOL_ERROR, REACHED
-from server.protocol import LookResult, Operator, SensorBlock
-from server.transcript import read_transcript
-from tests.scripted import ScriptedExecutor, server_thread, transcript_text
+from server.actions.executor import EndStatus, Operator, SensorBlock, Sighting
+from server.wire.replay import ReplayExecutor
+from server.wire.transcript import read_transcript
+from tests.scripted import server_thread, transcript_text
 
 BLOCKS = [SensorBlock(0.0, 0.0, 0.0, False), SensorBlock(10.0, 0.25, 0.5, True),
           SensorBlock(-20.5, 1.0, -1.0, False), SensorBlock(30.0, 1.5, 0.0, False)]
@@ -34,7 +34,7 @@ class Client:
 
 
 def test_conversation_and_transcript(tmp_path):
-    executor = ScriptedExecutor(BLOCKS, [LookResult(True, 12.5)])
+    executor = ReplayExecutor(BLOCKS, [Sighting(True, 12.5)])
     with server_thread([executor], tmp_path) as server:
         client = Client(server.address)
         assert client.lines(4) == [b"0.0\n", b"0.0\n", b"0.0\n", b"0\n"]
@@ -51,7 +51,7 @@ def test_conversation_and_transcript(tmp_path):
         client.send(b"none\n")
         assert client.at_eof(), "the server should close where the next block would be"
         client.close()
-    assert server.results[0].status == REACHED
+    assert server.results[0].status == EndStatus.REACHED
     assert executor.operators == [Operator("none"), Operator("looking_Qbo"),
                                   Operator("search_Qbo", 12.5), Operator("looking_Qbo"),
                                   Operator("forward_Qbo", 0.0), Operator("none")]
@@ -63,7 +63,7 @@ def test_conversation_and_transcript(tmp_path):
 
 
 def test_bad_lines_are_answered_as_none_and_three_end_the_episode(tmp_path):
-    executor = ScriptedExecutor(BLOCKS * 3, [])
+    executor = ReplayExecutor(BLOCKS * 3, [])
     with server_thread([executor], tmp_path) as server:
         client = Client(server.address)
         client.lines(4)
@@ -77,7 +77,7 @@ def test_bad_lines_are_answered_as_none_and_three_end_the_episode(tmp_path):
         assert client.at_eof()
         client.close()
     transcript = transcript_text(server.transcripts[0])
-    assert server.results[0].status == PROTOCOL_ERROR, transcript
+    assert server.results[0].status == EndStatus.PROTOCOL_ERROR, transcript
     assert server.results[0].bad_lines == 4
     assert executor.operators == [Operator("none")] * 4, "a bad line must not move the robot"
     errors = [text for side, text in server.transcripts[0].entries if side == "error"]
@@ -90,7 +90,7 @@ def test_bad_lines_are_answered_as_none_and_three_end_the_episode(tmp_path):
 
 
 def test_client_that_disconnects_mid_episode(tmp_path):
-    executor = ScriptedExecutor(BLOCKS, [])
+    executor = ReplayExecutor(BLOCKS, [])
     with server_thread([executor], tmp_path) as server:
         client = Client(server.address)
         client.lines(4)
@@ -98,26 +98,26 @@ def test_client_that_disconnects_mid_episode(tmp_path):
         client.lines(4)
         client.send(b"forward_Q")  # half a line, then gone
         client.close()
-    assert server.results[0].status == CLIENT_DISCONNECTED
+    assert server.results[0].status == EndStatus.CLIENT_DISCONNECTED
     entries = server.transcripts[0].entries
     assert entries[-2] == ("error", "the client closed the connection, "
                                     "leaving a partial line 'forward_Q'")
-    assert executor.finished == (CLIENT_DISCONNECTED, 1)
+    assert (executor.result.status, executor.result.decisions) == (EndStatus.CLIENT_DISCONNECTED, 1)
 
 
 def test_idle_client_times_out(tmp_path):
-    executor = ScriptedExecutor(BLOCKS, [])
+    executor = ReplayExecutor(BLOCKS, [])
     with server_thread([executor], tmp_path, idle_timeout_s=0.3) as server:
         client = Client(server.address)
         client.lines(4)
         assert client.at_eof(), "an idle client should be disconnected"
         client.close()
-    assert server.results[0].status == CLIENT_DISCONNECTED
+    assert server.results[0].status == EndStatus.CLIENT_DISCONNECTED
     assert server.transcripts[0].entries[-2] == ("error", "the client sent nothing for 0.3 s")
 
 
 def test_second_client_is_busy_and_first_is_undisturbed(tmp_path):
-    executor = ScriptedExecutor(BLOCKS, [LookResult(False)])
+    executor = ReplayExecutor(BLOCKS, [Sighting(False)])
     with server_thread([executor], tmp_path) as server:
         first = Client(server.address)
         first.lines(4)
@@ -128,11 +128,11 @@ def test_second_client_is_busy_and_first_is_undisturbed(tmp_path):
         first.send(b"none\n")
         assert first.lines(4) == [b"10.0\n", b"0.25\n", b"0.5\n", b"1\n"]
         first.close()
-    assert server.results[0].status == CLIENT_DISCONNECTED
+    assert server.results[0].status == EndStatus.CLIENT_DISCONNECTED
 
 
 def test_next_client_is_served_after_one_leaves(tmp_path):
-    executors = [ScriptedExecutor(BLOCKS, []), ScriptedExecutor(BLOCKS, [])]
+    executors = [ReplayExecutor(BLOCKS, []), ReplayExecutor(BLOCKS, [])]
     with server_thread(executors, tmp_path) as server:
         Client(server.address).close()
         deadline = time.monotonic() + 1.0
@@ -144,4 +144,4 @@ def test_next_client_is_served_after_one_leaves(tmp_path):
             client.close()
         assert first == [b"0.0\n"]
         client.close()
-    assert [r.status for r in server.results] == [CLIENT_DISCONNECTED] * 2
+    assert [r.status for r in server.results] == [EndStatus.CLIENT_DISCONNECTED] * 2

@@ -7,8 +7,10 @@
     server closes where the next sensor block would be (reached, budget)
 
 The episode owns the socket, the transcript and the end status; the executor owns
-the robot.  `Episode.run` always returns (or re-raises KeyboardInterrupt after
-recording `interrupted`), and `executor.finish` is called exactly once.
+the robot, and the decision budget is a wrapper round the executor
+(server/actions/budget.py).  `Episode.run` always returns (or re-raises
+KeyboardInterrupt after recording `interrupted`), and `executor.finish` is called
+exactly once.
 """
 
 from __future__ import annotations
@@ -17,31 +19,26 @@ import contextlib
 import logging
 import socket
 import time
-from dataclasses import dataclass
 
-from server.executor import (
-    BUDGET_EXHAUSTED,
-    CLIENT_DISCONNECTED,
-    INTERRUPTED,
-    PROTOCOL_ERROR,
-    SERVER_ERROR,
-    Executor,
-)
-from server.protocol import (
-    FORWARD,
+from server.actions.executor import (
     LOOKING,
-    MAX_LINE_BYTES,
     NONE,
-    SEARCH,
-    BadLine,
+    EndStatus,
+    EpisodeResult,
+    Executor,
     Operator,
+    act,
+)
+from server.wire.protocol import (
+    MAX_LINE_BYTES,
+    BadLine,
     escape,
     format_look_reply,
     format_sensor_block,
     parse_operator,
     quote,
 )
-from server.transcript import Transcript
+from server.wire.transcript import Transcript
 
 log = logging.getLogger("qbo.server")
 
@@ -90,28 +87,13 @@ class LineReader:
             raise ClientGone(f"the connection failed: {exc}") from exc
 
 
-@dataclass(frozen=True)
-class EpisodeResult:
-    status: str
-    decisions: int
-    bad_lines: int
-    client_wait_s: float  # wall time spent waiting for the client's lines
-
-
 class Episode:
     """Runs the protocol between one client and an executor."""
 
-    def __init__(
-        self,
-        executor: Executor,
-        transcript: Transcript,
-        *,
-        max_decisions: int | None = None,
-        idle_timeout_s: float | None = None,
-    ):
+    def __init__(self, executor: Executor, transcript: Transcript, *,
+                 idle_timeout_s: float | None = None):
         self.executor = executor
         self.transcript = transcript
-        self.max_decisions = max_decisions
         self.idle_timeout_s = idle_timeout_s
         self.decisions = 0  # operators answered with a sensor block, bad lines included
         self.bad_lines = 0
@@ -120,16 +102,16 @@ class Episode:
     def run(self, conn: socket.socket) -> EpisodeResult:
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         conn.settimeout(self.idle_timeout_s)
-        status = INTERRUPTED
+        status = EndStatus.INTERRUPTED
         try:
             status = self._converse(conn, LineReader(conn))
         except ClientGone as gone:
             self.transcript.record("error", str(gone))
             log.info("episode: %s", gone)
-            status = CLIENT_DISCONNECTED
+            status = EndStatus.CLIENT_DISCONNECTED
         except Exception as exc:
             self.transcript.record("error", f"server error: {exc!r}")
-            status = SERVER_ERROR
+            status = EndStatus.SERVER_ERROR
             raise
         finally:
             self.transcript.record("end", status)
@@ -139,7 +121,7 @@ class Episode:
             self.executor.finish(result)
         return result
 
-    def _converse(self, conn: socket.socket, reader: LineReader) -> str:
+    def _converse(self, conn: socket.socket, reader: LineReader) -> EndStatus:
         self._send(conn, format_sensor_block(self.executor.sense()))
         bad_in_a_row = 0
         while True:
@@ -147,19 +129,16 @@ class Episode:
             if operator is None:
                 bad_in_a_row += 1
                 if bad_in_a_row >= BAD_LINES_IN_A_ROW:
-                    return PROTOCOL_ERROR
+                    return EndStatus.PROTOCOL_ERROR
                 operator = Operator(NONE)  # PROTOCOL.md: answered as `none`
             else:
                 bad_in_a_row = 0
             if operator.name == LOOKING:
                 self._send(conn, format_look_reply(self.executor.looking_qbo()))
                 continue
-            block = self._act(operator)
+            block = act(self.executor, operator)
             self.decisions += 1
             ended = self.executor.end_status()
-            if ended is None and self.max_decisions is not None \
-                    and self.decisions >= self.max_decisions:
-                ended = BUDGET_EXHAUSTED
             if ended is not None:
                 return ended
             self._send(conn, format_sensor_block(block))
@@ -184,13 +163,6 @@ class Episode:
         self.bad_lines += 1
         self.transcript.record("error", f"bad line {quote(bad.line)}: {bad.reason}")
         log.error("bad operator line %s: %s", quote(bad.line), bad.reason)
-
-    def _act(self, operator: Operator):
-        if operator.name == FORWARD:
-            return self.executor.forward_qbo(operator.direction_deg)
-        if operator.name == SEARCH:
-            return self.executor.search_qbo(operator.direction_deg)
-        return self.executor.none()
 
     def _send(self, conn: socket.socket, payload: bytes) -> None:
         try:

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from server.protocol import normalize_degrees
+from server.actions.executor import ActionEnd, Outcome, Sighting
+from sim.geometry import normalize_degrees
 from sim.robot import HEAD_PAN_LIMIT_DEG, Robot
 
 FORWARD_STEP_M = 0.3  # the Fig. 4 log moves about 0.3 m per forward_Qbo
@@ -38,23 +38,6 @@ MOVE_BOUND_S = 2 * FORWARD_STEP_M / FORWARD_SPEED_MPS + 2.0
 SEARCH_SCAN_BOUND_S = 2 * 2 * math.pi / SEARCH_TURN_RATE_RADPS
 LOOK_BOUND_S = 12.0
 SETTLE_TICKS = 6  # after a stop, let the 1 m/s^2 ramp bring the wheels to rest
-
-
-@dataclass
-class Outcome:
-    """How an action ended: what the trace records for each decision."""
-
-    action: str
-    ended_by: str  # "distance", "obstacle", "bound", "boxed_in", "looked", "nothing"
-    moved_m: float = 0.0
-    duration_s: float = 0.0
-    detail: dict = field(default_factory=dict)
-
-    @property
-    def found_obstacle(self) -> bool:
-        """The action itself stopped for an obstacle: the report must say so even when the
-        one sonar reading taken afterwards misses its echo."""
-        return self.ended_by in ("obstacle", "boxed_in")
 
 
 def heading_error_deg(target_deg: float, heading_deg: float) -> float:
@@ -92,19 +75,20 @@ def turn_to(robot: Robot, direction_deg: float) -> bool:
 
 
 def move_ahead(robot: Robot, distance_m: float = FORWARD_STEP_M, *,
-               speed_mps: float = FORWARD_SPEED_MPS, watch: bool = True) -> tuple[str, float]:
+               speed_mps: float = FORWARD_SPEED_MPS, watch: bool = True) \
+        -> tuple[ActionEnd, float]:
     """Drive straight (backwards at a negative speed) until `distance_m` (odometry), an
     obstacle (when watching the front sonars), or the bound."""
     start = robot.odometry()
     deadline = robot.time_s() + MOVE_BOUND_S
-    ended_by = "bound"
+    ended_by = ActionEnd.BOUND
     while robot.time_s() < deadline:
         if watch and obstacle_found(robot):
-            ended_by = "obstacle"
+            ended_by = ActionEnd.OBSTACLE
             break
         odo = robot.odometry()
         if math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m)) >= distance_m:
-            ended_by = "distance"
+            ended_by = ActionEnd.DISTANCE
             break
         robot.set_base_velocity(speed_mps, 0.0)
         robot.tick()
@@ -118,7 +102,7 @@ def forward_qbo(robot: Robot, direction_deg: float) -> Outcome:
     started = robot.time_s()
     turned = turn_to(robot, direction_deg)
     ended_by, moved = move_ahead(robot)
-    return Outcome("forward_Qbo", ended_by if turned else "bound", moved,
+    return Outcome("forward_Qbo", ended_by if turned else ActionEnd.BOUND, moved,
                    robot.time_s() - started, {"turned": turned})
 
 
@@ -135,21 +119,30 @@ def back_off(robot: Robot) -> float:
     return moved
 
 
-def turn_full_circle(robot: Robot, each_tick: Callable[[float], None],
-                     deadline_s: float) -> bool:
-    """Turn in place at SEARCH_TURN_RATE_RADPS until 360 deg by odometry or the deadline
-    (robot time), calling `each_tick(heading)` after every tick; then stop.  True when
-    the whole circle was turned."""
+def turn_in_place(robot: Robot, rate_radps: float, max_deg: float, deadline_s: float, *,
+                  keep_turning: Callable[[], bool] = lambda: True,
+                  each_tick: Callable[[float], None] = lambda heading: None) -> float:
+    """Turn in place at `rate_radps` (positive: left) while `keep_turning()` holds, until
+    `max_deg` turned by odometry or the deadline (robot time), calling
+    `each_tick(heading)` after every tick; then stop.  Returns the degrees turned."""
     turned, last = 0.0, robot.odometry().heading_deg
-    while turned < 360.0 and robot.time_s() < deadline_s:
-        robot.set_base_velocity(0.0, SEARCH_TURN_RATE_RADPS)
+    while turned < max_deg and keep_turning() and robot.time_s() < deadline_s:
+        robot.set_base_velocity(0.0, rate_radps)
         robot.tick()
         heading = robot.odometry().heading_deg
         turned += abs(heading_error_deg(heading, last))
         last = heading
         each_tick(heading)
     stop(robot)
-    return turned >= 360.0
+    return turned
+
+
+def turn_full_circle(robot: Robot, each_tick: Callable[[float], None],
+                     deadline_s: float) -> bool:
+    """Turn a full circle at SEARCH_TURN_RATE_RADPS (or until the deadline), calling
+    `each_tick(heading)` after every tick.  True when the whole circle was turned."""
+    return turn_in_place(robot, SEARCH_TURN_RATE_RADPS, 360.0, deadline_s,
+                         each_tick=each_tick) >= 360.0
 
 
 def scan_free_directions(robot: Robot) -> list[tuple[float, float]]:
@@ -206,17 +199,17 @@ def search_qbo(robot: Robot, direction_deg: float, keep_side: int = 0) -> Outcom
     if chosen is None:
         if backed > 0:  # return to where it was: boxed in, it stays put
             move_ahead(robot, backed, speed_mps=BACK_OFF_SPEED_MPS, watch=False)
-        return Outcome("search_Qbo", "boxed_in", 0.0, robot.time_s() - started,
+        return Outcome("search_Qbo", ActionEnd.BOXED_IN, 0.0, robot.time_s() - started,
                        {"samples": len(samples), "backed_m": round(backed, 3)})
     turned = turn_to(robot, chosen)
     ended_by, moved = move_ahead(robot)
-    return Outcome("search_Qbo", ended_by if turned else "bound", moved,
+    return Outcome("search_Qbo", ended_by if turned else ActionEnd.BOUND, moved,
                    robot.time_s() - started, {"chosen_deg": chosen, "samples": len(samples),
                                               "side": side_of(chosen, direction_deg),
                                               "backed_m": round(backed, 3)})
 
 
-def looking_qbo(robot: Robot, recognise: Callable) -> tuple[bool, float, Outcome]:
+def looking_qbo(robot: Robot, recognise: Callable) -> tuple[Sighting, Outcome]:
     """Pan the head across its range, showing each camera image to the recogniser; end as
     soon as it sees the target (absolute direction = heading + pan + bearing in the
     image) or when the sweep is done.  The head returns to centre either way."""
@@ -241,6 +234,6 @@ def looking_qbo(robot: Robot, recognise: Callable) -> tuple[bool, float, Outcome
     robot.set_head(0.0, 0.0)
     while abs(robot.head_position()[0]) > PAN_TOLERANCE_DEG and robot.time_s() < deadline + 3:
         robot.tick()
-    ended_by = "looked" if robot.time_s() < deadline else "bound"
-    return found, direction, Outcome("looking_Qbo", ended_by, 0.0, robot.time_s() - started,
-                                     {"images": images, "range_m": distance})
+    ended_by = ActionEnd.LOOKED if robot.time_s() < deadline else ActionEnd.BOUND
+    return Sighting(found, direction, distance), Outcome(
+        "looking_Qbo", ended_by, 0.0, robot.time_s() - started, {"images": images})

@@ -77,7 +77,7 @@ class ActionServer:
             self.close()
 
     def close(self) -> None:
-        """Stop listening; a serve() waiting for its next client returns."""
+        """Stop listening; a serve() waiting for its next client returns (any thread)."""
         self._closed.set()
         self._listening.close()
 
@@ -88,12 +88,14 @@ class ActionServer:
         self.close()
 
     def _next_client(self) -> socket.socket | None:
-        while not self._closed.is_set():
+        """The next accepted client; None once closed with no client left waiting (one
+        accepted before close() is still served: it connected to a listening server)."""
+        while True:
             try:  # a timeout, so that KeyboardInterrupt and close() are seen while waiting
                 return self._waiting.get(timeout=0.2)
             except queue.Empty:
-                continue
-        return None
+                if self._closed.is_set():
+                    return None
 
     def _accept_forever(self) -> None:
         while True:

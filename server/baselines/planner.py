@@ -15,22 +15,21 @@ from __future__ import annotations
 
 import math
 
-from server.gridmap import INFLATION_M, NO_ECHO_M, GridMap
-from server.navigation import (
+from server.actions.executor import EndStatus, Executor
+from server.baselines.decider import demo
+from server.baselines.gridmap import INFLATION_M, NO_ECHO_M, GridMap
+from server.baselines.navigation import (
     Echo,
     bearing_to_deg,
     distance_to_segment,
-    episode_end,
     open_loop_drive,
     open_loop_turn,
     sensor_echoes,
     sonar_sweep,
     target_estimate,
 )
-from server.protocol import normalize_degrees
+from sim.geometry import normalize_degrees
 
-PLAN_FAILED = "plan_failed"  # a baseline's own end: its model and the world disagreed
-TARGET_NOT_FOUND = "target_not_found"
 MAX_MOVE_M = 0.5  # long legs are cut into moves of at most this, each checked
 POSITION_TOLERANCE_M = 0.12  # odometry vs the plan's expected position after a move
 HEADING_TOLERANCE_DEG = 8.0  # the same for the heading after a turn
@@ -40,18 +39,17 @@ MAX_PLANS = 12  # planner-replan: perceive-and-plan rounds before giving up
 
 
 class Planner:
-    """One episode of the planner on a SimExecutor (its look/perform/robot/end_status)."""
+    """One episode of the planner on an Executor (within its decision budget)."""
 
-    def __init__(self, executor, replan: bool, max_decisions: int):
+    def __init__(self, executor: Executor, replan: bool):
         self.executor = executor
         self.robot = executor.robot
         self.replan = replan
-        self.max_decisions = max_decisions
         self.echoes: list[Echo] = []
         self.grid: GridMap | None = None
         self.goal: tuple[float, float] | None = None  # the target, odometry frame
 
-    def run(self) -> str:
+    def run(self) -> EndStatus:
         """Perceive, plan, execute; `planner-replan` goes round again on a failure."""
         for _ in range(MAX_PLANS if self.replan else 1):
             # the sweep before the look: the world may change after perception (exp. 2)
@@ -62,12 +60,12 @@ class Planner:
             if (status := self._ended()) is not None:
                 return status
             if goal is None:
-                return TARGET_NOT_FOUND
+                return EndStatus.TARGET_NOT_FOUND
             self.goal = goal
             status = self._execute(self._plan(goal))
-            if status is not None and status != PLAN_FAILED:
+            if status is not None and status != EndStatus.PLAN_FAILED:
                 return status
-        return PLAN_FAILED
+        return EndStatus.PLAN_FAILED
 
     def _plan(self, goal: tuple[float, float]) -> list[tuple[float, float]]:
         odo = self.robot.odometry()
@@ -78,10 +76,10 @@ class Planner:
         path = grid.plan((odo.x_m, odo.y_m), goal, GOAL_RADIUS_M)
         return [] if path is None else _cut(path, (odo.x_m, odo.y_m))
 
-    def _execute(self, waypoints: list[tuple[float, float]]) -> str | None:
+    def _execute(self, waypoints: list[tuple[float, float]]) -> EndStatus | None:
         """The end status, PLAN_FAILED on a deviation, or None when the plan is done."""
         if not waypoints:
-            return PLAN_FAILED
+            return EndStatus.PLAN_FAILED
         for waypoint in waypoints:
             odo = self.robot.odometry()
             wanted = bearing_to_deg((odo.x_m, odo.y_m), waypoint)
@@ -90,21 +88,21 @@ class Planner:
                                         lambda robot, a=turn: open_loop_turn(robot, a))):
                 return status
             if self._deviates(heading=wanted) or self._surprised(waypoint):
-                return PLAN_FAILED
+                return EndStatus.PLAN_FAILED
             distance = math.dist((odo.x_m, odo.y_m), waypoint)
             if (status := self._perform(f"drive({distance:.2f})",
                                         lambda robot, d=distance: open_loop_drive(robot, d))):
                 return status
             if self._deviates(position=waypoint):
-                return PLAN_FAILED
+                return EndStatus.PLAN_FAILED
         return None
 
-    def _perform(self, operator: str, action) -> str | None:
+    def _perform(self, operator: str, action) -> EndStatus | None:
         self.executor.perform(operator, action)
         return self._ended()
 
-    def _ended(self) -> str | None:
-        return episode_end(self.executor, self.max_decisions)
+    def _ended(self) -> EndStatus | None:
+        return self.executor.end_status()
 
     def _deviates(self, heading: float | None = None,
                   position: tuple[float, float] | None = None) -> bool:
@@ -143,3 +141,12 @@ def _cut(path: list[tuple[float, float]], start: tuple[float, float]) \
                         here[1] + (waypoint[1] - here[1]) * k / pieces))
         here = waypoint
     return cut
+
+
+def main() -> dict:
+    """`python -m server.baselines.planner`: planner-replan in experiment 1."""
+    return demo("planner-replan", lambda executor: Planner(executor, replan=True).run())
+
+
+if __name__ == "__main__":
+    main()

@@ -9,7 +9,12 @@ for the decision program.
 
 from __future__ import annotations
 
+import io
 import math
+import multiprocessing
+import signal
+import sys
+from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +23,7 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
+from sim.files import write_atomically
 from sim.scenario import Box, Scenario
 
 CAPTIONS = {
@@ -97,7 +103,7 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     axes.set_ylabel("y (m, world)")
     axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}")
     figure.tight_layout()
-    _save(figure, path)
+    save_figure(figure, path)
 
 
 def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, object]],
@@ -115,11 +121,68 @@ def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, ob
         axes.set_title(f"({number}) {CAPTIONS.get(key, key)}", fontsize=8)
     figure.suptitle(f"{scenario.name}, seed {scenario.seed}: {status}", fontsize=10)
     figure.tight_layout()
-    _save(figure, path)
+    save_figure(figure, path)
 
 
-def _save(figure, path: Path) -> None:
-    tmp = path.with_name(path.stem + ".tmp.png")
-    figure.savefig(tmp)
+def save_figure(figure, path: Path, **savefig_options) -> None:
+    """A figure as a PNG file, written whole (sim/files.py); the figure is closed."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", **savefig_options)
     plt.close(figure)
-    tmp.replace(path)
+    write_atomically(path, buffer.getvalue())
+
+
+def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
+                track: list, events: list[dict], snapshots: list[tuple[str, object]],
+                status: str) -> None:
+    """trajectory.png and figure.png of one episode, into its record folder."""
+    draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
+    draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the server's to handle
+
+
+class PictureQueue:
+    """Draws the episodes' pictures in one background process, in the order they ended.
+
+    Drawing takes 0.3-0.7 s an episode; done on the listener's path it kept the next
+    client waiting (answered `busy`) that long.  Here the episode hands its data over
+    and the listener is free at once.  The process is started on the first picture and
+    stopped, by `close`, after every picture handed over is written.
+    """
+
+    def __init__(self):
+        self._pool: ProcessPoolExecutor | None = None
+        self._pending: list[tuple[Path, Future]] = []
+
+    def draw(self, out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
+             track: list, events: list[dict], snapshots: list[tuple[str, object]],
+             status: str) -> None:
+        """Queue one episode's pictures (see draw_record); returns at once."""
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_ignore_sigint)
+        self._pending.append((out_dir, self._pool.submit(
+            draw_record, out_dir, scenario, obstacles, track, events, snapshots, str(status))))
+
+    def wait(self) -> None:
+        """Block until every queued picture is written; a failure is reported on stderr
+        (the episode's record stays valid without its pictures)."""
+        pending, self._pending = self._pending, []
+        for out_dir, future in pending:
+            try:
+                future.result()
+            except Exception as error:
+                print(f"qbo: the pictures of {out_dir} were not drawn: {error!r}",
+                      file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """Wait for the queued pictures, then stop the drawing process (joined)."""
+        try:
+            self.wait()
+        finally:
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
+                self._pool = None

@@ -8,9 +8,18 @@ TCP: a cross-check of the Prolog program (on every seed its operators must equal
 
 from __future__ import annotations
 
-from server.episode import EpisodeResult
-from server.executor import BUDGET_EXHAUSTED, INTERRUPTED, Executor
-from server.protocol import FORWARD, LOOKING, NONE, SEARCH, Operator, SensorBlock
+from server.actions.executor import (
+    FORWARD,
+    LOOKING,
+    NONE,
+    SEARCH,
+    EndStatus,
+    Executor,
+    Operator,
+    SensorBlock,
+    act,
+)
+from server.baselines.decider import demo, run_decider
 
 
 class PaperRules:
@@ -30,38 +39,32 @@ class PaperRules:
         return Operator(SEARCH if block.obstacle else FORWARD, direction)
 
 
-def run_in_process(executor: Executor, max_decisions: int) -> tuple[str, list[Operator]]:
-    """One episode without TCP: the end status and every operator, looking_Qbo included.
-    `executor.finish` is called once at the end, as an Episode calls it."""
-    rules = PaperRules()
-    operators: list[Operator] = []
-    status = INTERRUPTED
-    try:
-        status = _converse(rules, executor, operators, max_decisions)
-    finally:
-        executor.finish(EpisodeResult(status, len([o for o in operators if o.name != LOOKING]),
-                                      0, 0.0))
-    return status, operators
-
-
-def _converse(rules: PaperRules, executor: Executor, operators: list[Operator],
-              max_decisions: int) -> str:
+def play(executor: Executor, rules: PaperRules, operators: list[Operator]) -> EndStatus:
+    """Decide and act until the executor (within its budget) ends the episode; every
+    operator, looking_Qbo included, is appended to `operators` as the wire carries it."""
     block = executor.sense()
-    status = None
-    decisions = 0
-    while status is None:
+    while True:
         operator = rules.decide(block, executor)
         if operator.name != NONE:
             operators.append(Operator(LOOKING))
         operators.append(operator)
-        if operator.name == FORWARD:
-            block = executor.forward_qbo(operator.direction_deg)
-        elif operator.name == SEARCH:
-            block = executor.search_qbo(operator.direction_deg)
-        else:
-            block = executor.none()
-        decisions += 1
-        status = executor.end_status()
-        if status is None and decisions >= max_decisions:
-            status = BUDGET_EXHAUSTED
-    return status
+        block = act(executor, operator)
+        if (status := executor.end_status()) is not None:
+            return status
+
+
+def run_in_process(executor: Executor, max_decisions: int) -> tuple[EndStatus, list[Operator]]:
+    """One episode without TCP: the end status and every operator."""
+    rules, operators = PaperRules(), []
+    status = run_decider(executor, max_decisions,
+                         lambda budgeted: play(budgeted, rules, operators))
+    return status, operators
+
+
+def main() -> dict:
+    """`python -m server.baselines.paper_python`: decide.pl's rules in experiment 1."""
+    return demo("paper-python", lambda budgeted: play(budgeted, PaperRules(), []))
+
+
+if __name__ == "__main__":
+    main()

@@ -12,18 +12,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from server.actions import (
+from server.actions.atomic import (
     SEARCH_SCAN_BOUND_S,
     TURN_RATE_RADPS,
-    Outcome,
     back_off,
     search_qbo,
     stop,
     turn_full_circle,
     turn_to,
 )
-from server.executor import BUDGET_EXHAUSTED
-from server.protocol import normalize_degrees
+from server.actions.executor import ActionEnd, Executor, Outcome
+from sim.geometry import normalize_degrees
 from sim.robot import SONAR_MOUNTS, Robot
 
 DRIVE_SPEED_MPS = 0.2  # as forward_Qbo drives
@@ -52,7 +51,8 @@ def open_loop_turn(robot: Robot, angle_deg: float) -> Outcome:
     for _ in range(ticks):
         robot.tick()
     stop(robot)
-    return Outcome("turn", "time", 0.0, robot.time_s() - started, {"angle_deg": angle_deg})
+    return Outcome("turn", ActionEnd.TIME, 0.0, robot.time_s() - started,
+                   {"angle_deg": angle_deg})
 
 
 def open_loop_drive(robot: Robot, distance_m: float) -> Outcome:
@@ -64,7 +64,7 @@ def open_loop_drive(robot: Robot, distance_m: float) -> Outcome:
         robot.tick()
     stop(robot)
     odo = robot.odometry()
-    return Outcome("drive", "time", math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m)),
+    return Outcome("drive", ActionEnd.TIME, math.dist((odo.x_m, odo.y_m), (start.x_m, start.y_m)),
                    robot.time_s() - started, {"distance_m": distance_m})
 
 
@@ -88,17 +88,17 @@ def sonar_sweep(robot: Robot, into: list[Echo]) -> Outcome:
     count = len(into)
     whole = turn_full_circle(robot, lambda _: into.extend(sensor_echoes(robot)),
                              started + SEARCH_SCAN_BOUND_S)
-    return Outcome("sweep", "turned" if whole else "bound", 0.0,
+    return Outcome("sweep", ActionEnd.TURNED if whole else ActionEnd.BOUND, 0.0,
                    robot.time_s() - started, {"readings": len(into) - count})
 
 
-def target_estimate(executor, rounds: int = 3) -> tuple[float, float] | None:
+def target_estimate(executor: Executor, rounds: int = 3) -> tuple[float, float] | None:
     """Where the target is (odometry frame), from looking_Qbo's direction and the
     camera's range estimate.  When it is not in view, turn a quarter and look again;
     after a whole turn without it (hidden behind something), step toward the way it
     first faced, round what is there as search_Qbo does, and start again, `rounds` times."""
     for attempt in range(4 * rounds):
-        sighting = executor.look()
+        sighting = executor.looking_qbo()
         if sighting.found:
             odo = executor.robot.odometry()
             distance = min(max(sighting.range_m, MIN_RANGE_M), MAX_RANGE_M)
@@ -118,17 +118,8 @@ def target_estimate(executor, rounds: int = 3) -> tuple[float, float] | None:
 def _turned(robot: Robot, heading_deg: float) -> Outcome:
     started = robot.time_s()
     done = turn_to(robot, heading_deg)
-    return Outcome("turn", "heading" if done else "bound", 0.0, robot.time_s() - started)
-
-
-def episode_end(executor, max_decisions: int) -> str | None:
-    """A baseline's episode is over: reached or out of time (the executor's judgement),
-    or out of decisions."""
-    if (status := executor.end_status()) is not None:
-        return status
-    if executor.decisions >= max_decisions:
-        return BUDGET_EXHAUSTED
-    return None
+    return Outcome("turn", ActionEnd.HEADING if done else ActionEnd.BOUND, 0.0,
+                   robot.time_s() - started)
 
 
 def distance_to_segment(point, a, b) -> float:

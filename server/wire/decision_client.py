@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DECIDE_PL = REPO / "prolog" / "decide.pl"
 _HOST = re.compile(r"[A-Za-z0-9.:-]+")
 

@@ -1,10 +1,11 @@
 """The executor of a simulated episode: the atomic actions on a Q.bo in a scenario world.
 
-It answers the episode's operators with the atomic actions (server/actions.py), fires
+It answers the decider's operators with the atomic actions (actions/atomic.py), fires
 the scenario's events, decides when the target is reached (ground truth, for scoring
 only: the sensor blocks carry odometry and the obstacle flag), and writes the record:
 trace.jsonl (one line per decision) and summary.json, each written so that an
-interrupted run leaves no half file.
+interrupted run leaves no half file; the pictures are drawn off the episode's path
+(actions/pictures.py's PictureQueue).
 """
 
 from __future__ import annotations
@@ -15,40 +16,39 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
-from server.actions import (
+from server.actions.atomic import (
     OBSTACLE_THRESHOLD_M,
+    ActionEnd,
     Outcome,
     forward_qbo,
     looking_qbo,
     search_qbo,
 )
-from server.episode import EpisodeResult
-from server.executor import BUDGET_EXHAUSTED, REACHED
-from server.files import write_atomically
-from server.protocol import LookResult, SensorBlock, normalize_degrees
+from server.actions.executor import EndStatus, EpisodeResult, SensorBlock, Sighting
 from sim.disturbances import Disturbances
+from sim.files import write_atomically
+from sim.geometry import normalize_degrees
 from sim.qbo import SimQbo
 from sim.robot import Robot
 from sim.scenario import Box, Scenario
 from sim.world import World
 
-
-class Sighting(NamedTuple):
-    """What one looking_Qbo saw: the protocol's answer plus the camera's range estimate."""
-
-    found: bool
-    direction_deg: float
-    range_m: float | None
+if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
+    from server.actions.pictures import PictureQueue
 
 
 class SimExecutor:
+    """The Executor of actions/executor.py on a simulated Q.bo in `scenario`'s world."""
+
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
-                 gui: bool = False, pictures: bool = True):
+                 gui: bool = False, pictures: PictureQueue | None = None):
         self.scenario = scenario
-        self.pictures = pictures  # trajectory.png, figure.png and the snapshots they need
+        # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
+        # snapshots taken for them)
+        self.pictures = pictures
         self.recognizer = recognizer
         self.out_dir = out_dir
         self.world = World(scenario, gui=gui)
@@ -91,18 +91,14 @@ class SimExecutor:
                            min(self._sonar) < OBSTACLE_THRESHOLD_M)
 
     def none(self) -> SensorBlock:
-        return self._after(Outcome("none", "nothing"), "none")
+        return self._after(Outcome("none", ActionEnd.NOTHING), "none")
 
-    def looking_qbo(self) -> LookResult:
-        sighting = self.look()
-        return LookResult(sighting.found, sighting.direction_deg)
-
-    def look(self) -> Sighting:
-        """looking_Qbo, with the target's range estimate too (for the baselines)."""
-        found, direction, outcome = looking_qbo(self.robot, self._recognise)
-        distance = outcome.detail["range_m"]
-        self._last_look = {"found": found, "direction_deg": direction, "range_m": distance,
-                           "images": outcome.detail["images"], "duration_s": outcome.duration_s}
+    def looking_qbo(self) -> Sighting:
+        sighting, outcome = looking_qbo(self.robot, self._recognise)
+        found = sighting.found
+        self._last_look = {"found": found, "direction_deg": sighting.direction_deg,
+                           "range_m": sighting.range_m, "images": outcome.detail["images"],
+                           "duration_s": outcome.duration_s}
         if found and not self._saw_target:
             self._targets_found += 1
             self._event("target_found",
@@ -111,7 +107,7 @@ class SimExecutor:
         elif not found and self._saw_target:
             self._event("target_lost")
         self._saw_target = found
-        return Sighting(found, direction, distance)
+        return sighting
 
     def forward_qbo(self, direction_deg: float) -> SensorBlock:
         block = self.perform(f"forward_Qbo({direction_deg})",
@@ -128,22 +124,22 @@ class SimExecutor:
 
         return self.perform(f"search_Qbo({direction_deg})", search)
 
-    def perform(self, operator: str, action: Callable[[Robot], Outcome]) -> SensorBlock:
-        """Run one action on the robot as a decision: new motor gains, the trace, events.
+    def perform(self, name: str, move: Callable[[Robot], Outcome]) -> SensorBlock:
+        """Run one move on the robot as a decision: new motor gains, the trace, events.
         The atomic actions come through here, and so do the baselines' own moves."""
         self.robot.begin_action()
-        return self._after(action(self.robot), operator)
+        return self._after(move(self.robot), name)
 
-    def end_status(self) -> str | None:
+    def end_status(self) -> EndStatus | None:
         if self.distance_to_target() <= self.scenario.limits.reach_distance_m:
-            return REACHED
+            return EndStatus.REACHED
         if self.robot.time_s() >= self.scenario.limits.max_sim_time_s:
-            return BUDGET_EXHAUSTED
+            return EndStatus.BUDGET_EXHAUSTED
         return None
 
     def finish(self, result: EpisodeResult) -> None:
         try:
-            if result.status == REACHED:
+            if result.status == EndStatus.REACHED:
                 self._event("reached")
             if self._trace is not None:
                 self._trace.close()
@@ -151,19 +147,13 @@ class SimExecutor:
             if self.out_dir is not None:
                 write_atomically(self.out_dir / "summary.json",
                                  json.dumps(self.final_summary, indent=2) + "\n")
-                if self.pictures:
-                    self.draw(result.status)
+                if self.pictures is not None:
+                    self.pictures.draw(self.out_dir, self.scenario,
+                                       [(box, placed) for _, box, placed in self.world.obstacles],
+                                       list(self.robot.path), self.events, self.snapshots,
+                                       result.status)
         finally:
             self.world.close()
-
-    def draw(self, status: str) -> None:
-        """trajectory.png and figure.png beside the summary."""
-        from server.pictures import draw_snapshots, draw_trajectory
-
-        obstacles = [(box, placed) for _, box, placed in self.world.obstacles]
-        draw_trajectory(self.out_dir / "trajectory.png", self.scenario, obstacles,
-                        self.robot.path, self.events, status)
-        draw_snapshots(self.out_dir / "figure.png", self.scenario, self.snapshots, status)
 
     # ----------------------------------------------------------- record
 
@@ -185,7 +175,7 @@ class SimExecutor:
         spent["other"] = wall - sum(spent.values())
         return {
             "scenario": self.scenario.name, "seed": self.scenario.seed,
-            "status": result.status, "reached": result.status == REACHED,
+            "status": result.status, "reached": result.status == EndStatus.REACHED,
             "decisions": result.decisions, "bad_lines": result.bad_lines,
             "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
             "wall_time_split_s": {k: round(v, 3) for k, v in spent.items()},
@@ -242,7 +232,7 @@ class SimExecutor:
 
     def _snapshot(self, key: str) -> None:
         """A third-person picture for figure.png, once per kind of moment."""
-        if self.out_dir is not None and self.pictures \
+        if self.out_dir is not None and self.pictures is not None \
                 and key not in {k for k, _ in self.snapshots}:
             self.snapshots.append((key, self.world.snapshot()))
 

@@ -10,7 +10,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from server.evaluation import wilson_interval
+from server.actions.pictures import save_figure
+from server.evaluation.stats import wilson_interval
 
 
 def draw_all(out: Path, rows: list[dict], paths: list[dict]) -> None:
@@ -21,13 +22,6 @@ def draw_all(out: Path, rows: list[dict], paths: list[dict]) -> None:
     for suite in dict.fromkeys(r["suite"] for r in rows):
         _trajectories(out / f"trajectories_{suite}.png", suite,
                       [p for p in paths if p["suite"] == suite], methods)
-
-
-def _save(figure, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp.png")
-    figure.savefig(tmp, dpi=110, bbox_inches="tight")
-    plt.close(figure)
-    tmp.replace(path)
 
 
 def _success(path: Path, rows, methods, groups) -> None:
@@ -51,7 +45,7 @@ def _success(path: Path, rows, methods, groups) -> None:
     axes.set_ylabel("target reached (% of episodes, 95 % CI)")
     axes.set_ylim(0, 105)
     axes.legend(fontsize=7, loc="lower left")
-    _save(figure, path)
+    save_figure(figure, path, dpi=110, bbox_inches="tight")
 
 
 def _time_to_goal(path: Path, rows, methods, groups) -> None:
@@ -65,7 +59,7 @@ def _time_to_goal(path: Path, rows, methods, groups) -> None:
     axes.boxplot([d if d else [float("nan")] for d in data], tick_labels=labels)
     axes.tick_params(axis="x", labelsize=6, rotation=90)
     axes.set_ylabel("robot time to reach the target (s), reached episodes")
-    _save(figure, path)
+    save_figure(figure, path, dpi=110, bbox_inches="tight")
 
 
 def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
@@ -84,5 +78,5 @@ def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
         panel.set_xlim(-1.5, 4.0)
         panel.set_ylim(-3.0, 3.0)
     panels[0][0].set_ylabel(f"{suite} suite: y (m); green reached, red not")
-    _save(figure, path)
+    save_figure(figure, path, dpi=110, bbox_inches="tight")
 

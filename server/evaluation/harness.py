@@ -24,15 +24,15 @@ import io
 import json
 import math
 import os
-import statistics
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from server.files import write_atomically
-from server.methods import METHODS
-from server.workers import OK, TaskEnd, run_supervised
+from server.evaluation.methods import method_names
+from server.evaluation.stats import median, wilson_interval
+from server.evaluation.workers import TaskEnd, run_supervised
+from sim.files import write_atomically
 from sim.generator import SUITES
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
@@ -59,8 +59,9 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
         if suite not in SUITES:
             raise ValueError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
     for method in methods:
-        if method not in METHODS:
-            raise ValueError(f"unknown method {method!r}, expected one of {', '.join(METHODS)}")
+        if method not in method_names():
+            raise ValueError(f"unknown method {method!r}, expected one of "
+                             f"{', '.join(method_names())}")
     if n < 1:
         raise ValueError(f"--n must be at least 1, not {n}")
     for noise in noises:
@@ -79,7 +80,7 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
     """One episode (in a worker process): its results.csv row, path and operators."""
     global _recognizer
     from classifier.recognizer import load_or_train
-    from server.methods import run_method
+    from server.evaluation.methods import run_method
     from sim.generator import random_scenario
 
     job, out = job_and_out
@@ -133,14 +134,14 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
 
         def on_end(task: tuple[Job, str], end: TaskEnd) -> None:
             job = task[0]
-            if end.kind == OK:
+            if end.ok:
                 row = end.value["row"]
                 paths.write(json.dumps({"key": job.key, **_job_fields(job),
                                         "reached": row["reached"], "target": end.value["target"],
                                         "path": end.value["path"]}) + "\n")
                 paths.flush()
             else:  # the episode never gave a row: record how it ended instead
-                row = {**_job_fields(job), "status": end.kind, "reached": False,
+                row = {**_job_fields(job), "status": end.failure, "reached": False,
                        "error": end.error.strip().splitlines()[-1]}
             rows.append(row)
             writer.writerow(row)
@@ -154,12 +155,13 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
         except KeyboardInterrupt:
             interrupted = True
     bar.close()
-    rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], METHODS.index(r["method"])))
+    order = method_names()
+    rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], order.index(r["method"])))
     _write_rows(results_path, rows)
     summary = summarize(rows, jobs_list, time.perf_counter() - started, jobs, interrupted)
     write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if pictures and rows:
-        from server.eval_plots import draw_all
+        from server.evaluation.plots import draw_all
         draw_all(out, rows, [json.loads(line) for line in paths_path.open()])
     return summary
 
@@ -179,7 +181,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
         groups.setdefault((row["method"], row["suite"], row["noise"]), []).append(row)
     table = []
     for (method, suite, noise), members in sorted(
-            groups.items(), key=lambda kv: (kv[0][2], kv[0][1], METHODS.index(kv[0][0]))):
+            groups.items(), key=lambda kv: (kv[0][2], kv[0][1], method_names().index(kv[0][0]))):
         reached = [r for r in members if r["reached"]]
         low, high = wilson_interval(len(reached), len(members))
         statuses: dict[str, int] = {}
@@ -190,17 +192,17 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             "method": method, "suite": suite, "noise": noise, "episodes": len(members),
             "reached": len(reached), "success_rate": round(len(reached) / len(members), 4),
             "success_95ci": [round(low, 4), round(high, 4)],
-            "median_time_to_goal_s": _median([r["sim_time_s"] for r in reached]),
-            "median_decisions_to_goal": _median([r["decisions"] for r in reached]),
-            "median_path_to_goal_m": _median([r["path_length_m"] for r in reached]),
-            "median_wall_s": _median([r["wall_time_s"] for r in ran]),
+            "median_time_to_goal_s": median([r["sim_time_s"] for r in reached]),
+            "median_decisions_to_goal": median([r["decisions"] for r in reached]),
+            "median_path_to_goal_m": median([r["path_length_m"] for r in reached]),
+            "median_wall_s": median([r["wall_time_s"] for r in ran]),
             "episodes_with_collisions": sum(1 for r in ran if r["collisions"]),
             # of the episodes that did not reach it: ended farther than they started
             "failed_farther_than_start": sum(1 for r in ran if not r["reached"]
                                              and r["final_distance_m"] > r["start_distance_m"]),
             "median_abs_heading_error_deg": {
-                "reached": _median([abs(r["odometry_heading_error_deg"]) for r in reached]),
-                "failed": _median([abs(r["odometry_heading_error_deg"]) for r in ran
+                "reached": median([abs(r["odometry_heading_error_deg"]) for r in reached]),
+                "failed": median([abs(r["odometry_heading_error_deg"]) for r in ran
                                    if not r["reached"]])},
             "statuses": statuses,
         })
@@ -208,7 +210,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             "jobs": jobs, "wall_time_s": round(wall_s, 1), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),
                      "seeds": sorted({j.seed for j in jobs_list}),
-                     "methods": [m for m in METHODS if m in {j.method for j in jobs_list}],
+                     "methods": [m for m in method_names() if m in {j.method for j in jobs_list}],
                      "noises": sorted({j.noise for j in jobs_list})},
             "paper_vs_paper_python": _agreement(rows)}
 
@@ -225,20 +227,6 @@ def _agreement(rows: list[dict]) -> dict:
               and w["paper"] != w["paper-python"]]
     return {"compared": len(pairs), "equal": len(pairs) - len(differ),
             "different": [f"{s}-{seed}-noise{n:g}" for s, seed, n in differ]}
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The 95 % Wilson score interval of a success rate."""
-    if n == 0:
-        return 0.0, 0.0
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-def _median(values: list[float]) -> float | None:
-    return round(statistics.median(values), 3) if values else None
 
 
 def format_table(summary: dict) -> str:

@@ -3,9 +3,10 @@ crashes or hangs costs its task only.
 
 Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that
 runs `work(task)` for one task at a time.  The supervisor hands out tasks, and reports
-each one's end exactly once: `ok` with the value, `error` with the traceback of an
-exception, `crashed` with the exit code when the process died, `hung` when it ran past
-the timeout (the process is killed).  A dead or killed worker is replaced.
+each one's end exactly once: the value when it returned, else how it failed as an
+EndStatus: ERROR with the traceback of an exception, CRASHED with the exit code when
+the process died, HUNG when it ran past the timeout (the process is killed).  A dead
+or killed worker is replaced.
 """
 
 from __future__ import annotations
@@ -20,14 +21,20 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 
-OK, ERROR, CRASHED, HUNG = "ok", "error", "crashed", "hung"
+from server.actions.executor import EndStatus
 
 
 @dataclass
 class TaskEnd:
-    kind: str  # OK, ERROR, CRASHED or HUNG
-    value: object = None  # work(task)'s return value when OK
+    """How one task ended: `failure` None and its value, or a failure and its message."""
+
+    value: object = None  # work(task)'s return value
+    failure: EndStatus | None = None  # ERROR, CRASHED or HUNG
     error: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
 
 
 def _serve_tasks(conn: Connection, work: Callable) -> None:
@@ -35,9 +42,9 @@ def _serve_tasks(conn: Connection, work: Callable) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the supervisor's to handle
     while (task := conn.recv()) is not None:
         try:
-            conn.send(TaskEnd(OK, work(task)))
+            conn.send(TaskEnd(work(task)))
         except Exception:  # the task failed, not the worker: report it and go on
-            conn.send(TaskEnd(ERROR, error=traceback.format_exc(limit=8)))
+            conn.send(TaskEnd(failure=EndStatus.ERROR, error=traceback.format_exc(limit=8)))
 
 
 class _Worker:
@@ -88,7 +95,7 @@ def run_supervised(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: flo
                 if end is None:
                     continue
                 task, worker.task = worker.task, None
-                if end.kind in (CRASHED, HUNG):
+                if end.failure in (EndStatus.CRASHED, EndStatus.HUNG):
                     worker.stop(kill=True)
                     workers[i] = _Worker(context, work)
                 on_end(task, end)
@@ -105,8 +112,9 @@ def _check(worker: _Worker, timeout_s: float) -> TaskEnd | None:
     except (EOFError, OSError):
         pass  # the pipe broke: the process died mid-task
     if not worker.process.is_alive():
-        return TaskEnd(CRASHED, error=f"the worker process died (exit code "
-                                      f"{worker.process.exitcode})")
+        return TaskEnd(failure=EndStatus.CRASHED, error=f"the worker process died (exit code "
+                                                        f"{worker.process.exitcode})")
     if time.monotonic() - worker.started > timeout_s:
-        return TaskEnd(HUNG, error=f"no result after {timeout_s:g} s: the worker was killed")
+        return TaskEnd(failure=EndStatus.HUNG,
+                       error=f"no result after {timeout_s:g} s: the worker was killed")
     return None

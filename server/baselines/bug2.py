@@ -12,18 +12,17 @@ from __future__ import annotations
 
 import math
 
-from server.actions import (
+from server.actions.atomic import (
     FORWARD_STEP_M,
     TURN_RATE_RADPS,
-    Outcome,
     back_off,
-    heading_error_deg,
     move_ahead,
-    stop,
+    turn_in_place,
     turn_to,
 )
-from server.navigation import bearing_to_deg, distance_to_segment, episode_end, target_estimate
-from server.planner import PLAN_FAILED, TARGET_NOT_FOUND
+from server.actions.executor import ActionEnd, EndStatus, Executor, Outcome
+from server.baselines.decider import demo
+from server.baselines.navigation import bearing_to_deg, distance_to_segment, target_estimate
 from sim.robot import Robot
 
 FOLLOW_CLEAR_M = 0.5  # boundary following keeps the sonars' nearest echo beyond this
@@ -38,18 +37,11 @@ LOOP_TRAVEL_M = 1.0  # boundary travelled before being back at the hit point mea
 
 
 def turn_while(robot: Robot, sign: float, keep_turning, max_deg: float) -> float:
-    """Turn in place (sign +1 left) while `keep_turning()` holds, at most `max_deg`;
-    returns the degrees turned (odometry)."""
-    turned, last = 0.0, robot.odometry().heading_deg
+    """Turn in place (sign +1 left) while `keep_turning()` holds, at most `max_deg`
+    (bound: half again the time that needs, plus 2 s); returns the degrees turned."""
     deadline = robot.time_s() + 1.5 * math.radians(max_deg) / TURN_RATE_RADPS + 2.0
-    while turned < max_deg and keep_turning() and robot.time_s() < deadline:
-        robot.set_base_velocity(0.0, math.copysign(TURN_RATE_RADPS, sign))
-        robot.tick()
-        heading = robot.odometry().heading_deg
-        turned += abs(heading_error_deg(heading, last))
-        last = heading
-    stop(robot)
-    return turned
+    return turn_in_place(robot, math.copysign(TURN_RATE_RADPS, sign), max_deg, deadline,
+                         keep_turning=keep_turning)
 
 
 def follow_step(robot: Robot) -> Outcome:
@@ -76,34 +68,34 @@ def go_step(robot: Robot, heading_deg: float, distance_m: float) -> Outcome:
     started = robot.time_s()
     turned = turn_to(robot, heading_deg)
     ended_by, moved = move_ahead(robot, distance_m)
-    return Outcome("go", ended_by if turned else "bound", moved, robot.time_s() - started)
+    return Outcome("go", ended_by if turned else ActionEnd.BOUND, moved,
+                   robot.time_s() - started)
 
 
 class Bug2:
-    """One episode of Bug2 on a SimExecutor (its look/perform/robot/end_status)."""
+    """One episode of Bug2 on an Executor (within its decision budget)."""
 
-    def __init__(self, executor, max_decisions: int):
+    def __init__(self, executor: Executor):
         self.executor = executor
         self.robot = executor.robot
-        self.max_decisions = max_decisions
 
-    def run(self) -> str:
+    def run(self) -> EndStatus:
         for _ in range(MAX_LOOKS):
             goal = target_estimate(self.executor)
             if (status := self._ended()) is not None:
                 return status
             if goal is None:
-                return TARGET_NOT_FOUND
+                return EndStatus.TARGET_NOT_FOUND
             status = self._towards(goal)
             if status is not None:
                 return status
-        return PLAN_FAILED
+        return EndStatus.PLAN_FAILED
 
     def _where(self) -> tuple[float, float]:
         odo = self.robot.odometry()
         return odo.x_m, odo.y_m
 
-    def _towards(self, goal: tuple[float, float]) -> str | None:
+    def _towards(self, goal: tuple[float, float]) -> EndStatus | None:
         """Bug2 to the believed goal: None when there (look again), else the end status."""
         start = self._where()
         while math.dist(self._where(), goal) > ARRIVED_M:
@@ -117,7 +109,8 @@ class Bug2:
                 return status
         return None
 
-    def _follow(self, start: tuple[float, float], goal: tuple[float, float]) -> str | None:
+    def _follow(self, start: tuple[float, float],
+                goal: tuple[float, float]) -> EndStatus | None:
         """Follow the boundary until the m-line is met nearer the goal: None, or the end."""
         hit = self._where()
         hit_distance = math.dist(hit, goal)
@@ -130,15 +123,24 @@ class Bug2:
             here = self._where()
             travelled += math.dist(before, here)
             if travelled > LOOP_TRAVEL_M and math.dist(here, hit) < 2 * FOLLOW_STEP_M:
-                return PLAN_FAILED  # round the obstacle and back: the goal is enclosed
+                return EndStatus.PLAN_FAILED  # round the obstacle and back: the goal is enclosed
             if travelled > FOLLOW_STEP_M and _on_line(here, start, goal) \
                     and math.dist(here, goal) < hit_distance - LEAVE_GAIN_M:
                 return None
 
-    def _ended(self) -> str | None:
-        return episode_end(self.executor, self.max_decisions)
+    def _ended(self) -> EndStatus | None:
+        return self.executor.end_status()
 
 
 def _on_line(point, start, goal) -> bool:
     """Within M_LINE_TOLERANCE_M of the segment start-goal."""
     return distance_to_segment(point, start, goal) <= M_LINE_TOLERANCE_M
+
+
+def main() -> dict:
+    """`python -m server.baselines.bug2`: Bug2 in experiment 1."""
+    return demo("bug2", lambda executor: Bug2(executor).run())
+
+
+if __name__ == "__main__":
+    main()

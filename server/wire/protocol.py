@@ -3,25 +3,26 @@
 The server reads operator lines from the decision program (prolog/decide.pl) and
 answers with sensor blocks and looking replies.  Parsing is a strict grammar, never
 `eval`: anything that is not exactly an operator raises `BadLine` with a reason that
-the server logs and writes to the transcript.
+the server logs and writes to the transcript.  What the lines mean (Operator,
+SensorBlock, Sighting) is the actions' vocabulary (server/actions/executor.py).
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
 
+from server.actions.executor import (
+    BARE_OPERATORS,
+    DIRECTED_OPERATORS,
+    Operator,
+    SensorBlock,
+    Sighting,
+    format_number,
+)
 from sim.geometry import normalize_degrees
 
 MAX_LINE_BYTES = 4096  # PROTOCOL.md: "longer than 4096 bytes" is a bad line
-
-NONE = "none"
-LOOKING = "looking_Qbo"
-FORWARD = "forward_Qbo"
-SEARCH = "search_Qbo"
-BARE_OPERATORS = (NONE, LOOKING)
-DIRECTED_OPERATORS = (FORWARD, SEARCH)
 
 # A number as SWI-Prolog writes one: 0.0, -18.9268259345, 5, 1.0e-5, 1.0e+16.
 _NUMBER = re.compile(r"[+-]?[0-9]+(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?")
@@ -40,38 +41,7 @@ class BadLine(ValueError):
         self.reason = reason
 
 
-@dataclass(frozen=True)
-class Operator:
-    """One operator of PROTOCOL.md; `direction_deg` only for forward/search."""
-
-    name: str
-    direction_deg: float | None = None
-
-    def __str__(self) -> str:
-        if self.direction_deg is None:
-            return self.name
-        return f"{self.name}({format_number(self.direction_deg)})"
-
-
 _BARE_LINES = {name.encode(): Operator(name) for name in BARE_OPERATORS}
-
-
-@dataclass(frozen=True)
-class SensorBlock:
-    """The four lines sent on connect and after every action (odometry, not truth)."""
-
-    direction_deg: float
-    x_m: float
-    y_m: float
-    obstacle: bool
-
-
-@dataclass(frozen=True)
-class LookResult:
-    """The reply to looking_Qbo: found, and the target's absolute direction."""
-
-    found: bool
-    direction_deg: float = 0.0
 
 
 def escape(line: bytes) -> str:
@@ -134,21 +104,6 @@ def parse_direction(line: bytes, arg: str) -> float:
     return value
 
 
-def format_number(value: float) -> str:
-    """A float as text that SWI-Prolog's number_codes/2 reads back exactly.
-
-    Python's repr is the shortest round-tripping form; Prolog wants a dot in the
-    mantissa (`1e-05` becomes `1.0e-05`).
-    """
-    if not math.isfinite(value):
-        raise ValueError(f"refusing to send a non-finite number: {value!r}")
-    text = repr(float(value))
-    mantissa, e, exponent = text.partition("e")
-    if e and "." not in mantissa:
-        text = f"{mantissa}.0e{exponent}"
-    return text
-
-
 def format_sensor_block(block: SensorBlock) -> bytes:
     """The four lines of a sensor block, as one buffer for one send."""
     lines = (
@@ -160,7 +115,7 @@ def format_sensor_block(block: SensorBlock) -> bytes:
     return ("\n".join(lines) + "\n").encode("ascii")
 
 
-def format_look_reply(result: LookResult) -> bytes:
+def format_look_reply(result: Sighting) -> bytes:
     """The two-line reply to looking_Qbo (`0.0` as the direction when not found)."""
     direction = normalize_degrees(result.direction_deg) if result.found else 0.0
     return f"{'true' if result.found else 'false'}\n{format_number(direction)}\n".encode(

@@ -1,0 +1,141 @@
+"""The methods an evaluation compares, registered by name.
+
+Every method drives the same SimExecutor (the same robot, recogniser, events and
+judge), so that only the deciding differs.  A method is a function that runs one
+episode on a fresh executor and returns what it decided; a new method is one
+`register(...)` call, and a name registered twice is an error.
+
+- `paper`: prolog/decide.pl (the swipl executable) over TCP to the action server.
+- `paper-python`: the same rules in Python, in process, no Prolog and no TCP.
+- `planner-strict`, `planner-replan`: the traditional planner (baselines/planner.py).
+- `bug2`: the classical reactive navigator (baselines/bug2.py).
+"""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from classifier.recognizer import Recognizer
+from server.actions.executor import EndStatus, EpisodeResult
+from server.actions.sim_executor import SimExecutor
+from server.baselines.bug2 import Bug2
+from server.baselines.decider import run_decider
+from server.baselines.paper_python import run_in_process
+from server.baselines.planner import Planner
+from server.wire.decision_client import DecisionProgramError, run_swipl
+from server.wire.serving import EpisodeThread
+from sim.scenario import Scenario
+
+PATH_EVERY = 10  # keep every 10th control tick of the true path (0.5 s) for the plots
+IDLE_TIMEOUT_S = 60.0  # a decision program silent this long has hung
+
+
+@dataclass(frozen=True)
+class Decided:
+    """What a method decided in one episode."""
+
+    operators: list[str]  # in order (paper, paper-python: as the wire carries them)
+    error: str = ""  # the decision program's own message, when it failed
+
+
+# A method runs one episode: (executor, max_decisions, record folder or None) -> Decided.
+# It must end with executor.finish called exactly once.
+MethodRun = Callable[[SimExecutor, int, "Path | None"], Decided]
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    run: MethodRun
+    description: str
+
+
+_REGISTRY: dict[str, Method] = {}
+
+
+def register(name: str, run: MethodRun, description: str) -> Method:
+    """Add a method under `name`; a name already registered raises ValueError."""
+    if name in _REGISTRY:
+        raise ValueError(f"method {name!r} is already registered "
+                         f"({_REGISTRY[name].description})")
+    _REGISTRY[name] = Method(name, run, description)
+    return _REGISTRY[name]
+
+
+def method_names() -> tuple[str, ...]:
+    """Every registered method, in registration order (the order of tables and plots)."""
+    return tuple(_REGISTRY)
+
+
+def get_method(name: str) -> Method:
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown method {name!r}, expected one of {', '.join(_REGISTRY)}")
+    return _REGISTRY[name]
+
+
+@dataclass
+class EpisodeRun:
+    """What one method did in one world."""
+
+    summary: dict  # SimExecutor.summary: status, decisions, times, path length, ...
+    operators: list[str]
+    path: list[tuple[float, float]]  # true positions, every PATH_EVERY ticks
+    error: str = ""
+
+
+def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
+               out_dir: Path | None = None) -> EpisodeRun:
+    """One episode of method `name` in `scenario`'s world; the record goes to out_dir if
+    given (summary.json, trace.jsonl; for `paper` also transcript.txt and log.txt)."""
+    method = get_method(name)
+    executor = SimExecutor(scenario, recognizer, out_dir)
+    decided = method.run(executor, scenario.limits.max_decisions, out_dir)
+    path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
+    return EpisodeRun(executor.final_summary, decided.operators, path, decided.error)
+
+
+def _paper_over_tcp(executor: SimExecutor, max_decisions: int, out_dir: Path | None) -> Decided:
+    error = ""
+    transcript_path = None if out_dir is None else out_dir / "transcript.txt"
+    log = None if out_dir is None else (out_dir / "log.txt").open("w")
+    try:
+        with EpisodeThread([executor], transcript_paths=[transcript_path],
+                           max_decisions=max_decisions, idle_timeout_s=IDLE_TIMEOUT_S,
+                           join_timeout_s=IDLE_TIMEOUT_S + 10) as served:
+            try:  # a free port of its own: parallel runs never meet
+                run_swipl(*served.address,
+                          stdout=log if log is not None else subprocess.DEVNULL)
+            except DecisionProgramError as failure:
+                error = str(failure)
+    finally:
+        if log is not None:
+            log.close()
+    if executor.final_summary is None:  # the program never connected: nothing was run
+        executor.finish(EpisodeResult(EndStatus.CLIENT_DISCONNECTED, 0))
+    operators = [text for t in served.transcripts for side, text in t.entries
+                 if side == "client"]
+    return Decided(operators, error)
+
+
+def _paper_python(executor: SimExecutor, max_decisions: int, _out: Path | None) -> Decided:
+    _, operators = run_in_process(executor, max_decisions)
+    return Decided([str(operator) for operator in operators])
+
+
+def _navigator(make: Callable) -> MethodRun:
+    def run(executor: SimExecutor, max_decisions: int, _out: Path | None) -> Decided:
+        run_decider(executor, max_decisions, lambda budgeted: make(budgeted).run())
+        return Decided(executor.operators)
+    return run
+
+
+register("paper", _paper_over_tcp, "prolog/decide.pl over TCP, the faithful system")
+register("paper-python", _paper_python, "decide.pl's rules in Python, in process")
+register("planner-strict", _navigator(lambda e: Planner(e, replan=False)),
+         "sweep, A*, open-loop moves; stops at the first deviation")
+register("planner-replan", _navigator(lambda e: Planner(e, replan=True)),
+         "sweep, A*, open-loop moves; perceives and plans again on a deviation")
+register("bug2", _navigator(Bug2), "Bug2 along the m-line with probing boundary following")

@@ -1,0 +1,84 @@
+"""Where the listener meets an episode: the one place that wires them together.
+
+`serve_episode` runs one episode on a connected socket, within a decision budget;
+`qbo serve` calls it for each client in its main thread.  `EpisodeThread` serves a
+fixed list of executors on a free 127.0.0.1 port in a background thread, for a
+caller that then starts the decision program itself (the evaluation's `paper`
+method, the protocol benchmark, the tests).
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+from collections import deque
+from collections.abc import Sequence
+from pathlib import Path
+
+from server.actions.budget import DecisionBudget
+from server.actions.executor import EpisodeResult, Executor
+from server.wire.episode import Episode
+from server.wire.listener import ActionServer
+from server.wire.transcript import Transcript
+
+
+def serve_episode(conn: socket.socket, executor: Executor, transcript: Transcript, *,
+                  max_decisions: int | None = None,
+                  idle_timeout_s: float | None = None) -> EpisodeResult:
+    """One episode of PROTOCOL.md on `conn`; `max_decisions` None means no budget."""
+    if max_decisions is not None:
+        executor = DecisionBudget(executor, max_decisions)
+    return Episode(executor, transcript, idle_timeout_s=idle_timeout_s).run(conn)
+
+
+class EpisodeThread:
+    """Serves one episode per executor, in order, on a free loopback port, in a thread.
+
+    Use it as a context manager: on exit the server stops listening (a client already
+    accepted is still served) and the thread is joined; an exception raised in the
+    thread is raised there.  `transcripts[i]` is episode i's transcript.
+    """
+
+    def __init__(self, executors: Sequence[Executor], *,
+                 transcript_paths: Sequence[Path | None] | None = None,
+                 max_decisions: int | None = None, idle_timeout_s: float | None = None,
+                 join_timeout_s: float = 30.0):
+        self.server = ActionServer("127.0.0.1", 0)
+        self.address = self.server.address
+        self.results: list[EpisodeResult] = []
+        self.transcripts: list[Transcript] = []
+        self.error: BaseException | None = None
+        self._executors = deque(executors)
+        self._paths = deque(transcript_paths or [None] * len(executors))
+        self._options = {"max_decisions": max_decisions, "idle_timeout_s": idle_timeout_s}
+        self._join_timeout_s = join_timeout_s
+        self._thread = threading.Thread(target=self._serve, daemon=True, name="qbo-episodes")
+        self._thread.start()
+
+    def _serve(self) -> None:
+        try:
+            self.server.serve(self._episode, max_episodes=len(self._executors))
+        except BaseException as exc:  # raised by join(), not lost in the thread
+            self.error = exc
+
+    def _episode(self, conn: socket.socket) -> None:
+        executor = self._executors.popleft()
+        transcript = Transcript(self._paths.popleft(), executor.sim_time_s)
+        self.transcripts.append(transcript)
+        self.results.append(serve_episode(conn, executor, transcript, **self._options))
+
+    def join(self) -> None:
+        """Stop listening, wait for the episode under way, re-raise the thread's error."""
+        self.server.close()
+        self._thread.join(self._join_timeout_s)
+        if self._thread.is_alive():
+            raise TimeoutError(f"the episode server on {self.address[0]}:{self.address[1]} "
+                               f"did not finish within {self._join_timeout_s:g} s")
+        if self.error is not None:
+            raise self.error
+
+    def __enter__(self) -> EpisodeThread:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.join()
