@@ -4,8 +4,10 @@ Counts are in the test names' docstrings; each failing assertion prints what the
 server or the robot did.
 """
 
+import contextlib
 import json
 import math
+import os
 import signal
 import socket
 import subprocess
@@ -177,6 +179,47 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
         assert (tmp_path / episode / "trajectory.png").exists(), episode
         assert (tmp_path / episode / "figure.png").exists(), episode
     assert not list(tmp_path.glob("*/*.tmp")), "a half-written file was left"
+
+
+def _children(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children") as listing:
+        return [int(child) for child in listing.read().split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(") ", 1)[1][0] != "Z"  # a zombie has ended
+    except FileNotFoundError:
+        return False
+
+
+def test_a_killed_server_leaves_no_process_behind(tmp_path):
+    """The server's drawing process ends with the server, even on SIGKILL."""
+    server, address = _serve(tmp_path)
+    children: list[int] = []
+    try:
+        client = _Client(address)
+        client.lines(4)
+        client.close()  # the episode ends: its pictures start the drawing process
+        deadline = time.monotonic() + 60
+        while not (tmp_path / "episode1" / "figure.png").exists() \
+                and time.monotonic() < deadline:
+            time.sleep(0.05)
+        children = _children(server.pid)
+        assert children, "the server started no drawing process"
+        server.kill()
+        server.wait(30)
+        deadline = time.monotonic() + 10
+        while any(_alive(c) for c in children) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = [c for c in children if _alive(c)]
+        assert not left, f"processes left after the server was killed: {left}"
+    finally:
+        server.kill()
+        for child in children:  # by pid, should the assertion above have failed
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(child, signal.SIGKILL)
 
 
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGTERM])

@@ -9,9 +9,11 @@ for the decision program.
 
 from __future__ import annotations
 
+import ctypes
 import io
 import math
 import multiprocessing
+import os
 import signal
 import sys
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -140,8 +142,18 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
     draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the server's to handle
+PR_SET_PDEATHSIG = 1  # linux/prctl.h: a signal for this process when its parent dies
+
+
+def _drawing_process_setup(parent_pid: int) -> None:
+    """In the drawing process: Ctrl-C is the server's to handle, and when the server
+    dies (even by SIGKILL) the kernel ends this process too: a pool worker blocked on
+    its task queue would otherwise wait forever."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent_pid:  # the server died before the line above
+        os._exit(1)
 
 
 class PictureQueue:
@@ -163,7 +175,8 @@ class PictureQueue:
         """Queue one episode's pictures (see draw_record); returns at once."""
         if self._pool is None:
             self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_ignore_sigint)
+                                             initializer=_drawing_process_setup,
+                                             initargs=(os.getpid(),))
         self._pending.append((out_dir, self._pool.submit(
             draw_record, out_dir, scenario, obstacles, track, events, snapshots, str(status))))
 
