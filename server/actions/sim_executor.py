@@ -19,15 +19,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
-from server.actions.atomic import (
-    OBSTACLE_THRESHOLD_M,
+from server.actions.atomic import OBSTACLE_THRESHOLD_M, forward_qbo, looking_qbo, search_qbo
+from server.actions.executor import (
     ActionEnd,
+    EndStatus,
+    EpisodeResult,
     Outcome,
-    forward_qbo,
-    looking_qbo,
-    search_qbo,
+    SensorBlock,
+    Sighting,
 )
-from server.actions.executor import EndStatus, EpisodeResult, SensorBlock, Sighting
 from sim.disturbances import Disturbances
 from sim.files import write_atomically
 from sim.geometry import normalize_degrees
