@@ -184,13 +184,17 @@ def bench_experiment() -> list[Row]:
     return rows
 
 
-class _Client:
-    """A test client: the socket and its line reader, closed together (the reader keeps
-    the connection open after the socket alone is closed)."""
+class LineClient:
+    """A bare protocol client for measurements and tests: the socket and its line
+    reader, closed together (the reader keeps the connection open after the socket
+    alone is closed, and the server would never see the client leave)."""
 
     def __init__(self, address: tuple[str, int]):
         self.conn = socket.create_connection(address, timeout=30)
         self.reader = self.conn.makefile("rb")
+
+    def lines(self, n: int) -> list[bytes]:
+        return [self.reader.readline() for _ in range(n)]
 
     def close(self) -> None:
         self.reader.close()
@@ -200,7 +204,7 @@ class _Client:
 def _first_block_after(address: tuple[str, int], ended: float) -> float:
     """Seconds from `ended` until a new client gets a sensor block (`busy` is retried)."""
     while True:
-        client = _Client(address)
+        client = LineClient(address)
         first = client.reader.readline()
         client.close()
         if first != b"busy\n":
@@ -226,12 +230,11 @@ def bench_listener(rounds: int = 4) -> list[Row]:
             _first_block_after(address, time.perf_counter())  # the first world is built
             for _ in range(rounds):
                 for kind, leaving in waits.items():
-                    client = _Client(address)
+                    client = LineClient(address)
                     while client.reader.readline() == b"busy\n":  # the last probe's episode
                         client.close()
-                        client = _Client(address)
-                    for _ in range(3):
-                        client.reader.readline()
+                        client = LineClient(address)
+                    client.lines(3)
                     if kind == "protocol error":  # three bad lines: the server closes
                         client.conn.sendall(b"bad\nbad\nbad\n")
                         client.reader.read()

@@ -29,6 +29,7 @@ from server.actions.atomic import (
     search_qbo,
 )
 from server.actions.executor import DIRECTED_OPERATORS, SensorBlock, Sighting
+from server.bench import LineClient
 from server.wire.protocol import (
     BARE_OPERATORS,
     MAX_LINE_BYTES,
@@ -126,28 +127,13 @@ def _serve(tmp_path, *extra):
     return server, (host, int(port))
 
 
-class _Client:
-    """A socket and its line reader, closed together (the reader holds the socket open)."""
-
-    def __init__(self, address):
-        self.conn = socket.create_connection(address, timeout=30)
-        self.reader = self.conn.makefile("rb")
-
-    def lines(self, n):
-        return [self.reader.readline() for _ in range(n)]
-
-    def close(self):
-        self.reader.close()
-        self.conn.close()
-
-
 def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
     """A client that leaves during forward_Qbo leaves a complete record, pictures too;
     the next client is served as soon as the episode has ended, not after its pictures
     (drawn in the background).  The wait itself is measured in `qbo bench`."""
     server, address = _serve(tmp_path, "--episodes", "2")
     try:
-        client = _Client(address)
+        client = LineClient(address)
         client.lines(4)
         client.conn.sendall(b"forward_Qbo(0.0)\n")
         client.close()
@@ -158,7 +144,7 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
         ended = time.monotonic()
         busy = 0
         while True:  # `busy` only while the first episode closes its world
-            client = _Client(address)
+            client = LineClient(address)
             first = client.lines(1)
             client.close()
             if first != [b"busy\n"] or time.monotonic() - ended > 1.0:
@@ -199,7 +185,7 @@ def test_a_killed_server_leaves_no_process_behind(tmp_path):
     server, address = _serve(tmp_path)
     children: list[int] = []
     try:
-        client = _Client(address)
+        client = LineClient(address)
         client.lines(4)
         client.close()  # the episode ends: its pictures start the drawing process
         deadline = time.monotonic() + 60
@@ -228,7 +214,7 @@ def test_interrupted_server_records_interrupted(tmp_path, how):
     runs to its last line."""
     server, address = _serve(tmp_path, "--episodes", "1")
     try:
-        client = _Client(address)
+        client = LineClient(address)
         client.lines(4)
         client.conn.sendall(b"search_Qbo(0.0)\n")  # a long action: seconds of robot time
         time.sleep(0.3)

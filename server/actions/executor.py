@@ -127,7 +127,6 @@ class Outcome:
         return self.ended_by in (ActionEnd.OBSTACLE, ActionEnd.BOXED_IN)
 
 
-
 @dataclass(frozen=True)
 class EpisodeResult:
     """What a decider reports to `Executor.finish` when its episode is over."""
