@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 needed, found " + sys.version'
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet -e '.[dev,dask]'
 	@touch $@
 
 test: setup
@@ -32,6 +32,7 @@ lint: setup
 
 prolog-test: setup
 	swipl -g 'load_test_files([]), run_tests' -t halt prolog/decide.pl
+	swipl -g 'load_test_files([]), run_tests' -t halt prolog/beliefs.pl
 
 run-experiment1: setup
 	$(QBO) run experiment1 --out runs/experiment1

@@ -1,10 +1,13 @@
 """`qbo`: the command line of the project.
 
     qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--episodes N] [--gui]
-    qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl] [--gui]
+    qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
+             [--program FILE.pl] [--gui]
     qbo train [--method svm|opencv-svm ...] [--out report.json]
     qbo eval [--suite static|dynamic|all] [--n N] [--seed S] [--jobs J] [--noise SCALE ...]
-             [--method NAME ...] [--out DIR] [--timeout S]
+             [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
+             [--executor local|dask]
+             [--address tcp://HOST:PORT]
     qbo bench [--out bench.json] [--part NAME ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
@@ -15,6 +18,7 @@ Exit codes: 0 success, 1 the run did not reach its goal, 2 a usage or input erro
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -59,10 +63,17 @@ def _serve(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from server.run import run
+    from server.wire.decision_client import DECIDE_PL, check_program
 
     scenario = _scenario(args)  # checked here, so that a bad file is exit 2 at once
+    try:
+        program = check_program(args.program) if args.program else DECIDE_PL
+    except ValueError as error:
+        print(f"qbo run: --program: {error}", file=sys.stderr)
+        return USAGE_ERROR
+    client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
     return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
-               client=args.client, gui=args.gui)
+               client=client, gui=args.gui, program=program)
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -71,17 +82,29 @@ def _eval(args: argparse.Namespace) -> int:
 
     suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
     try:
-        jobs_list = plan_jobs(suites, args.n, args.seed, args.method or list(method_names()),
-                              args.noise or [1.0])
+        # without --method: every registered method, or only the --program files
+        methods = args.method or ([] if args.program else list(method_names()))
+        jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
+                              programs=args.program)
     except ValueError as error:
         print(f"qbo eval: {error}", file=sys.stderr)
         return USAGE_ERROR
     if args.jobs < 1 or args.timeout <= 0:
         print("qbo eval: --jobs must be at least 1 and --timeout positive", file=sys.stderr)
         return USAGE_ERROR
-    print(f"qbo eval: {len(jobs_list)} episodes in {args.jobs} workers; record in {args.out}",
+    if args.address and args.executor == "local":
+        print("qbo eval: --address needs --executor dask", file=sys.stderr)
+        return USAGE_ERROR
+    where = f"the Dask cluster at {args.address}" if args.address else \
+        f"{args.jobs} {args.executor} workers"
+    print(f"qbo eval: {len(jobs_list)} episodes on {where}; record in {args.out}",
           file=sys.stderr)
-    summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout)
+    # SIGTERM as Ctrl-C: the evaluation stops its workers and keeps a consistent record;
+    # SIGINT explicitly, as a shell's background process inherits it ignored
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout,
+                       engine=args.executor, address=args.address)
     print(format_table(summary))
     agreement = summary["paper_vs_paper_python"]
     if agreement["compared"]:
@@ -122,7 +145,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, default=Path("runs/latest"))
     run.add_argument("--port", type=int, default=0)
     run.add_argument("--seed", type=int, default=None)
-    run.add_argument("--client", choices=("pyswip", "swipl"), default="pyswip")
+    run.add_argument("--client", choices=("pyswip", "swipl"), default=None,
+                     help="how the program runs: pyswip (default for decide.pl) or swipl")
+    run.add_argument("--program", default=None, metavar="FILE.pl",
+                     help="a decision program defining top(+Host, +Port); default "
+                          "prolog/decide.pl")
     run.add_argument("--gui", action="store_true")
     run.set_defaults(handler=_run)
 
@@ -141,10 +168,20 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--noise", type=float, nargs="+", action="extend", metavar="SCALE",
                             help="disturbance scale(s): 0 ideal, 1 default (default 1)")
     evaluation.add_argument("--method", nargs="+", action="extend", metavar="NAME",
-                            help="method(s) to compare; default: all of them")
+                            help="method(s) to compare; default: all of them (none when "
+                                 "--program is given)")
+    evaluation.add_argument("--program", nargs="+", action="extend", metavar="FILE.pl",
+                            help="decision program(s) defining top(+Host, +Port), each a "
+                                 "method named after its file")
     evaluation.add_argument("--out", type=Path, default=Path("runs/eval"))
     evaluation.add_argument("--timeout", type=float, default=300.0,
                             help="wall seconds after which an episode counts as hung")
+    evaluation.add_argument("--executor", choices=("local", "dask"), default="local",
+                            help="the engine that schedules the episodes: local (a process "
+                                 "pool, default) or dask (a cluster; README)")
+    evaluation.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
+                            help="a running Dask scheduler; default: a local cluster on "
+                                 "127.0.0.1 for this run")
     evaluation.set_defaults(handler=_eval)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
@@ -156,6 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sim.cores import limit_to_one_core
+
+    limit_to_one_core()  # before numpy loads (sim/cores.py: why)
     from sim.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)  # a usage error exits 2

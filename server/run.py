@@ -20,7 +20,7 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-from server.wire.decision_client import DecisionProgramError, run_pyswip, run_swipl
+from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
 from server.wire.listener import ActionServer
 from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript
@@ -95,7 +95,8 @@ def tee_stdout(path: Path) -> Iterator[None]:
 
 
 def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
-        seed: int | None = None, client: str = "pyswip", gui: bool = False) -> int:
+        seed: int | None = None, client: str = "pyswip", gui: bool = False,
+        program: Path = DECIDE_PL) -> int:
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
@@ -110,7 +111,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         address = _await_listening(server)
         with tee_stdout(out / "log.txt"):
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
-            (run_swipl if client == "swipl" else run_pyswip)(*address)
+            (run_swipl if client == "swipl" else run_pyswip)(*address, program=program)
         server.wait(60)
     except DecisionProgramError as error:
         print(f"qbo run: the decision program failed: {error}", file=sys.stderr)

@@ -14,14 +14,19 @@ import tempfile
 from pathlib import Path
 
 from server.run import run
+from server.wire.decision_client import BELIEFS_PL, DECIDE_PL
 from sim.scenario import load_scenario
 
 GOLDEN = Path(__file__).parent / "golden"
-RUNS = (("experiment1", 1), ("experiment2", 1))
+PROGRAMS = {"decide": DECIDE_PL, "beliefs": BELIEFS_PL}
+# (scenario, seed, program): decide.pl's files keep their first names
+RUNS = (("experiment1", 1, "decide"), ("experiment2", 1, "decide"),
+        ("experiment1", 1, "beliefs"), ("experiment2", 1, "beliefs"))
 
 
-def golden_path(scenario: str, seed: int) -> Path:
-    return GOLDEN / f"{scenario}_seed{seed}.transcript"
+def golden_path(scenario: str, seed: int, program: str = "decide") -> Path:
+    suffix = "" if program == "decide" else f"_{program}"
+    return GOLDEN / f"{scenario}_seed{seed}{suffix}.transcript"
 
 
 def deterministic_lines(transcript: Path) -> list[str]:
@@ -29,18 +34,21 @@ def deterministic_lines(transcript: Path) -> list[str]:
     return [line.split("\t", 1)[1] for line in transcript.read_text().splitlines()]
 
 
-def fresh_transcript(scenario: str, seed: int, out: Path) -> list[str]:
-    run(scenario, load_scenario(scenario), out, seed=seed)
+def fresh_transcript(scenario: str, seed: int, out: Path, program: str = "decide") -> list[str]:
+    client = "pyswip" if program == "decide" else "swipl"
+    run(scenario, load_scenario(scenario), out, seed=seed, client=client,
+        program=PROGRAMS[program])
     return deterministic_lines(out / "transcript.txt")
 
 
 def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
-        for scenario, seed in RUNS:
-            lines = fresh_transcript(scenario, seed, Path(tmp) / f"{scenario}-{seed}")
-            golden_path(scenario, seed).write_text("\n".join(lines) + "\n")
-            print(f"written: {golden_path(scenario, seed)} ({len(lines)} entries)",
-                  file=sys.stderr)
+        for scenario, seed, program in RUNS:
+            lines = fresh_transcript(scenario, seed, Path(tmp) / f"{scenario}-{seed}-{program}",
+                                     program)
+            path = golden_path(scenario, seed, program)
+            path.write_text("\n".join(lines) + "\n")
+            print(f"written: {path} ({len(lines)} entries)", file=sys.stderr)
     return 0
 
 

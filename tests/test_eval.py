@@ -83,13 +83,15 @@ def test_wilson_interval():
     assert wilson_interval(10, 10)[1] == 1.0
 
 
-def test_a_short_real_evaluation_agrees_and_repeats(tmp_path):
+def test_a_short_real_evaluation_agrees_and_repeats_on_dask(tmp_path):
     """paper and paper-python on two worlds agree operator for operator; the baselines run;
-    the same seed gives the same results."""
+    the same seed gives the same results, also when Dask schedules the episodes."""
     jobs = plan_jobs(["static"], 2, 3, ["paper", "paper-python"], [1.0]) \
         + plan_jobs(["dynamic"], 1, 5, ["planner-replan", "bug2"], [1.0])
     first = evaluate(jobs, tmp_path / "a", jobs=2, pictures=False, progress=None)
-    evaluate(jobs[-2:], tmp_path / "b", jobs=2, pictures=False, progress=None)
+    again = evaluate([jobs[0], *jobs[-2:]], tmp_path / "b", jobs=2, pictures=False,
+                     progress=None, engine="dask")
+    assert again["engine"] == "dask"
     table = format_table(first)
     assert first["paper_vs_paper_python"] == {"compared": 2, "equal": 2, "different": []}, table
     rows = {(r["seed"], r["method"]): r for r in csv.DictReader((tmp_path / "a" /

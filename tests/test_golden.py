@@ -8,20 +8,20 @@ import difflib
 import pytest
 
 from server.actions.executor import SensorBlock, Sighting
-from server.wire.decision_client import run_swipl
+from server.wire.decision_client import run_pyswip, run_swipl
 from server.wire.replay import ReplayExecutor
-from tests.regenerate_golden import RUNS, fresh_transcript, golden_path
+from tests.regenerate_golden import PROGRAMS, RUNS, fresh_transcript, golden_path
 from tests.scripted import server_thread
 
 
-def _golden(scenario, seed):
-    return golden_path(scenario, seed).read_text().splitlines()
+def _golden(scenario, seed, program="decide"):
+    return golden_path(scenario, seed, program).read_text().splitlines()
 
 
-@pytest.mark.parametrize("scenario, seed", RUNS)
-def test_run_matches_its_golden_transcript(tmp_path, scenario, seed):
-    expected = _golden(scenario, seed)
-    actual = fresh_transcript(scenario, seed, tmp_path / scenario)
+@pytest.mark.parametrize("scenario, seed, program", RUNS)
+def test_run_matches_its_golden_transcript(tmp_path, scenario, seed, program):
+    expected = _golden(scenario, seed, program)
+    actual = fresh_transcript(scenario, seed, tmp_path / scenario, program)
     diff = "\n".join(difflib.unified_diff(expected, actual, "golden", "this run", lineterm=""))
     assert actual == expected, f"the run differs from its golden transcript:\n{diff}"
 
@@ -47,11 +47,15 @@ def script_from(entries):
     return blocks, looks, operators
 
 
-@pytest.mark.parametrize("scenario, seed", RUNS)
-def test_decide_pl_replays_a_golden_transcript(scenario, seed, capfd):
-    blocks, looks, operators = script_from(_golden(scenario, seed))
+@pytest.mark.parametrize("scenario, seed, program", RUNS)
+@pytest.mark.parametrize("client", ["swipl", "pyswip"])
+def test_the_program_replays_its_golden_transcript(scenario, seed, program, client, capfd):
+    """The program, given the server lines of its golden run, sends its operators again,
+    as the swipl executable and through pyswip."""
+    blocks, looks, operators = script_from(_golden(scenario, seed, program))
     executor = ReplayExecutor(blocks, looks)
+    run_client = run_swipl if client == "swipl" else run_pyswip
     with server_thread([executor]) as server:
-        run_swipl(*server.address)
-    capfd.readouterr()
-    assert [str(op) for op in executor.operators] == operators
+        run_client(*server.address, program=PROGRAMS[program])
+    log = capfd.readouterr().out
+    assert [str(op) for op in executor.operators] == operators, log

@@ -10,6 +10,7 @@ import pytest
 
 from server.actions.executor import SensorBlock, Sighting
 from server.wire.decision_client import (
+    BELIEFS_PL,
     DECIDE_PL,
     DecisionProgramError,
     run_pyswip,
@@ -22,13 +23,15 @@ from tests.scripted import free_port, raw_server, server_thread
 NOT_A_NUMBER = 'sensor block line 1 (Current_Direction) is not a finite number: "north"'
 
 
-def test_plunit_suite():
+@pytest.mark.parametrize("program, at_least", [(DECIDE_PL, 28), (BELIEFS_PL, 40)])
+def test_plunit_suite(program, at_least):
+    """The program's plunit file, with qbo_wire.plt (loaded with the program)."""
     done = subprocess.run(["swipl", "-g", "load_test_files([]), run_tests", "-t", "halt",
-                           str(DECIDE_PL)], capture_output=True, text=True, timeout=60)
+                           str(program)], capture_output=True, text=True, timeout=60)
     report = done.stdout + done.stderr
     assert done.returncode == 0, report
     passed = re.search(r"All (\d+) tests passed", report)
-    assert passed and int(passed[1]) >= 20, report
+    assert passed and int(passed[1]) >= at_least, report
 
 
 def _swipl(address, timeout=30):

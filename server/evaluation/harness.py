@@ -3,8 +3,9 @@
 The worlds come from sim/generator.py (seeds S, S+1, ...; one list per suite), so the
 same seed gives the same worlds and, PyBullet being deterministic, the same results
 (wall times aside).  Each episode runs in a supervised worker process
-(server/workers.py); a crash or a hang is recorded as that episode's status and the
-evaluation goes on.  In DIR:
+(server/evaluation/workers.py), scheduled by the local pool or by Dask
+(server/evaluation/cluster.py); a crash or a hang is recorded as that episode's status
+and the evaluation goes on.  In DIR:
 
 - results.csv: one row per episode and method, appended as episodes end (so that an
   interrupted evaluation keeps what it did), sorted when the evaluation ends;
@@ -29,9 +30,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from server.evaluation.methods import method_names
+from server.evaluation.cluster import ENGINES, run_on_dask
+from server.evaluation.methods import method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd, run_supervised
+from server.wire.decision_client import check_program
 from sim.files import write_atomically
 from sim.generator import SUITES
 
@@ -47,6 +50,7 @@ class Job:
     seed: int
     method: str
     noise: float
+    program: str = ""  # a user's decision program (its path); `method` is then its name
 
     @property
     def key(self) -> str:
@@ -54,7 +58,16 @@ class Job:
 
 
 def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
-              noises: list[float]) -> list[Job]:
+              noises: list[float], programs: list[str] | None = None) -> list[Job]:
+    """Every (world, method) pair: the registered `methods`, then each decision program
+    of `programs` (paths; a method named after its file)."""
+    named: dict[str, str] = {}
+    for path in programs or []:
+        method = program_method(path)  # raises for a bad file or a name already taken
+        if method.name in named:
+            raise ValueError(f"two --program files are both named {method.name!r}: "
+                             f"{named[method.name]} and {path}")
+        named[method.name] = str(check_program(path))
     for suite in suites:
         if suite not in SUITES:
             raise ValueError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
@@ -67,8 +80,9 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
     for noise in noises:
         if not (math.isfinite(noise) and noise >= 0):
             raise ValueError(f"--noise must be a finite scale >= 0, not {noise}")
-    return [Job(suite, seed + i, method, noise) for noise in noises for suite in suites
-            for i in range(n) for method in methods]
+    pairs = [(method, "") for method in methods] + list(named.items())
+    return [Job(suite, seed + i, method, noise, program) for noise in noises
+            for suite in suites for i in range(n) for method, program in pairs]
 
 
 # ------------------------------------------------------------------ in a worker
@@ -89,7 +103,7 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
         _recognizer = load_or_train("svm")
     scenario = random_scenario(job.seed, job.suite, job.noise)
     folder = Path(out) / "episodes" / job.key
-    run = run_method(job.method, scenario, _recognizer, folder)
+    run = run_method(job.method, scenario, _recognizer, folder, program=job.program)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
     s = run.summary
     row = {**_job_fields(job), "status": s["status"], "reached": s["reached"],
@@ -120,8 +134,11 @@ def _job_fields(job: Job) -> dict:
 
 def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
              timeout_s: float = EPISODE_TIMEOUT_S, work=run_job, pictures: bool = True,
-             progress=sys.stderr) -> dict:
-    """Run every job; write the record in `out`; return summary.json's content."""
+             progress=sys.stderr, engine: str = "local", address: str | None = None) -> dict:
+    """Run every job on `engine` (cluster.ENGINES; `address`: a running Dask scheduler);
+    write the record in `out`; return summary.json's content."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}, expected one of {', '.join(ENGINES)}")
     out.mkdir(parents=True, exist_ok=True)
     results_path, paths_path = out / "results.csv", out / "paths.jsonl"
     rows: list[dict] = []
@@ -150,15 +167,20 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
 
         interrupted = False
         try:
-            run_supervised([(job, str(out)) for job in jobs_list], work, jobs=jobs,
-                           timeout_s=timeout_s, on_end=on_end)
+            tasks = [(job, str(out)) for job in jobs_list]
+            if engine == "dask":
+                run_on_dask(tasks, work, jobs=jobs, timeout_s=timeout_s, on_end=on_end,
+                            address=address)
+            else:
+                run_supervised(tasks, work, jobs=jobs, timeout_s=timeout_s, on_end=on_end)
         except KeyboardInterrupt:
             interrupted = True
     bar.close()
-    order = method_names()
+    order = method_order(jobs_list)
     rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], order.index(r["method"])))
     _write_rows(results_path, rows)
     summary = summarize(rows, jobs_list, time.perf_counter() - started, jobs, interrupted)
+    summary["engine"] = engine if address is None else f"{engine} at {address}"
     write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if pictures and rows:
         from server.evaluation.plots import draw_all
@@ -174,14 +196,23 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
     write_atomically(path, text.getvalue())
 
 
+def method_order(jobs_list: list[Job]) -> list[str]:
+    """The methods of a plan in the order of tables and plots: registered ones in
+    registration order, then the users' programs in the order given."""
+    planned = {job.method for job in jobs_list}
+    programs = [job.method for job in jobs_list if job.program]
+    return [m for m in method_names() if m in planned] + list(dict.fromkeys(programs))
+
+
 def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
               interrupted: bool = False) -> dict:
+    order = method_order(jobs_list)
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault((row["method"], row["suite"], row["noise"]), []).append(row)
     table = []
     for (method, suite, noise), members in sorted(
-            groups.items(), key=lambda kv: (kv[0][2], kv[0][1], method_names().index(kv[0][0]))):
+            groups.items(), key=lambda kv: (kv[0][2], kv[0][1], order.index(kv[0][0]))):
         reached = [r for r in members if r["reached"]]
         low, high = wilson_interval(len(reached), len(members))
         statuses: dict[str, int] = {}
@@ -210,7 +241,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             "jobs": jobs, "wall_time_s": round(wall_s, 1), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),
                      "seeds": sorted({j.seed for j in jobs_list}),
-                     "methods": [m for m in method_names() if m in {j.method for j in jobs_list}],
+                     "methods": order,
                      "noises": sorted({j.noise for j in jobs_list})},
             "paper_vs_paper_python": _agreement(rows)}
 

@@ -6,7 +6,10 @@ episode on a fresh executor and returns what it decided; a new method is one
 `register(...)` call, and a name registered twice is an error.
 
 - `paper`: prolog/decide.pl (the swipl executable) over TCP to the action server.
-- `paper-python`: the same rules in Python, in process, no Prolog and no TCP.
+- `beliefs`: prolog/beliefs.pl, the paper's future work, the same way.
+- any user's decision program (`qbo eval --program FILE.pl`), named after its file,
+  the same way (`program_method`).
+- `paper-python`: decide.pl's rules in Python, in process, no Prolog and no TCP.
 - `planner-strict`, `planner-replan`: the traditional planner (baselines/planner.py).
 - `bug2`: the classical reactive navigator (baselines/bug2.py).
 """
@@ -25,7 +28,13 @@ from server.baselines.bug2 import Bug2
 from server.baselines.decider import run_decider
 from server.baselines.paper_python import run_in_process
 from server.baselines.planner import Planner
-from server.wire.decision_client import DecisionProgramError, run_swipl
+from server.wire.decision_client import (
+    BELIEFS_PL,
+    DECIDE_PL,
+    DecisionProgramError,
+    check_program,
+    run_swipl,
+)
 from server.wire.serving import EpisodeThread
 from sim.scenario import Scenario
 
@@ -76,6 +85,22 @@ def get_method(name: str) -> Method:
     return _REGISTRY[name]
 
 
+def program_name(path: Path | str) -> str:
+    """A user's program's method name: its file's name without `.pl`."""
+    return Path(path).stem
+
+
+def program_method(path: Path | str) -> Method:
+    """The method that runs the decision program at `path` (any file defining top/2)
+    over TCP, named after the file; a name a registered method has is an error."""
+    program = check_program(path)
+    name = program_name(program)
+    if name in _REGISTRY:
+        raise ValueError(f"the program {str(path)!r} would be named {name!r}, which is "
+                         f"already a method ({_REGISTRY[name].description}): rename the file")
+    return Method(name, _program_over_tcp(program), f"{program} over TCP")
+
+
 @dataclass
 class EpisodeRun:
     """What one method did in one world."""
@@ -87,26 +112,37 @@ class EpisodeRun:
 
 
 def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
-               out_dir: Path | None = None) -> EpisodeRun:
-    """One episode of method `name` in `scenario`'s world; the record goes to out_dir if
-    given (summary.json, trace.jsonl; for `paper` also transcript.txt and log.txt)."""
-    method = get_method(name)
+               out_dir: Path | None = None, program: str = "") -> EpisodeRun:
+    """One episode of method `name` (or of the decision program at `program`) in
+    `scenario`'s world; the record goes to out_dir if given (summary.json, trace.jsonl;
+    for a decision program also transcript.txt and log.txt)."""
+    method = program_method(program) if program else get_method(name)
     executor = SimExecutor(scenario, recognizer, out_dir)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
     return EpisodeRun(executor.final_summary, decided.operators, path, decided.error)
 
 
-def _paper_over_tcp(executor: SimExecutor, max_decisions: int, out_dir: Path | None) -> Decided:
+def _program_over_tcp(program: Path) -> MethodRun:
+    def run(executor: SimExecutor, max_decisions: int, out_dir: Path | None) -> Decided:
+        return run_program(program, executor, max_decisions, out_dir)
+    return run
+
+
+def run_program(program: Path, executor: SimExecutor, max_decisions: int,
+                out_dir: Path | None, *, idle_timeout_s: float = IDLE_TIMEOUT_S) -> Decided:
+    """One episode of a decision program (swipl, a free port of its own, so that parallel
+    runs never meet).  A program that fails to load, throws, hangs or speaks badly ends
+    its episode with the server's status, and `error` says why in one line."""
     error = ""
     transcript_path = None if out_dir is None else out_dir / "transcript.txt"
     log = None if out_dir is None else (out_dir / "log.txt").open("w")
     try:
         with EpisodeThread([executor], transcript_paths=[transcript_path],
-                           max_decisions=max_decisions, idle_timeout_s=IDLE_TIMEOUT_S,
-                           join_timeout_s=IDLE_TIMEOUT_S + 10) as served:
-            try:  # a free port of its own: parallel runs never meet
-                run_swipl(*served.address,
+                           max_decisions=max_decisions, idle_timeout_s=idle_timeout_s,
+                           join_timeout_s=idle_timeout_s + 10) as served:
+            try:
+                run_swipl(*served.address, program=program, served=served,
                           stdout=log if log is not None else subprocess.DEVNULL)
             except DecisionProgramError as failure:
                 error = str(failure)
@@ -115,8 +151,11 @@ def _paper_over_tcp(executor: SimExecutor, max_decisions: int, out_dir: Path | N
             log.close()
     if executor.final_summary is None:  # the program never connected: nothing was run
         executor.finish(EpisodeResult(EndStatus.CLIENT_DISCONNECTED, 0))
-    operators = [text for t in served.transcripts for side, text in t.entries
-                 if side == "client"]
+        error = error or f"{program.name} ended without connecting to the action server"
+    entries = [entry for t in served.transcripts for entry in t.entries]
+    if not error and executor.final_summary["status"] == EndStatus.PROTOCOL_ERROR:
+        error = next((text for side, text in entries if side == "error"), "")
+    operators = [text for side, text in entries if side == "client"]
     return Decided(operators, error)
 
 
@@ -132,7 +171,10 @@ def _navigator(make: Callable) -> MethodRun:
     return run
 
 
-register("paper", _paper_over_tcp, "prolog/decide.pl over TCP, the faithful system")
+register("paper", _program_over_tcp(DECIDE_PL),
+         "prolog/decide.pl over TCP, the faithful system")
+register("beliefs", _program_over_tcp(BELIEFS_PL),
+         "prolog/beliefs.pl over TCP: beliefs from past perceptions")
 register("paper-python", _paper_python, "decide.pl's rules in Python, in process")
 register("planner-strict", _navigator(lambda e: Planner(e, replan=False)),
          "sweep, A*, open-loop moves; stops at the first deviation")

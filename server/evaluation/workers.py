@@ -1,19 +1,28 @@
-"""A supervised pool of worker processes: tasks run in parallel, and a worker that
-crashes or hangs costs its task only.
+"""Supervised episode processes: a task runs in a process of its own, and a task that
+crashes or hangs costs that task only.
 
 Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that
-runs `work(task)` for one task at a time.  The supervisor hands out tasks, and reports
-each one's end exactly once: the value when it returned, else how it failed as an
-EndStatus: ERROR with the traceback of an exception, CRASHED with the exit code when
-the process died, HUNG when it ran past the timeout (the process is killed).  A dead
-or killed worker is replaced.
+runs `work(task)` for one task at a time, in a session of its own, with one BLAS
+thread (sim/cores.py).  Each task's end is reported exactly once: the value when it
+returned, else how it failed as an EndStatus: ERROR with the traceback of an
+exception, CRASHED with the exit code when the process died, HUNG when it ran past the
+timeout.  A dead or hung worker is killed with its whole process group (a decision
+program it started goes too) and replaced.  A worker whose parent dies, even by
+SIGKILL, kills its group: nothing outlives the evaluation.
+
+Two ways to use them:
+- `run_supervised`: a local pool of `jobs` workers (`qbo eval`, the default engine);
+- `EpisodeSlot`: one worker reused task after task, for a distributed engine's worker
+  process that runs one task at a time (server/evaluation/cluster.py).
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
 import signal
+import threading
 import time
 import traceback
 from collections import deque
@@ -22,6 +31,8 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 
 from server.actions.executor import EndStatus
+
+PARENT_CHECK_S = 0.5  # how often a worker looks whether its parent is still there
 
 
 @dataclass
@@ -37,9 +48,14 @@ class TaskEnd:
         return self.failure is None
 
 
-def _serve_tasks(conn: Connection, work: Callable) -> None:
+def _serve_tasks(conn: Connection, work: Callable, parent_pid: int) -> None:
     """The worker's loop: a task in, its result out, until told to stop (None)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the supervisor's to handle
+    os.setsid()  # a process group of its own: killed whole, with what it started
+    from sim.cores import limit_to_one_core
+
+    limit_to_one_core()
+    threading.Thread(target=_end_when_orphaned, args=(parent_pid,), daemon=True).start()
     while (task := conn.recv()) is not None:
         try:
             conn.send(TaskEnd(work(task)))
@@ -47,10 +63,20 @@ def _serve_tasks(conn: Connection, work: Callable) -> None:
             conn.send(TaskEnd(failure=EndStatus.ERROR, error=traceback.format_exc(limit=8)))
 
 
+def _end_when_orphaned(parent_pid: int) -> None:
+    """Kill this worker's process group once its parent is gone.  (A watch, not
+    PR_SET_PDEATHSIG: that signal follows the parent *thread*, and an engine's task
+    threads come and go.)"""
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_CHECK_S)
+    os.killpg(0, signal.SIGKILL)
+
+
 class _Worker:
     def __init__(self, context, work: Callable):
         self.conn, child = context.Pipe()
-        self.process = context.Process(target=_serve_tasks, args=(child, work), daemon=True)
+        self.process = context.Process(target=_serve_tasks, args=(child, work, os.getpid()),
+                                       daemon=True)
         self.process.start()
         child.close()
         self.task = None
@@ -61,8 +87,11 @@ class _Worker:
         self.conn.send(task)
 
     def stop(self, kill: bool = False) -> None:
+        """Ask the worker to end (or kill it with its process group), by its pid."""
         if kill:
-            self.process.kill()
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.kill()  # if it died before setsid, it is no group leader
         else:
             with contextlib.suppress(OSError):
                 self.conn.send(None)
@@ -73,12 +102,20 @@ class _Worker:
         self.conn.close()
 
 
+def _spawn_context():
+    if multiprocessing.current_process().daemon:
+        raise RuntimeError(
+            "episodes run in child processes, which a daemonic process may not start: "
+            "start dask workers with DASK_DISTRIBUTED__WORKER__DAEMON=False (README)")
+    return multiprocessing.get_context("spawn")
+
+
 def run_supervised(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
                    on_end: Callable[[object, TaskEnd], None]) -> None:
     """Run `work` on every task in `jobs` processes; `on_end(task, end)` once per task."""
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, not {jobs}")
-    context = multiprocessing.get_context("spawn")
+    context = _spawn_context()
     pending = deque(tasks)
     workers = [_Worker(context, work) for _ in range(min(jobs, len(pending)))]
     try:
@@ -102,6 +139,34 @@ def run_supervised(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: flo
     finally:
         for worker in workers:
             worker.stop(kill=worker.task is not None)
+
+
+class EpisodeSlot:
+    """One supervised worker, reused from task to task (its imports and recogniser are
+    paid once), replaced after a crash or a hang."""
+
+    def __init__(self, work: Callable):
+        self.work = work
+        self._context = _spawn_context()
+        self._worker: _Worker | None = None
+
+    def run(self, task, timeout_s: float) -> TaskEnd:
+        """Run one task in the worker; its end, as run_supervised reports it."""
+        if self._worker is None:
+            self._worker = _Worker(self._context, self.work)
+        worker = self._worker
+        worker.give(task)
+        while (end := _check(worker, timeout_s)) is None:
+            wait([worker.conn, worker.process.sentinel], timeout=0.5)
+        worker.task = None
+        if end.failure in (EndStatus.CRASHED, EndStatus.HUNG):
+            self.close(kill=True)
+        return end
+
+    def close(self, kill: bool = False) -> None:
+        if self._worker is not None:
+            self._worker.stop(kill=kill)
+            self._worker = None
 
 
 def _check(worker: _Worker, timeout_s: float) -> TaskEnd | None:

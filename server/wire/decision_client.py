@@ -1,9 +1,19 @@
-"""Run prolog/decide.pl, the decision program, against an action server.
+"""Run a decision program against an action server.
 
-Two ways, one program: through pyswip in this Python process (`run_pyswip`), or as
-the `swipl` executable in a child process (`run_swipl`).  Both return when the
-server ends the episode and raise DecisionProgramError with the program's own
-message when it fails.  The server must run in another process (or thread).
+A decision program is a Prolog file that defines `top(+Host, +Port)` as the paper's
+decide.pl does (prolog/qbo_wire.pl speaks the protocol for it); it is started as
+`swipl -q -g 'top(Host,Port)' -t halt FILE.pl`.  Two ways to run one:
+
+- `run_swipl`: the `swipl` executable in a child process, any program.  Given the
+  EpisodeThread that serves it, the child is watched: a program that never connects
+  within CONNECT_TIMEOUT_S, or is still running GRACE_S after its episodes ended
+  (it hung), is killed by its pid and its failure raised.
+- `run_pyswip`: in this Python process through pyswip (the program must also define
+  `run_top/3`, as decide.pl and beliefs.pl do); never halts Prolog.
+
+Both return when the server ends the episode and raise DecisionProgramError with a
+one-line reason when the program fails.  The server must run in another process or
+thread.
 """
 
 from __future__ import annotations
@@ -11,17 +21,36 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from server.wire.serving import EpisodeThread
 
 REPO = Path(__file__).resolve().parents[2]
-DECIDE_PL = REPO / "prolog" / "decide.pl"
+DECIDE_PL = REPO / "prolog" / "decide.pl"  # the paper's program
+BELIEFS_PL = REPO / "prolog" / "beliefs.pl"  # the paper's future work: beliefs
 _HOST = re.compile(r"[A-Za-z0-9.:-]+")
+CONNECT_TIMEOUT_S = 30.0  # wall seconds a program may take to load and connect
+GRACE_S = 5.0  # wall seconds a program may run on after the server ended its episodes
 
-_consulted = False
+_modules: dict[Path, str] = {}  # program file -> its module, loaded in this process
 
 
 class DecisionProgramError(RuntimeError):
-    """decide.pl stopped with an error; the message is the program's."""
+    """The decision program stopped with an error; the message says why, in one line."""
+
+
+def check_program(path: Path | str) -> Path:
+    """`path` as an existing Prolog file, else ValueError naming it."""
+    program = Path(path)
+    if program.suffix != ".pl":
+        raise ValueError(f"a decision program is a Prolog .pl file, not {str(path)!r}")
+    if not program.is_file():
+        raise ValueError(f"no decision program at {str(path)!r}")
+    return program.resolve()
 
 
 def top_goal(host: str, port: int) -> str:
@@ -31,21 +60,26 @@ def top_goal(host: str, port: int) -> str:
     return f"top('{host}', {int(port)})"
 
 
-def _prolog():
-    global _consulted
+def _loaded_module(program: Path):
+    """Prolog, with the program loaded once per process, and the program's module.
+    Nothing is imported into `user`: decide.pl and beliefs.pl both export top/2."""
     from pyswip import Prolog  # imported here: loading libswipl costs ~50 ms
 
-    if not _consulted:
-        # consult/1 of a module file; done once per process, run_top/3 resets state
-        list(Prolog.query(f"consult('{DECIDE_PL}')"))
-        _consulted = True
-    return Prolog
+    if program not in _modules:
+        path = str(program).replace("'", "\\'")
+        answers = list(Prolog.query(f"use_module('{path}', []), "
+                                    f"module_property(M, file('{path}'))"))
+        if not answers:
+            raise DecisionProgramError(f"{program.name} is not a module file: pyswip runs "
+                                       f"module programs with run_top/3 (use --client swipl)")
+        _modules[program] = str(answers[0]["M"])
+    return Prolog, _modules[program]
 
 
-def run_pyswip(host: str, port: int) -> None:
+def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL) -> None:
     """Run `top(Host, Port)` in this process through pyswip; never halts Prolog."""
-    prolog = _prolog()
-    goal = top_goal(host, port).replace("top(", "decide:run_top(", 1)[:-1] + ", Error)"
+    prolog, module = _loaded_module(program)
+    goal = top_goal(host, port).replace("top(", f"{module}:run_top(", 1)[:-1] + ", Error)"
     answers = list(prolog.query(goal))  # consumed fully: pyswip needs that
     sys.stdout.flush()
     error = answers[0]["Error"] if answers else "run_top/3 failed"
@@ -55,13 +89,65 @@ def run_pyswip(host: str, port: int) -> None:
         raise DecisionProgramError(error)
 
 
-def run_swipl(host: str, port: int, *, stdout=None) -> None:
-    """Run `swipl -g 'top(Host,Port)' -t halt prolog/decide.pl` in a child process."""
-    done = subprocess.run(
-        ["swipl", "-q", "-g", top_goal(host, port), "-t", "halt", str(DECIDE_PL)],
-        stdout=stdout, stderr=subprocess.PIPE, text=True, check=False)
-    if done.returncode != 0:
-        message = done.stderr.strip() or f"swipl exited with status {done.returncode}"
-        raise DecisionProgramError(message)
-    if done.stderr:
-        sys.stderr.write(done.stderr)
+def run_swipl(host: str, port: int, *, program: Path = DECIDE_PL, stdout=None,
+              served: EpisodeThread | None = None) -> None:
+    """Run `swipl -g 'top(Host,Port)' -t halt PROGRAM` in a child process, to its end."""
+    child = subprocess.Popen(
+        ["swipl", "-q", "-g", top_goal(host, port), "-t", "halt", str(program)],
+        stdout=stdout, stderr=subprocess.PIPE, text=True)
+    errors: list[str] = []
+    reader = threading.Thread(target=lambda: errors.extend(child.stderr), daemon=True)
+    reader.start()  # read as it comes: a chatty program never blocks on a full pipe
+    try:
+        killed = _watch(child, served)
+    finally:
+        if child.poll() is None:  # an exception here (Ctrl-C): the child goes too
+            child.kill()
+            child.wait()
+        reader.join(5)
+    text = "".join(errors).strip()
+    if killed:
+        raise DecisionProgramError(f"{program.name} {killed}: killed"
+                                   + (f" ({_first_line(text)})" if text else ""))
+    if child.returncode != 0:
+        raise DecisionProgramError(_first_line(text) or f"{program.name}: swipl exited with "
+                                                        f"status {child.returncode}")
+    if text:
+        sys.stderr.write(text + "\n")
+
+
+def _watch(child: subprocess.Popen, served: EpisodeThread | None) -> str:
+    """Wait for the child; with `served`, kill it when it never connects or outlives its
+    episodes, and say which ('' when it ended by itself)."""
+    started, ended_at = time.monotonic(), None
+    while True:
+        try:
+            child.wait(timeout=0.1)
+            return ""
+        except subprocess.TimeoutExpired:
+            pass
+        if served is None:
+            continue
+        now = time.monotonic()
+        if not served.connected and now - started > CONNECT_TIMEOUT_S:
+            reason = f"did not connect within {CONNECT_TIMEOUT_S:g} s"
+        elif served.finished:
+            ended_at = ended_at or now
+            if now - ended_at <= GRACE_S:
+                continue
+            reason = f"was still running {GRACE_S:g} s after the server ended its episode"
+        else:
+            continue
+        child.kill()
+        child.wait()
+        return reason
+
+
+def _first_line(text: str) -> str:
+    """The line of swipl's output that says what went wrong (its warnings and errors
+    start with 'Warning:' or 'ERROR:'; the qbo wire's own start with 'qbo')."""
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    for line in lines:
+        if line.startswith(("ERROR:", "qbo")):
+            return line
+    return lines[0] if lines else ""

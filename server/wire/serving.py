@@ -49,6 +49,7 @@ class EpisodeThread:
         self.transcripts: list[Transcript] = []
         self.error: BaseException | None = None
         self._executors = deque(executors)
+        self._planned = len(executors)
         self._paths = deque(transcript_paths or [None] * len(executors))
         self._options = {"max_decisions": max_decisions, "idle_timeout_s": idle_timeout_s}
         self._join_timeout_s = join_timeout_s
@@ -60,6 +61,16 @@ class EpisodeThread:
             self.server.serve(self._episode, max_episodes=len(self._executors))
         except BaseException as exc:  # raised by join(), not lost in the thread
             self.error = exc
+
+    @property
+    def connected(self) -> bool:
+        """A client has been accepted (its first episode has begun)."""
+        return bool(self.transcripts)
+
+    @property
+    def finished(self) -> bool:
+        """Every episode has ended (or the server thread has stopped)."""
+        return len(self.results) >= self._planned or not self._thread.is_alive()
 
     def _episode(self, conn: socket.socket) -> None:
         executor = self._executors.popleft()

@@ -1,0 +1,84 @@
+/*  qbo_wire.plt -- plunit tests for qbo_wire.pl, the client side of the protocol.
+
+    $ swipl -g 'load_test_files([]), run_tests' -t halt prolog/qbo_wire.pl
+
+    Each test states its expectation as test(Name, Actual == Expected), so
+    that a failure prints both.
+*/
+
+:- use_module(library(plunit)).
+
+:- begin_tests(wire_input).
+
+read_block(Text, Block) :-
+    setup_call_cleanup(open_string(Text, In),
+                       qbo_wire:qbo_read_block(In, Block),
+                       close(In)).
+
+%   error_message(:Goal, -Msg): Goal throws qbo_error(Msg).
+error_message(Goal, Msg) :-
+    catch((Goal, Msg = no_error), qbo_error(Msg), true).
+
+test(sensor_block, B == sensors(-0.56674860676, 0.421715378761, 0.365578144789, 0)) :-
+    read_block("-0.56674860676\n0.421715378761\n0.365578144789\n0\n", B).
+
+test(sensor_block_crlf, B == sensors(1.0, 2, 0.0035, 1)) :-
+    read_block("1.0\r\n2\r\n3.5e-3\r\n1\r\n", B).
+
+test(end_of_stream_ends_the_goal, B == end_of_file) :-
+    read_block("", B).
+
+test(not_a_number,
+     Msg == "sensor block line 1 (Current_Direction) is not a finite number: \"abc\"") :-
+    error_message(read_block("abc\n1\n2\n0\n", _), Msg).
+
+test(nan_is_not_a_number, [throws(qbo_error(_))]) :-
+    read_block("1.5NaN\n1\n2\n0\n", _).
+
+test(obstacle_flag_must_be_0_or_1,
+     Msg == "sensor block line 4 (Object_exists) is not 0 or 1: \"0.0\"") :-
+    error_message(read_block("1.0\n1\n2\n0.0\n", _), Msg).
+
+test(block_cut_short, Msg == "sensor block cut short: the server closed the connection \c
+                              before line 3 (Current_Ycoodination)") :-
+    error_message(read_block("1.0\n2.0\n", _), Msg).
+
+test(look_answer_neither_true_nor_false,
+     Msg == "looking_Qbo answer is neither true nor false: \"maybe\"") :-
+    error_message(qbo_wire:look_answer("maybe", "0.0", _, _), Msg).
+
+test(look_direction_not_a_number,
+     Msg == "looking_Qbo answer line 2 (direction) is not a finite number: \"north\"") :-
+    error_message(qbo_wire:look_answer("true", "north", _, _), Msg).
+
+test(look_answer_end_of_stream, [throws(qbo_end_of_episode)]) :-
+    qbo_wire:look_answer(end_of_file, end_of_file, _, _).
+
+:- end_tests(wire_input).
+
+:- begin_tests(busy_server).
+
+busy_text(Text, Busy) :-
+    setup_call_cleanup(open_string(Text, In),
+                       ( qbo_wire:busy(In) -> Busy = true ; Busy = false ),
+                       close(In)).
+
+test(busy_line_is_busy, Busy == true) :-
+    busy_text("busy\n", Busy).
+
+test(busy_without_newline_is_busy, Busy == true) :-
+    busy_text("busy", Busy).
+
+test(sensor_block_is_not_busy, Busy == false) :-
+    busy_text("0.0\n0.0\n0.0\n0\n", Busy).
+
+test(peek_leaves_the_block_to_read, B == sensors(0.0, 0.0, 0.0, 0)) :-
+    setup_call_cleanup(open_string("0.0\n0.0\n0.0\n0\n", In),
+                       ( \+ qbo_wire:busy(In), qbo_wire:qbo_read_block(In, B) ),
+                       close(In)).
+
+test(error_message_of_a_prolog_error,
+     Msg == "Type error: `integer' expected, found `a' (an atom)") :-
+    qbo_wire:qbo_error_message(error(type_error(integer, a), _), Msg).
+
+:- end_tests(busy_server).

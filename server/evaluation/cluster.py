@@ -1,0 +1,110 @@
+"""Evaluations on a Dask cluster: the engine schedules, the episode runs as locally.
+
+Dask (distributed) only schedules here.  Each Dask worker runs one task at a time
+(one thread), and a task is one episode in that worker's `EpisodeSlot`
+(server/evaluation/workers.py): a supervised child process of its own session, with
+the same timeout, so a crash, an exception or a hang is the episode's status exactly
+as with the local pool, and the Dask worker itself stays well.  (Dask's own
+`client.cancel` cannot stop a running task: the slot's timeout does.)
+
+Without an address, a LocalCluster of `jobs` single-threaded worker processes is
+started on 127.0.0.1 for the run, with no dashboards, and stopped after it: every
+process it started is then checked by pid and killed if still there, also on Ctrl-C.
+With an address (`tcp://host:8786`), the run attaches to a running scheduler and
+leaves the cluster as it was.
+
+Ray was measured too (issue 16) and left out: its processes listened on the
+machine's non-loopback interface even when told 127.0.0.1.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import time
+from collections.abc import Callable, Iterable
+
+from server.actions.executor import EndStatus
+from server.evaluation.workers import EpisodeSlot, TaskEnd
+
+ENGINES = ("local", "dask")
+CLUSTER_STOP_S = 10.0  # seconds a stopped worker process is given before SIGKILL
+
+# Dask settings of every cluster this module starts.
+DASK_CONFIG = {
+    "distributed.worker.daemon": False,  # a daemonic process may not start the episode's
+    "distributed.scheduler.allowed-failures": 0,  # a task whose worker died is not re-run
+    "distributed.worker.memory.terminate": False,  # the episode's memory is its slot's
+    "distributed.worker.profile.enabled": False,  # its stack sampling costs CPU all along
+}
+
+_slots: dict[Callable, EpisodeSlot] = {}  # in a Dask worker: one slot per work function
+
+
+def run_in_slot(task, work: Callable, timeout_s: float) -> TaskEnd:
+    """A Dask task: one episode in this worker process's slot."""
+    if work not in _slots:
+        _slots[work] = EpisodeSlot(work)
+    return _slots[work].run(task, timeout_s)
+
+
+def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
+                on_end: Callable[[object, TaskEnd], None], address: str | None = None) -> None:
+    """`run_supervised`'s contract on Dask: `on_end(task, end)` once per task, as tasks end."""
+    import dask
+    from distributed import Client, LocalCluster, as_completed
+    from distributed.client import FutureCancelledError
+    from distributed.scheduler import KilledWorker
+
+    tasks = list(tasks)
+    with dask.config.set(DASK_CONFIG), contextlib.ExitStack() as stack:
+        if address is None:
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None,
+                                   worker_dashboard_address=None)
+            stack.callback(stop_local_cluster, cluster)
+            client = stack.enter_context(Client(cluster))
+        else:
+            client = stack.enter_context(Client(address, timeout=30))
+        futures = {client.submit(run_in_slot, task, work, timeout_s, pure=False,
+                                 key=f"episode-{i}"): task for i, task in enumerate(tasks)}
+        try:
+            for future in as_completed(futures):
+                try:
+                    end = future.result()
+                except KilledWorker as error:  # the Dask worker itself died
+                    end = TaskEnd(failure=EndStatus.CRASHED, error=f"the Dask worker died: "
+                                                                   f"{error}")
+                except (FutureCancelledError, OSError) as error:
+                    end = TaskEnd(failure=EndStatus.ERROR, error=f"Dask: {error!r}")
+                on_end(futures[future], end)
+        finally:
+            client.cancel(list(futures), force=True)
+
+
+def stop_local_cluster(cluster) -> None:
+    """Close a LocalCluster, then make sure of it by pid: a worker process still there
+    after CLUSTER_STOP_S is killed (its episode slot ends with it)."""
+    pids = [nanny.pid for nanny in cluster.workers.values() if getattr(nanny, "pid", None)]
+    with contextlib.suppress(Exception):  # already closing after Ctrl-C: still kill below
+        cluster.close(timeout=CLUSTER_STOP_S)
+    deadline = time.monotonic() + CLUSTER_STOP_S
+    for pid in pids:
+        while _alive(pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        if _alive(pid):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is dead; only its parent can reap it
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(") ")[-1][0] != "Z"
+    except OSError:
+        return False

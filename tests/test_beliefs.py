@@ -1,0 +1,24 @@
+"""beliefs.pl on the hard cases the random suites rarely make (data/scenarios/): each is
+reached, and its log shows the belief that made the difference where decide.pl's rule
+(the initial direction whenever the target is out of sight) runs out of decisions."""
+
+import pytest
+
+from classifier.recognizer import load_or_train
+from server.evaluation.methods import run_method
+from sim.scenario import load_scenario
+
+HARD_CASES = {
+    # scenario: the line of beliefs.pl's log that decide.pl has no counterpart for
+    "hidden_after_one_look": "lost sight, in the direction it was last seen",
+    "passed_beside": "not looking: the believed target is behind, turn toward it first",
+    "red_distractor": "not looking: the believed target is behind, turn toward it first",
+}
+
+
+@pytest.mark.parametrize("name", HARD_CASES)
+def test_beliefs_reaches_the_hard_case(tmp_path, name):
+    run = run_method("beliefs", load_scenario(name), load_or_train("svm"), tmp_path)
+    log = (tmp_path / "log.txt").read_text()
+    assert run.summary["status"] == "reached", log[-3000:]
+    assert HARD_CASES[name] in log, log[-3000:]

@@ -1,0 +1,79 @@
+"""`qbo eval --executor dask`: a real Dask cluster on 127.0.0.1, started by the tests.
+
+The engine only schedules: each episode still runs in a supervised slot process
+(server/evaluation/workers.py), so a crash, an exception and a hang are recorded as
+with the local pool, and nothing the engine started outlives the run.
+"""
+
+import contextlib
+import csv
+
+import dask
+import psutil
+from distributed import LocalCluster
+
+from server.actions.executor import EndStatus
+from server.evaluation.cluster import DASK_CONFIG, run_on_dask
+from server.evaluation.harness import evaluate, plan_jobs
+from tests.test_eval import fake_episode, flaky_work
+
+# multiprocessing's own helper process: started once by the first spawn in this process
+# (by Dask's nanny here), it lives as long as the test process, as the stdlib means it to.
+STDLIB_HELPER = "multiprocessing.resource_tracker"
+
+
+def _descendants() -> list[psutil.Process]:
+    found = []
+    for process in psutil.Process().children(recursive=True):
+        with contextlib.suppress(psutil.NoSuchProcess):  # a slot that just crashed
+            if STDLIB_HELPER not in " ".join(process.cmdline()):
+                found.append(process)
+    return found
+
+
+def _listening(processes: list[psutil.Process]) -> list[tuple[int, str, int]]:
+    found = []
+    for process in processes:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            for connection in process.net_connections(kind="inet"):
+                if connection.status == psutil.CONN_LISTEN:
+                    found.append((process.pid, connection.laddr.ip, connection.laddr.port))
+    return found
+
+
+def test_dask_records_crash_error_and_hang_listens_on_loopback_and_leaves_nothing():
+    ends, seen, listening = {}, set(), []
+
+    def on_end(task, end):
+        ends[task] = end
+        processes = [psutil.Process(), *_descendants()]
+        seen.update(p.pid for p in processes[1:])
+        listening.extend(_listening(processes))
+
+    before = {p.pid for p in _descendants()}
+    run_on_dask(range(8), flaky_work, jobs=2, timeout_s=20.0, on_end=on_end)
+    failures = {task: end.failure for task, end in ends.items()}
+    assert failures == {0: None, 1: None, 2: EndStatus.CRASHED, 3: EndStatus.ERROR,
+                        4: EndStatus.HUNG, 5: None, 6: None, 7: None}, ends
+    assert "exit code 3" in ends[2].error and "task 3 failed" in ends[3].error
+    assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]
+    # the engine's workers and their episode slots were seen, and are all gone now
+    assert len(seen - before) >= 4, seen  # 2 Dask workers, at least 2 slots
+    assert not [p for p in _descendants() if p.pid in seen
+                and p.status() != psutil.STATUS_ZOMBIE], "a process of the engine is left"
+    assert listening and all(ip == "127.0.0.1" for _, ip, _ in listening), listening
+
+
+def test_an_evaluation_attaches_to_a_running_cluster(tmp_path):
+    """--address: the run uses the scheduler it is given and leaves its cluster running."""
+    jobs = plan_jobs(["static"], 3, 1, ["bug2"], [1.0])
+    with dask.config.set(DASK_CONFIG), LocalCluster(
+            n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
+            worker_dashboard_address=None) as cluster:
+        summary = evaluate(jobs, tmp_path, jobs=1, work=fake_episode, progress=None,
+                           engine="dask", address=cluster.scheduler_address, pictures=False)
+        assert len(cluster.workers) == 1  # still there
+    rows = list(csv.DictReader((tmp_path / "results.csv").open()))
+    assert [(r["seed"], r["status"]) for r in rows] == [("1", "reached"), ("2", "crashed"),
+                                                        ("3", "reached")], rows
+    assert summary["engine"] == f"dask at {cluster.scheduler_address}"
