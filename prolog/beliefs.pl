@@ -18,7 +18,10 @@ keeps between turns and reasons over:
 
 The rules, in the order they are tried (choose/6):
 
-  1. target in sight: go toward it, as the paper does;
+  1. target in sight: go toward it, as the paper does; unless this
+     sighting disagrees with the position the earlier ones agree on (the
+     eye takes a red distractor for the target now and then): then toward
+     that position;
   2. target out of sight, position believed: turn toward the believed
      position (forward_Qbo turns in place first, so the camera then
      faces it), instead of the paper's initial direction;
@@ -267,30 +270,42 @@ set_contradicted(K) :-
 believed_target(_X, _Y, Belief) :-
     recent_sightings(Rays),
     Rays \== [],
-    last(Rays, ray(_, LX, LY, Dir)),
-    (   triangulate(Rays, FX, FY, Turns),
-        % the latest ray's direction, the fix's range along it: odometry drifts
-        % (a scrape turns the body, not the wheels), and a direction just seen
-        % is worth more than where older rays cross
-        ray_offset(LX, LY, Dir, FX, FY, Range, _),
-        parameter(reach_m, Reach),
-        Range > Reach
-    ->  TX is LX + Range * cos(Dir * pi / 180),
-        TY is LY + Range * sin(Dir * pi / 180),
-        Belief = at(TX, TY, Turns)
-    ;   Belief = along(Dir)
+    (   fix_on_latest_ray(Rays, TX, TY, Turns)
+    ->  Belief = at(TX, TY, Turns)
+    ;   last(Rays, ray(_, _, _, Dir)),
+        Belief = along(Dir)
     ).
+
+%!  fix_on_latest_ray(+Rays, -TX, -TY, -Turns) is semidet.
+%
+%   The rays' fix, moved onto the latest ray at the fix's range along it:
+%   odometry drifts (a scrape turns the body, not the wheels), and a
+%   direction just seen is worth more than where older rays cross.
+fix_on_latest_ray(Rays, TX, TY, Turns) :-
+    triangulate(Rays, FX, FY, Turns),
+    last(Rays, ray(_, LX, LY, Dir)),
+    ray_offset(LX, LY, Dir, FX, FY, Range, _),
+    parameter(reach_m, Reach),
+    Range > Reach,
+    TX is LX + Range * cos(Dir * pi / 180),
+    TY is LY + Range * sin(Dir * pi / 180).
 
 %!  recent_sightings(-Rays) is det.
 %
 %   The latest sightings, oldest first, as ray(N, X, Y, Dir) terms.
 recent_sightings(Rays) :-
     findall(ray(N, X, Y, Dir), sighting(N, X, Y, Dir), All),
+    latest(All, Rays).
+
+%!  latest(+All, -Recent) is det.
+%
+%   The last recent_sightings of All (oldest first).
+latest(All, Recent) :-
     parameter(recent_sightings, Keep),
     length(All, Count),
     Skip is max(0, Count - Keep),
     length(Old, Skip),
-    append(Old, Rays, All).
+    append(Old, Recent, All).
 
 %!  triangulate(+Rays, -TX, -TY, -Turns) is semidet.
 %
@@ -394,6 +409,11 @@ normal_equations(ray(_, X, Y, D), A0-B0-C0-E0-F0, A-B-C-E-F) :-
 %!  choose(+Looked, +N, +D, +X, +Y, -Choice) is det.
 %
 %   Choice is Heading-Why: the direction to go in and the rule that gave it.
+choose(looked(true, _Seen), N, _D, X, Y, Heading-suspect) :-
+    \+ believed_target(X, Y, at(_, _, _)),      % this sighting broke the fix...
+    prior_fix(N, PX, PY),                       % ...that the earlier ones made
+    !,
+    bearing_to(at(PX, PY, []), X, Y, Heading).
 choose(looked(true, Seen), _N, _D, _X, _Y, Seen-in_sight) :- !.
 choose(not_looked(Bearing), _N, _D, _X, _Y, Bearing-behind) :- !.
 choose(_, N, D, _X, _Y, Behind-look_behind) :-
@@ -412,6 +432,17 @@ choose(_, _N, _D, X, Y, Heading-Why) :-
     ).
 choose(_, _N, _D, _X, _Y, Initial-initial_direction) :-
     initial_state(Initial, _, _).
+
+%!  prior_fix(+N, -PX, -PY) is semidet.
+%
+%   The believed position that the sightings before turn N made (as
+%   believed_target/3 makes it).  A sighting that disagrees with it is
+%   suspect: the eye takes a red distractor for the target now and then,
+%   and one such ray must not undo what several agreeing ones found.
+prior_fix(N, PX, PY) :-
+    findall(ray(M, X, Y, D), ( sighting(M, X, Y, D), M < N ), All),
+    latest(All, Rays),
+    fix_on_latest_ray(Rays, PX, PY, _).
 
 %!  time_to_look_behind(+N) is semidet.
 %
@@ -484,6 +515,8 @@ log_belief(N, X, Y, Heading, Why) :-
 
 %!  reason(+Why, -Text) is det.
 reason(in_sight, "in sight, toward it").
+reason(suspect, "in sight, but not where the earlier sightings agree it is: \c
+                 a distractor? toward their fix").
 reason(behind, "not looking: the believed target is behind, turn toward it first").
 reason(triangulated, "lost sight, toward the triangulated target").
 reason(last_seen_direction, "lost sight, in the direction it was last seen").

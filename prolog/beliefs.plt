@@ -133,6 +133,19 @@ test(the_log_says_what_is_believed_and_why, true(sub_string(Printed, _, _, _, Wh
     Why = "belief: target along 40.0 (no fix yet), last seen 1 turns ago; heading 40.0: \c
            lost sight, in the direction it was last seen".
 
+test(a_sighting_against_the_fix_is_suspect, Heading-Why == 8-"a distractor?") :-
+    believed_at_2_02,
+    % from (0.5, 0): the fix at (2, 0.2) is 7.6 deg left; "the target" is seen at -60
+    turn_with("true\n-60.0\n", 5, sensors(0.0, 0.5, 0.0, 0), forward_Qbo(H), _, Printed),
+    Heading is round(H),
+    once(sub_string(Printed, _, _, _, "a distractor?")), Why = "a distractor?".
+
+test(a_sighting_that_agrees_is_followed, Op == forward_Qbo(D)) :-
+    believed_at_2_02,
+    D is atan2(0.2, 1.5) * 180 / pi,
+    format(string(Answer), "true~n~w~n", [D]),
+    turn_with(Answer, 5, sensors(0.0, 0.5, 0.0, 0), Op, _, _).
+
 :- end_tests(choosing).
 
 :- begin_tests(contradiction).
