@@ -7,6 +7,11 @@ with the local pool, and nothing the engine started outlives the run.
 
 import contextlib
 import csv
+import json
+import signal
+import subprocess
+import sys
+import time
 
 import dask
 import psutil
@@ -77,3 +82,30 @@ def test_an_evaluation_attaches_to_a_running_cluster(tmp_path):
     assert [(r["seed"], r["status"]) for r in rows] == [("1", "reached"), ("2", "crashed"),
                                                         ("3", "reached")], rows
     assert summary["engine"] == f"dask at {cluster.scheduler_address}"
+
+
+def test_ctrl_c_stops_a_dask_evaluation_and_everything_it_started(tmp_path):
+    """SIGINT to `qbo eval --executor dask`: a consistent, interrupted record, and every
+    process of the run (cluster workers, episode slots, swipl) gone."""
+    command = [sys.executable, "-m", "server.cli", "eval", "--executor", "dask", "--n", "4",
+               "--method", "paper", "--out", str(tmp_path)]
+    run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    seen: set[psutil.Process] = set()
+    deadline = time.monotonic() + 120
+    results = tmp_path / "results.csv"
+    while time.monotonic() < deadline and run.poll() is None:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            seen.update(psutil.Process(run.pid).children(recursive=True))
+        if results.exists() and len(results.read_text().splitlines()) >= 2:  # a row is in
+            break
+        time.sleep(0.2)
+    run.send_signal(signal.SIGINT)
+    output, _ = run.communicate(timeout=60)
+    assert run.returncode == 130, output
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    rows = list(csv.DictReader(results.open()))
+    assert summary["interrupted"] and summary["episodes"] == len(rows) >= 1, output
+    assert len(seen) >= 4, seen  # 2 Dask workers and their slots at least
+    time.sleep(1)  # the kernel reaps what was killed
+    left = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert not left, [p.cmdline() for p in left]

@@ -20,6 +20,7 @@ machine's non-loopback interface even when told 127.0.0.1.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import signal
 import time
@@ -60,9 +61,10 @@ def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
     tasks = list(tasks)
     with dask.config.set(DASK_CONFIG), contextlib.ExitStack() as stack:
         if address is None:
+            # silence_logs: the workers' warnings on Ctrl-C ("task cancelled") are noise
             cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                    host="127.0.0.1", dashboard_address=None,
-                                   worker_dashboard_address=None)
+                                   worker_dashboard_address=None, silence_logs=logging.ERROR)
             stack.callback(stop_local_cluster, cluster)
             client = stack.enter_context(Client(cluster))
         else:
