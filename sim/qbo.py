@@ -45,6 +45,8 @@ HEAD_TORQUE_NM = 10.0  # a servo that holds its position (the sim head has no ba
 WHEEL_TORQUE_NM = 4.0  # enough for 1 m/s^2 on 8 kg with 0.102 m wheels, with margin
 SONAR_FAN_DEG = (-15.0, -7.5, 0.0, 7.5, 15.0)  # SRF10 beam: a cone some 30 deg wide
 CAMERA_NEAR_M, CAMERA_FAR_M = 0.02, 15.0
+SHELL_AXIS_X_M = 0.03  # the shell cylinder's axis, ahead of the axle (sim/urdf/qbo.urdf)
+SHELL_RADIUS_M = 0.13  # its radius (QBO_FACTS.md: body cylinder r = 0.13 m)
 SHELL_FRICTION = 0.3  # the moulded plastic shell slides along what it scrapes (estimate)
 FLOOR_GROUP, WHEEL_GROUP = 1, 2  # collision filter bits: wheels meet only the floor
 START_HEIGHT_M = WHEEL_RADIUS_M + 0.001  # the axle, just above resting height
@@ -95,6 +97,11 @@ class SimQbo:
         self._heading_rad = 0.0
         self._contacts: set[int] = set()
         self.collisions: list[tuple[float, int]] = []  # (time, body) when a contact began
+        # (time, part of the body, solid body) when that part's contact with it began
+        self.contacts: list[tuple[float, str, int]] = []
+        self._touching_parts: set[tuple[str, int]] = set()
+        self._link_parts = {-1: "base", **{j: b.getJointInfo(self.body, j)[12].decode()
+                                           for j in range(b.getNumJoints(self.body))}}
         self.path_length_m = 0.0
         self._last_xy = self.true_pose()[:2]
         self.wall_s = {"physics": 0.0, "camera": 0.0}  # where the wall time went
@@ -253,8 +260,27 @@ class SimQbo:
         self.path_length_m += math.dist((x, y), self._last_xy)
         self._last_xy = (x, y)
         self.path.append((self.time_s(), x, y, self._odometry.x_m, self._odometry.y_m))
-        touching = {body for body in self.world.solid_bodies()
-                    if self.bullet.getContactPoints(self.body, body)}
+        parts = {(self._part(point), body) for body in self.world.solid_bodies()
+                 for point in self.bullet.getContactPoints(self.body, body)}
+        touching = {body for _, body in parts}
         for body in touching - self._contacts:
             self.collisions.append((self.time_s(), body))
-        self._contacts = touching
+        for part, body in sorted(parts - self._touching_parts):
+            self.contacts.append((self.time_s(), part, body))
+        self._contacts, self._touching_parts = touching, parts
+
+    def _part(self, point) -> str:
+        """Which part of the body a contact point is on: `shell` or `tyres` (the base
+        link's two collision shapes, told apart by the point's distance from the shell's
+        axis: the tyres stick out beside it, sim/urdf/qbo.urdf), else the link's name
+        (caster, head_pan_link, ...)."""
+        link, on_robot = point[3], point[5]
+        if link != -1:
+            return self._link_parts[link]
+        com, orientation = self.bullet.getBasePositionAndOrientation(self.body)
+        inverse_position, inverse_orientation = self.bullet.invertTransform(com, orientation)
+        local, _ = self.bullet.multiplyTransforms(inverse_position, inverse_orientation,
+                                                  on_robot, [0, 0, 0, 1])
+        x, y = local[0] + self._com_to_axle[0], local[1] + self._com_to_axle[1]
+        return "shell" if math.hypot(x - SHELL_AXIS_X_M, y) <= SHELL_RADIUS_M + 0.005 \
+            else "tyres"

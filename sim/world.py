@@ -126,6 +126,20 @@ class World:
         """Everything a robot can bump into (not the floor)."""
         return [self.target, *(body for body, _, _ in self.obstacles), *self.distractors]
 
+    def body_name(self, body: int) -> str:
+        """What a solid body is, as the record names it: `target`, `obstacle N` (N from 1,
+        in the scenario's order), `placed obstacle` (an event's), `distractor N`."""
+        if body == self.target:
+            return "target"
+        static = [b for b, _, placed in self.obstacles if not placed]
+        if body in static:
+            return f"obstacle {static.index(body) + 1}"
+        if any(b == body for b, _, _ in self.obstacles):
+            return "placed obstacle"
+        if body in self.distractors:
+            return f"distractor {self.distractors.index(body) + 1}"
+        raise ValueError(f"body {body} is not a solid body of this world")
+
     def render(self, view: list[float], projection: list[float], width: int, height: int,
                *, segmentation: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB uint8 and, if asked, each pixel's `body + ((link + 1) << 24)` (-1: none)."""

@@ -71,6 +71,7 @@ class SimExecutor:
         self._sonar = self.robot.sonar_ranges()
         self._obstacle = min(self._sonar) < OBSTACLE_THRESHOLD_M
         self.snapshots: list[tuple[str, object]] = []
+        self._contacts_traced = 0  # robot.contacts already written to the trace
         self._trace = None
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
@@ -185,6 +186,7 @@ class SimExecutor:
             "final_distance_m": round(self.distance_to_target(), 4),
             "odometry_heading_error_deg": round(self.odometry_heading_error_deg(), 2),
             "collisions": len(self.robot.collisions),
+            "contacts": self._contact_counts(),
             "noise_scale": self.scenario.noise_scale,
             "events": self.events,
         }
@@ -212,9 +214,28 @@ class SimExecutor:
                 "operator": operator, "ended_by": outcome.ended_by,
                 "moved_m": round(outcome.moved_m, 4), "action_s": round(outcome.duration_s, 3),
                 "detail": outcome.detail, "distance_to_target_m": self.distance_to_target(),
+                "contacts": self._new_contacts(),
             }) + "\n")
         self._last_look = None
         return block
+
+    def _contact_counts(self) -> dict:
+        """How many contacts began, per part of the body and per thing touched."""
+        parts: dict[str, int] = {}
+        things: dict[str, int] = {}
+        for _, part, body in self.robot.contacts:
+            parts[part] = parts.get(part, 0) + 1
+            name = self.world.body_name(body)
+            things[name] = things.get(name, 0) + 1
+        return {"total": len(self.robot.contacts), "by_part": parts, "by_object": things}
+
+    def _new_contacts(self) -> list[dict]:
+        """The contacts that began since the last decision: when, which part of the body,
+        with what (a contact is a defect of the actions: issue 11)."""
+        new = self.robot.contacts[self._contacts_traced:]
+        self._contacts_traced = len(self.robot.contacts)
+        return [{"t_s": round(t, 2), "part": part, "with": self.world.body_name(body)}
+                for t, part, body in new]
 
     def _recognise(self, image):
         started = time.perf_counter()

@@ -62,9 +62,12 @@ def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
     with dask.config.set(DASK_CONFIG), contextlib.ExitStack() as stack:
         if address is None:
             # silence_logs: the workers' warnings on Ctrl-C ("task cancelled") are noise
+            # the scheduler's HTTP endpoint (health, metrics) on a free port: two runs at
+            # once would both want 8787
             cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                    host="127.0.0.1", dashboard_address=None,
-                                   worker_dashboard_address=None, silence_logs=logging.ERROR)
+                                   worker_dashboard_address=None, silence_logs=logging.ERROR,
+                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
             stack.callback(stop_local_cluster, cluster)
             client = stack.enter_context(Client(cluster))
         else:
