@@ -13,8 +13,9 @@ keeps between turns and reasons over:
     disagrees with the others, say a red distractor seen once, is left
     out), kept on the latest ray at the range they agree on;
   - how many turns ago the target was last seen, and how many looks in a
-    row failed where the believed target should have been in view;
-  - where obstacles were met.
+    row failed where the believed target should have been in view.
+Obstacles are not remembered: search_Qbo chooses its way round them in
+the server, from what the sonars see.
 
 The rules, in the order they are tried (choose/6):
 
@@ -63,8 +64,7 @@ Run it as decide.pl runs:
     sighting/4,             % sighting(N, X, Y, Dir): turn N, seen from (X, Y) along Dir
     last_seen/1,            % last_seen(N): the turn of the latest sighting
     contradicted/1,         % contradicted(K): looks in a row that missed the belief
-    turned_round/1,         % turned_round(N): the turn of the latest look-behind
-    obstacle_met/3.         % obstacle_met(N, X, Y): an obstacle in front on turn N
+    turned_round/1.         % turned_round(N): the turn of the latest look-behind
 
 %!  parameter(?Name, ?Value) is nondet.
 %
@@ -106,7 +106,6 @@ initialize :-
     retractall(last_seen(_)),
     retractall(contradicted(_)),
     retractall(turned_round(_)),
-    retractall(obstacle_met(_, _, _)),
     assertz(turn(0)),
     assertz(contradicted(0)).
 
@@ -139,10 +138,6 @@ decide(1, sensors(D, X, Y, _), _In, _Out, none) :-
     !,
     assertz(initial_state(D, X, Y)).
 decide(N, sensors(D, X, Y, Obj), In, Out, Operator) :-
-    (   obstacle_in_front(Obj)
-    ->  assertz(obstacle_met(N, X, Y))
-    ;   true
-    ),
     drop_a_belief_the_path_contradicts(X, Y),
     (   believed_target(X, Y, Belief),
         Belief = at(_, _, _),
@@ -156,9 +151,6 @@ decide(N, sensors(D, X, Y, Obj), In, Out, Operator) :-
     choose(Looked, N, D, X, Y, Heading-Why),
     operator(Obj, Heading, Operator),
     log_belief(N, X, Y, Heading, Why).
-
-%!  obstacle_in_front(+Obj) is semidet.
-obstacle_in_front(1).
 
 %!  operator(+Obj, +Heading, -Operator) is det.
 %
