@@ -305,11 +305,9 @@ def bench_scaling() -> list[Row]:
     task (a task that does nothing), as a share of a median episode."""
     import tempfile
 
-    from server.evaluation.cluster import ENGINES, run_on_dask
+    from server.evaluation.cluster import ENGINES, run_tasks
     from server.evaluation.harness import plan_jobs, run_job
-    from server.evaluation.workers import run_supervised
 
-    runners = {"local": run_supervised, "dask": run_on_dask}
     jobs_list = plan_jobs(["static", "dynamic"], SCALING_EPISODES // 2, 1, ["paper-python"],
                           [1.0])
     rows, episode_walls = [], []
@@ -325,8 +323,8 @@ def bench_scaling() -> list[Row]:
 
             with tempfile.TemporaryDirectory() as tmp:
                 started = time.perf_counter()
-                runners[engine]([(job, tmp) for job in jobs_list], run_job, jobs=workers,
-                                timeout_s=300, on_end=on_end)
+                run_tasks(engine, [(job, tmp) for job in jobs_list], run_job, jobs=workers,
+                          timeout_s=300, on_end=on_end)
             rates[workers] = (len(ends) - workers) / (ends[-1] - ends[workers - 1])
             rows.append(Row("scaling", f"{engine}: {workers} worker(s), steady state",
                             rates[workers], "episodes/s"))
@@ -338,9 +336,9 @@ def bench_scaling() -> list[Row]:
     episode_s = sorted(episode_walls)[len(episode_walls) // 2]
     tasks = 200
     for engine in ENGINES:
-        runners[engine]([0], _noop, jobs=1, timeout_s=60, on_end=lambda *_: None)  # warm
+        run_tasks(engine, [0], _noop, jobs=1, timeout_s=60, on_end=lambda *_: None)  # warm
         started = time.perf_counter()
-        runners[engine](range(tasks), _noop, jobs=1, timeout_s=60, on_end=lambda *_: None)
+        run_tasks(engine, range(tasks), _noop, jobs=1, timeout_s=60, on_end=lambda *_: None)
         per_task = (time.perf_counter() - started) / tasks
         share = 100 * per_task / episode_s
         rows.append(Row("scaling", f"{engine}: {1000 * per_task:.1f} ms a task ({tasks} no-op "

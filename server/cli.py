@@ -77,6 +77,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
+    from server.evaluation.cluster import check_engine
     from server.evaluation.harness import evaluate, format_table, plan_jobs
     from server.evaluation.methods import method_names
 
@@ -86,14 +87,12 @@ def _eval(args: argparse.Namespace) -> int:
         methods = args.method or ([] if args.program else list(method_names()))
         jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
                               programs=args.program)
+        check_engine(args.executor, args.address)
     except ValueError as error:
         print(f"qbo eval: {error}", file=sys.stderr)
         return USAGE_ERROR
     if args.jobs < 1 or args.timeout <= 0:
         print("qbo eval: --jobs must be at least 1 and --timeout positive", file=sys.stderr)
-        return USAGE_ERROR
-    if args.address and args.executor == "local":
-        print("qbo eval: --address needs --executor dask", file=sys.stderr)
         return USAGE_ERROR
     where = f"the Dask cluster at {args.address}" if args.address else \
         f"{args.jobs} {args.executor} workers"

@@ -30,6 +30,7 @@ from server.actions.atomic import (
 )
 from server.actions.executor import DIRECTED_OPERATORS, SensorBlock, Sighting
 from server.bench import LineClient
+from server.evaluation.workers import process_alive
 from server.wire.protocol import (
     BARE_OPERATORS,
     MAX_LINE_BYTES,
@@ -172,14 +173,6 @@ def _children(pid: int) -> list[int]:
         return [int(child) for child in listing.read().split()]
 
 
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as stat:
-            return stat.read().split(") ", 1)[1][0] != "Z"  # a zombie has ended
-    except FileNotFoundError:
-        return False
-
-
 def test_a_killed_server_leaves_no_process_behind(tmp_path):
     """The server's drawing process ends with the server, even on SIGKILL."""
     server, address = _serve(tmp_path)
@@ -197,9 +190,9 @@ def test_a_killed_server_leaves_no_process_behind(tmp_path):
         server.kill()
         server.wait(30)
         deadline = time.monotonic() + 10
-        while any(_alive(c) for c in children) and time.monotonic() < deadline:
+        while any(process_alive(c) for c in children) and time.monotonic() < deadline:
             time.sleep(0.1)
-        left = [c for c in children if _alive(c)]
+        left = [c for c in children if process_alive(c)]
         assert not left, f"processes left after the server was killed: {left}"
     finally:
         server.kill()

@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable, Iterable
 
 from server.actions.executor import EndStatus
-from server.evaluation.workers import EpisodeSlot, TaskEnd
+from server.evaluation.workers import EpisodeSlot, TaskEnd, process_alive, run_supervised
 
 ENGINES = ("local", "dask")
 CLUSTER_STOP_S = 10.0  # seconds a stopped worker process is given before SIGKILL
@@ -41,6 +41,25 @@ DASK_CONFIG = {
 }
 
 _slots: dict[Callable, EpisodeSlot] = {}  # in a Dask worker: one slot per work function
+
+
+def run_tasks(engine: str, tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
+              on_end: Callable[[object, TaskEnd], None], address: str | None = None) -> None:
+    """Run every task on `engine` (one of ENGINES): `on_end(task, end)` once per task."""
+    check_engine(engine, address)
+    if engine == "dask":
+        run_on_dask(tasks, work, jobs=jobs, timeout_s=timeout_s, on_end=on_end,
+                    address=address)
+    else:
+        run_supervised(tasks, work, jobs=jobs, timeout_s=timeout_s, on_end=on_end)
+
+
+def check_engine(engine: str, address: str | None = None) -> None:
+    """ValueError naming what is wrong with an engine and an address."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}, expected one of {', '.join(ENGINES)}")
+    if address is not None and engine != "dask":
+        raise ValueError("--address is a Dask scheduler's: it needs --executor dask")
 
 
 def run_in_slot(task, work: Callable, timeout_s: float) -> TaskEnd:
@@ -61,9 +80,9 @@ def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
     tasks = list(tasks)
     with dask.config.set(DASK_CONFIG), contextlib.ExitStack() as stack:
         if address is None:
-            # silence_logs: the workers' warnings on Ctrl-C ("task cancelled") are noise
-            # the scheduler's HTTP endpoint (health, metrics) on a free port: two runs at
-            # once would both want 8787
+            # silence_logs: the workers' warnings on Ctrl-C ("task cancelled") are noise;
+            # the scheduler's HTTP endpoint (health, metrics) on a free port, as two runs
+            # at once would both want 8787
             cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                    host="127.0.0.1", dashboard_address=None,
                                    worker_dashboard_address=None, silence_logs=logging.ERROR,
@@ -96,20 +115,8 @@ def stop_local_cluster(cluster) -> None:
         cluster.close(timeout=CLUSTER_STOP_S)
     deadline = time.monotonic() + CLUSTER_STOP_S
     for pid in pids:
-        while _alive(pid) and time.monotonic() < deadline:
+        while process_alive(pid) and time.monotonic() < deadline:
             time.sleep(0.1)
-        if _alive(pid):
+        if process_alive(pid):
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:  # a zombie is dead; only its parent can reap it
-        with open(f"/proc/{pid}/stat") as stat:
-            return stat.read().split(") ")[-1][0] != "Z"
-    except OSError:
-        return False

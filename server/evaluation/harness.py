@@ -30,11 +30,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from server.evaluation.cluster import ENGINES, run_on_dask
+from server.evaluation.cluster import check_engine, run_tasks
 from server.evaluation.methods import method_names, program_method
 from server.evaluation.stats import median, wilson_interval
-from server.evaluation.workers import TaskEnd, run_supervised
-from server.wire.decision_client import check_program
+from server.evaluation.workers import TaskEnd
 from sim.files import write_atomically
 from sim.generator import SUITES
 
@@ -67,7 +66,7 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
         if method.name in named:
             raise ValueError(f"two --program files are both named {method.name!r}: "
                              f"{named[method.name]} and {path}")
-        named[method.name] = str(check_program(path))
+        named[method.name] = str(Path(path).resolve())
     for suite in suites:
         if suite not in SUITES:
             raise ValueError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
@@ -137,8 +136,7 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
              progress=sys.stderr, engine: str = "local", address: str | None = None) -> dict:
     """Run every job on `engine` (cluster.ENGINES; `address`: a running Dask scheduler);
     write the record in `out`; return summary.json's content."""
-    if engine not in ENGINES:
-        raise ValueError(f"unknown engine {engine!r}, expected one of {', '.join(ENGINES)}")
+    check_engine(engine, address)  # before the record folder is made
     out.mkdir(parents=True, exist_ok=True)
     results_path, paths_path = out / "results.csv", out / "paths.jsonl"
     rows: list[dict] = []
@@ -167,12 +165,8 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
 
         interrupted = False
         try:
-            tasks = [(job, str(out)) for job in jobs_list]
-            if engine == "dask":
-                run_on_dask(tasks, work, jobs=jobs, timeout_s=timeout_s, on_end=on_end,
-                            address=address)
-            else:
-                run_supervised(tasks, work, jobs=jobs, timeout_s=timeout_s, on_end=on_end)
+            run_tasks(engine, [(job, str(out)) for job in jobs_list], work, jobs=jobs,
+                      timeout_s=timeout_s, on_end=on_end, address=address)
         except KeyboardInterrupt:
             interrupted = True
     bar.close()

@@ -169,6 +169,16 @@ class EpisodeSlot:
             self._worker = None
 
 
+def process_alive(pid: int) -> bool:
+    """The process `pid` exists and has not ended (a zombie has: only its parent can
+    reap it).  Linux: it reads /proc."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(") ", 1)[1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
 def _check(worker: _Worker, timeout_s: float) -> TaskEnd | None:
     """The task's end if it has one now, else None."""
     try:
