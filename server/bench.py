@@ -254,16 +254,27 @@ def bench_listener(rounds: int = 4) -> list[Row]:
     return rows
 
 
+def _evaluate_or_stop(jobs_list, out: Path, engine: str = "local") -> dict:
+    """An evaluation with 2 workers; Ctrl-C stops the benchmark, not just this evaluation
+    (evaluate() turns it into an interrupted record and returns)."""
+    from server.evaluation.harness import evaluate
+
+    summary = evaluate(jobs_list, out, jobs=2, pictures=False, progress=None, engine=engine)
+    if summary["interrupted"]:
+        raise KeyboardInterrupt
+    return summary
+
+
 def bench_evaluation(n: int = 5) -> list[Row]:
     """A short `qbo eval`: paper and paper-python on n worlds per suite, 2 workers."""
     import tempfile
 
-    from server.evaluation.harness import evaluate, plan_jobs
+    from server.evaluation.harness import plan_jobs
 
     jobs_list = plan_jobs(["static", "dynamic"], n, 1, ["paper", "paper-python"], [1.0])
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
-        summary = evaluate(jobs_list, Path(tmp), jobs=2, pictures=False, progress=None)
+        summary = _evaluate_or_stop(jobs_list, Path(tmp))
         wall = time.perf_counter() - started
     rows = []
     for group in summary["table"]:
@@ -353,15 +364,14 @@ def bench_suite(n: int = 100) -> list[Row]:
     import tempfile
 
     from server.evaluation.cluster import ENGINES
-    from server.evaluation.harness import evaluate, plan_jobs
+    from server.evaluation.harness import plan_jobs
 
     jobs_list = plan_jobs(["static"], n, 1, ["paper"], [1.0])
     rows = []
     for engine in ENGINES:
         with tempfile.TemporaryDirectory() as tmp:
             started = time.perf_counter()
-            summary = evaluate(jobs_list, Path(tmp), jobs=2, pictures=False, progress=None,
-                               engine=engine)
+            summary = _evaluate_or_stop(jobs_list, Path(tmp), engine=engine)
             wall = time.perf_counter() - started
         reached = summary["table"][0]["reached"]
         rows.append(Row("suite", f"{engine}: {n} paper episodes, 2 workers ({reached} reached)",

@@ -25,6 +25,13 @@ from pathlib import Path
 USAGE_ERROR = 2
 
 
+def _stop_on_signals() -> None:
+    """SIGTERM as Ctrl-C (KeyboardInterrupt), and SIGINT explicitly: a shell's background
+    process inherits it ignored."""
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def _bench(args: argparse.Namespace) -> int:
     from server.bench import PARTS, run_benchmarks
 
@@ -33,7 +40,12 @@ def _bench(args: argparse.Namespace) -> int:
         print(f"qbo bench: unknown part(s) {', '.join(unknown)}; "
               f"known: {', '.join(PARTS)}", file=sys.stderr)
         return USAGE_ERROR
-    return run_benchmarks(args.out, args.part)
+    _stop_on_signals()
+    try:
+        return run_benchmarks(args.out, args.part)
+    except KeyboardInterrupt:
+        print("qbo bench: stopped; nothing written", file=sys.stderr)
+        return 130
 
 
 def _scenario(args: argparse.Namespace):
@@ -98,10 +110,7 @@ def _eval(args: argparse.Namespace) -> int:
         f"{args.jobs} {args.executor} workers"
     print(f"qbo eval: {len(jobs_list)} episodes on {where}; record in {args.out}",
           file=sys.stderr)
-    # SIGTERM as Ctrl-C: the evaluation stops its workers and keeps a consistent record;
-    # SIGINT explicitly, as a shell's background process inherits it ignored
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    _stop_on_signals()  # the evaluation stops its workers and keeps a consistent record
     summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout,
                        engine=args.executor, address=args.address)
     print(format_table(summary))
