@@ -184,6 +184,61 @@ def bench_experiment() -> list[Row]:
     return rows
 
 
+def _run_experiment1(out: str, *options: str) -> tuple[float, float]:
+    """`qbo run experiment1 --out OUT OPTIONS`, command to exit: (wall seconds, CPU
+    seconds of it and its children, user and system)."""
+    import resource
+    import sys
+
+    def cpu() -> float:
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+
+    started, cpu_before = time.perf_counter(), cpu()
+    subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", out,
+                    *options], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    return time.perf_counter() - started, cpu() - cpu_before
+
+
+def bench_mcap(pairs: int = 6) -> list[Row]:
+    """What episode.mcap costs `make run-experiment1`: runs with and without it,
+    alternated (and which goes first, too) so that both see the same machine; the best
+    of each compared (this machine's run-to-run spread, +-15 %, is larger than the cost),
+    in wall time (the goal) and CPU time; the recorder's own share; the file's size."""
+    import statistics
+    import tempfile
+
+    kinds = {"without": ("--no-mcap",), "with": ()}
+    wall: dict[str, list[float]] = {kind: [] for kind in kinds}
+    cpu: dict[str, list[float]] = {kind: [] for kind in kinds}
+    recording: list[float] = []  # the recorder's own share of each episode's wall time
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(pairs):
+            for kind in list(kinds) if i % 2 == 0 else reversed(kinds):
+                out = f"{tmp}/{kind}{i}"
+                seconds, cpu_seconds = _run_experiment1(out, *kinds[kind])
+                wall[kind].append(seconds)
+                cpu[kind].append(cpu_seconds)
+                if kind == "with":
+                    summary = json.loads((Path(out) / "summary.json").read_text())
+                    recording.append(summary["wall_time_split_s"]["recording"]
+                                     / summary["wall_time_s"])
+        size_mb = (Path(tmp) / "with0" / "episode.mcap").stat().st_size / 1e6
+    without, with_mcap = (min(wall[k]) for k in kinds)
+    cpu_without, cpu_with = (min(cpu[k]) for k in kinds)
+    ratio = with_mcap / without
+    return [Row("mcap", f"run-experiment1 without the file, best of {pairs}", without,
+                "s wall"),
+            Row("mcap", f"run-experiment1 with episode.mcap, best of {pairs}", with_mcap,
+                "s wall", "<= 1.10 x without", ratio, ratio <= 1.10),
+            Row("mcap", "  CPU time with / without, best of each", cpu_with, "s CPU", "",
+                cpu_with / cpu_without),
+            Row("mcap", "  the recorder's own time in the episode",
+                statistics.median(recording) * 100, "% episode"),
+            Row("mcap", "experiment 1's episode.mcap", size_mb, "MB", "<= 2", None,
+                size_mb <= 2)]
+
+
 class LineClient:
     """A bare protocol client for measurements and tests: the socket and its line
     reader, closed together (the reader keeps the connection open after the socket
@@ -385,6 +440,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "body": bench_body,
     "eye": bench_eye,
     "experiment": bench_experiment,
+    "mcap": bench_mcap,
     "eval": bench_evaluation,
     "scaling": bench_scaling,
     "suite": bench_suite,

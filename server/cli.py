@@ -1,13 +1,13 @@
 """`qbo`: the command line of the project.
 
     qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--episodes N] [--gui]
+             [--no-mcap] [--live [--live-port P] [--live-speed FACTOR]]
     qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
-             [--program FILE.pl] [--gui]
+             [--program FILE.pl] [--gui] [--no-mcap]
     qbo train [--method svm|opencv-svm ...] [--out report.json]
     qbo eval [--suite static|dynamic|all] [--n N] [--seed S] [--jobs J] [--noise SCALE ...]
              [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
-             [--executor local|dask]
-             [--address tcp://HOST:PORT]
+             [--executor local|dask] [--address tcp://HOST:PORT] [--mcap]
     qbo bench [--out bench.json] [--part NAME ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
@@ -58,12 +58,18 @@ def _scenario(args: argparse.Namespace):
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from server.run import serve
+    from server.run import LiveOptions, serve
     from server.wire.listener import ServerError
 
+    if args.live_speed <= 0:
+        print(f"qbo serve: --live-speed must be positive, got {args.live_speed:g}",
+              file=sys.stderr)
+        return USAGE_ERROR
+    live = LiveOptions(args.host, args.live_port, args.live_speed) if args.live else None
     try:
         serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
-              gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote)
+              gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
+              mcap=not args.no_mcap, live=live)
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -85,7 +91,7 @@ def _run(args: argparse.Namespace) -> int:
         return USAGE_ERROR
     client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
     return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
-               client=client, gui=args.gui, program=program)
+               client=client, gui=args.gui, program=program, mcap=not args.no_mcap)
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -98,7 +104,7 @@ def _eval(args: argparse.Namespace) -> int:
         # without --method: every registered method, or only the --program files
         methods = args.method or ([] if args.program else list(method_names()))
         jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
-                              programs=args.program)
+                              programs=args.program, mcap=args.mcap)
         check_engine(args.executor, args.address)
     except ValueError as error:
         print(f"qbo eval: {error}", file=sys.stderr)
@@ -146,6 +152,14 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--allow-remote", action="store_true",
                        help="allow a --host that is not loopback (see README)")
     serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
+    serve.add_argument("--no-mcap", action="store_true",
+                       help="with --out, do not write episode.mcap (README: Looking at a run)")
+    serve.add_argument("--live", action="store_true",
+                       help="stream each episode to Foxglove over WebSocket while it runs")
+    serve.add_argument("--live-port", type=int, default=8765,
+                       help="the live view's port on --host (default 8765, 0: a free one)")
+    serve.add_argument("--live-speed", type=float, default=1.0, metavar="FACTOR",
+                       help="with --live, hold episodes to robot time x FACTOR (default 1)")
     serve.set_defaults(handler=_serve)
 
     run = commands.add_parser("run", help="one episode: server and decide.pl; exit 0 if reached")
@@ -159,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a decision program defining top(+Host, +Port); default "
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true")
+    run.add_argument("--no-mcap", action="store_true", help="do not write episode.mcap")
     run.set_defaults(handler=_run)
 
     train = commands.add_parser("train", help="train the recognisers, report them side by side")
@@ -190,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
                             help="a running Dask scheduler; default: a local cluster on "
                                  "127.0.0.1 for this run")
+    evaluation.add_argument("--mcap", action="store_true",
+                            help="also write each episode's episode.mcap (off: about 0.7 MB "
+                                 "an episode)")
     evaluation.set_defaults(handler=_eval)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")

@@ -18,23 +18,29 @@ import subprocess
 import sys
 import threading
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
-from server.wire.listener import ActionServer
+from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript
 from sim.scenario import Scenario
 
 LISTENING = "qbo serve: listening on"
+LIVE = "qbo serve: live view on"
 
 
 def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
           episodes: int | None = None, gui: bool = False, idle_timeout_s: float = 300.0,
-          allow_remote: bool = False) -> None:
+          allow_remote: bool = False, mcap: bool = True, live: LiveOptions | None = None) \
+        -> None:
+    """With `out`, each episode's record, episode.mcap included unless not `mcap`; with
+    `live`, a Foxglove WebSocket server streams every episode while it runs."""
     from classifier.recognizer import load_or_train
     from server.actions.pictures import PictureQueue
     from server.actions.sim_executor import SimExecutor
+    from server.foxglove.recorder import mcap_recorder
 
     recognizer = load_or_train("svm")
     server = ActionServer(host, port, allow_remote=allow_remote)
@@ -46,14 +52,22 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
     signal.signal(signal.SIGINT, signal.default_int_handler)
     count = 0
     pictures = PictureQueue()
+    view = None if live is None else start_live_view(live, allow_remote)
 
     def episode(conn) -> None:
         nonlocal count
         count += 1
         folder = None if out is None else (out if episodes == 1 else out / f"episode{count}")
-        executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=pictures)
+        mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
+        if view is not None:
+            recorder = view.recorder(mcap_path)
+        else:
+            recorder = None if mcap_path is None else mcap_recorder(mcap_path)
+        executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=pictures,
+                               observer=recorder)
         transcript = Transcript(None if folder is None else folder / "transcript.txt",
-                                executor.sim_time_s)
+                                executor.sim_time_s,
+                                listener=None if recorder is None else recorder.wire)
         result = serve_episode(conn, executor, transcript,
                                max_decisions=scenario.limits.max_decisions,
                                idle_timeout_s=idle_timeout_s)
@@ -65,6 +79,34 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
         server.serve(episode, max_episodes=episodes)
     finally:  # the records are whole before the server exits, interrupted or not
         pictures.close()
+        if view is not None:
+            view.close()
+
+
+@dataclass(frozen=True)
+class LiveOptions:
+    """`qbo serve --live`: where the Foxglove WebSocket server listens, and the pace
+    (robot seconds per wall second) the episodes are held to."""
+
+    host: str = "127.0.0.1"
+    port: int = 8765  # Foxglove's default
+    pace: float = 1.0
+
+
+def start_live_view(live: LiveOptions, allow_remote: bool):
+    from server.foxglove.live import LiveView
+
+    if not is_loopback(live.host) and not allow_remote:
+        raise ServerError(f"refusing to serve the live view on {live.host}:{live.port}: it is "
+                          "not a loopback address (pass --allow-remote to mean it)")
+    try:
+        view = LiveView(live.host, live.port, pace=live.pace)
+    except RuntimeError as exc:  # the SDK's error for a port it cannot bind
+        raise ServerError(f"cannot serve the live view on {live.host}:{live.port}: {exc}") \
+            from exc
+    print(f"{LIVE} ws://{view.address[0]}:{view.address[1]} (Foxglove: open a connection, "
+          f"Foxglove WebSocket; robot time x {live.pace:g})", flush=True)
+    return view
 
 
 @contextlib.contextmanager
@@ -96,7 +138,7 @@ def tee_stdout(path: Path) -> Iterator[None]:
 
 def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         seed: int | None = None, client: str = "pyswip", gui: bool = False,
-        program: Path = DECIDE_PL) -> int:
+        program: Path = DECIDE_PL, mcap: bool = True) -> int:
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
@@ -106,6 +148,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         command += ["--seed", str(seed)]
     if gui:
         command.append("--gui")
+    if not mcap:
+        command.append("--no-mcap")
     server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
     try:
         address = _await_listening(server)

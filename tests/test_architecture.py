@@ -16,7 +16,8 @@ ALLOWED = {
     "server.wire": {"server.wire", "server.actions", "sim"},
     "server.baselines": {"server.baselines", "server.actions", "sim", "classifier"},
     "server.evaluation": {"server.evaluation", "server.baselines", "server.actions",
-                          "server.wire", "sim", "classifier"},
+                          "server.wire", "server.foxglove", "sim", "classifier"},
+    "server.foxglove": {"server.foxglove", "server.actions", "sim", "classifier"},
     "classifier": {"classifier", "sim"},
     "sim": {"sim"},
 }

@@ -44,6 +44,7 @@ from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
 from sim.scenario import Box, Pose, Scenario
 from sim.world import World
+from tests.mcap_files import read_mcap
 from tests.scripted import server_thread
 
 BLOCK = SensorBlock(12.5, 0.25, -0.5, False)
@@ -224,6 +225,9 @@ def test_interrupted_server_records_interrupted(tmp_path, how):
     assert all(len(line.split("\t")) == 4 for line in transcript), transcript
     assert transcript[-1].endswith("end\tinterrupted"), transcript[-3:]
     assert not list(tmp_path.glob("*.tmp*")), "a half-written file was left"
+    assert not list(tmp_path.glob("*.partial")), "episode.mcap was not finished"
+    _, messages = read_mcap(tmp_path / "episode.mcap")  # whole: its summary reads back
+    assert messages["/log"][-1][1].message == "end: interrupted"
 
 
 def test_port_in_use_is_a_clear_error_exit_2():
@@ -236,6 +240,18 @@ def test_port_in_use_is_a_clear_error_exit_2():
                               timeout=120)
     assert done.returncode == 2
     assert f"cannot listen on 127.0.0.1:{port}: address already in use" in done.stderr
+
+
+def test_live_port_in_use_is_a_clear_error_exit_2():
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        done = subprocess.run([sys.executable, "-m", "server.cli", "serve", "experiment1",
+                               "--port", "0", "--live", "--live-port", str(port)],
+                              capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert f"cannot serve the live view on 127.0.0.1:{port}" in done.stderr, done.stderr
 
 
 def test_non_loopback_host_needs_allow_remote():

@@ -27,8 +27,8 @@ class DecisionBudget:
         self.decisions = 0
 
     @property
-    def robot(self) -> Robot:
-        return self.inner.robot
+    def body(self) -> Robot:
+        return self.inner.body
 
     def sim_time_s(self) -> float:
         return self.inner.sim_time_s()

@@ -154,7 +154,7 @@ class Executor(Protocol):
        an interruption), after which the executor is not used again.
     """
 
-    robot: Robot
+    body: Robot
     """The body's sensed interface (sim/robot.py: odometry, sonars, head, camera; never
     ground truth), for deciders that compose moves of their own from the primitives
     of actions/atomic.py.  It is read between decisions; it moves only in `perform`."""

@@ -28,6 +28,7 @@ from server.actions.executor import (
     SensorBlock,
     Sighting,
 )
+from server.actions.watch import EpisodeObserver, WatchedRobot
 from sim.disturbances import Disturbances
 from sim.files import write_atomically
 from sim.geometry import normalize_degrees
@@ -44,7 +45,8 @@ class SimExecutor:
     """The Executor of actions/executor.py on a simulated Q.bo in `scenario`'s world."""
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
-                 gui: bool = False, pictures: PictureQueue | None = None):
+                 gui: bool = False, pictures: PictureQueue | None = None,
+                 observer: EpisodeObserver | None = None):
         self.scenario = scenario
         # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
         # snapshots taken for them)
@@ -57,6 +59,15 @@ class SimExecutor:
         for _ in range(5):  # settle on the floor before the first sensor block
             self.robot.tick()
         self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of an episode
+        # the Robot the actions (and the baselines) drive: watched when someone observes
+        self.observer = observer
+        self.body: Robot = self.robot
+        if observer is not None:
+            watched = WatchedRobot(self.robot, observer, self.robot.true_pose)
+            observer.begin(scenario, [box for _, box, _ in self.world.obstacles],
+                           self.robot.time_s())
+            watched.observe_tick()
+            self.body = watched
         self._started_wall = time.perf_counter()
         self._pending_events = list(scenario.events)
         self.events: list[dict] = []
@@ -68,7 +79,7 @@ class SimExecutor:
         self._last_look: dict | None = None
         self._saw_target = False
         self._targets_found = 0
-        self._sonar = self.robot.sonar_ranges()
+        self._sonar = self.body.sonar_ranges()
         self._obstacle = min(self._sonar) < OBSTACLE_THRESHOLD_M
         self.snapshots: list[tuple[str, object]] = []
         self._contacts_traced = 0  # robot.contacts already written to the trace
@@ -87,7 +98,7 @@ class SimExecutor:
         odo = self.robot.odometry()
         # one sonar reading, kept for the trace: the record must not draw sonar noise
         # of its own, or recording would change the run
-        self._sonar = self.robot.sonar_ranges()
+        self._sonar = self.body.sonar_ranges()
         return SensorBlock(odo.heading_deg, odo.x_m, odo.y_m,
                            min(self._sonar) < OBSTACLE_THRESHOLD_M)
 
@@ -95,7 +106,7 @@ class SimExecutor:
         return self._after(Outcome("none", ActionEnd.NOTHING), "none")
 
     def looking_qbo(self) -> Sighting:
-        sighting, outcome = looking_qbo(self.robot, self._recognise)
+        sighting, outcome = looking_qbo(self.body, self._recognise)
         found = sighting.found
         self._last_look = {"found": found, "direction_deg": sighting.direction_deg,
                            "range_m": sighting.range_m, "images": outcome.detail["images"],
@@ -129,7 +140,7 @@ class SimExecutor:
         """Run one move on the robot as a decision: new motor gains, the trace, events.
         The atomic actions come through here, and so do the baselines' own moves."""
         self.robot.begin_action()
-        return self._after(move(self.robot), name)
+        return self._after(move(self.body), name)
 
     def end_status(self) -> EndStatus | None:
         if self.distance_to_target() <= self.scenario.limits.reach_distance_m:
@@ -144,6 +155,8 @@ class SimExecutor:
                 self._event("reached")
             if self._trace is not None:
                 self._trace.close()
+            if self.observer is not None:  # first: its finishing counts in the summary
+                self.observer.end()
             self.final_summary = self.summary(result)
             if self.out_dir is not None:
                 write_atomically(self.out_dir / "summary.json",
@@ -172,7 +185,8 @@ class SimExecutor:
         wall = time.perf_counter() - self._started_wall
         spent = {"physics": self.robot.wall_s["physics"], "camera": self.robot.wall_s["camera"],
                  "recognition": self.recognition_s,
-                 "decision_program_and_protocol": result.client_wait_s}
+                 "decision_program_and_protocol": result.client_wait_s,
+                 "recording": 0.0 if self.observer is None else self.observer.busy_s}
         spent["other"] = wall - sum(spent.values())
         return {
             "scenario": self.scenario.name, "seed": self.scenario.seed,
@@ -202,10 +216,10 @@ class SimExecutor:
         elif not block.obstacle and self._obstacle and outcome.action == "search_Qbo":
             self._event("obstacle_avoided")
         self._obstacle = block.obstacle
-        if self._trace is not None:
+        if self._trace is not None or self.observer is not None:
             x, y, yaw = self.robot.true_pose()
             left, right = self._sonar
-            self._trace.write(json.dumps({
+            record = {
                 "decision": self.decisions, "sim_time_s": round(self.robot.time_s(), 3),
                 "truth": {"x_m": x, "y_m": y, "yaw_deg": yaw},
                 "odometry": {"x_m": block.x_m, "y_m": block.y_m,
@@ -215,7 +229,11 @@ class SimExecutor:
                 "moved_m": round(outcome.moved_m, 4), "action_s": round(outcome.duration_s, 3),
                 "detail": outcome.detail, "distance_to_target_m": self.distance_to_target(),
                 "contacts": self._new_contacts(),
-            }) + "\n")
+            }
+            if self._trace is not None:
+                self._trace.write(json.dumps(record) + "\n")
+            if self.observer is not None:
+                self.observer.decision(self.robot.time_s(), record)
         self._last_look = None
         return block
 
@@ -241,6 +259,8 @@ class SimExecutor:
         started = time.perf_counter()
         detection = self.recognizer.detect(image)
         self.recognition_s += time.perf_counter() - started
+        if self.observer is not None:
+            self.observer.image(self.robot.time_s(), image, detection)
         return detection
 
     def _event(self, kind: str, picture: str | None = None) -> None:
@@ -249,6 +269,8 @@ class SimExecutor:
         self.events.append({"decision": self.decisions,
                             "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
                             "x_m": round(x, 4), "y_m": round(y, 4)})
+        if self.observer is not None:
+            self.observer.event(self.robot.time_s(), self.events[-1])
         self._snapshot(picture or kind)
 
     def _snapshot(self, key: str) -> None:
@@ -266,5 +288,8 @@ class SimExecutor:
             heading = math.atan2(ty - y, tx - x)
             cx = x + event.ahead * math.cos(heading) - event.lateral * math.sin(heading)
             cy = y + event.ahead * math.sin(heading) + event.lateral * math.cos(heading)
-            self.world.add_obstacle(Box(cx, cy, event.size, math.degrees(heading)), placed=True)
+            box = Box(cx, cy, event.size, math.degrees(heading))
+            body = self.world.add_obstacle(box, placed=True)
+            if self.observer is not None:
+                self.observer.obstacle_placed(self.robot.time_s(), self.world.body_name(body), box)
             self._event("obstacle_placed")

@@ -77,7 +77,7 @@ class Bug2:
 
     def __init__(self, executor: Executor):
         self.executor = executor
-        self.robot = executor.robot
+        self.robot = executor.body
 
     def run(self) -> EndStatus:
         for _ in range(MAX_LOOKS):

@@ -100,12 +100,12 @@ def target_estimate(executor: Executor, rounds: int = 3) -> tuple[float, float] 
     for attempt in range(4 * rounds):
         sighting = executor.looking_qbo()
         if sighting.found:
-            odo = executor.robot.odometry()
+            odo = executor.body.odometry()
             distance = min(max(sighting.range_m, MIN_RANGE_M), MAX_RANGE_M)
             direction = math.radians(sighting.direction_deg)
             return (odo.x_m + distance * math.cos(direction),
                     odo.y_m + distance * math.sin(direction))
-        heading = executor.robot.odometry().heading_deg
+        heading = executor.body.odometry().heading_deg
         if attempt % 4 == 3:
             executor.perform("explore_step",
                              lambda robot, h=heading: search_qbo(robot, normalize_degrees(h + 90)))

@@ -43,7 +43,7 @@ class Planner:
 
     def __init__(self, executor: Executor, replan: bool):
         self.executor = executor
-        self.robot = executor.robot
+        self.robot = executor.body
         self.replan = replan
         self.echoes: list[Echo] = []
         self.grid: GridMap | None = None

@@ -50,6 +50,7 @@ class Job:
     method: str
     noise: float
     program: str = ""  # a user's decision program (its path); `method` is then its name
+    mcap: bool = False  # also write the episode's episode.mcap (qbo eval --mcap)
 
     @property
     def key(self) -> str:
@@ -57,9 +58,11 @@ class Job:
 
 
 def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
-              noises: list[float], programs: list[str] | None = None) -> list[Job]:
+              noises: list[float], programs: list[str] | None = None,
+              mcap: bool = False) -> list[Job]:
     """Every (world, method) pair: the registered `methods`, then each decision program
-    of `programs` (paths; a method named after its file)."""
+    of `programs` (paths; a method named after its file); each also writing its
+    episode.mcap when `mcap`."""
     named: dict[str, str] = {}
     for path in programs or []:
         method = program_method(path)  # raises for a bad file or a name already taken
@@ -80,7 +83,7 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
         if not (math.isfinite(noise) and noise >= 0):
             raise ValueError(f"--noise must be a finite scale >= 0, not {noise}")
     pairs = [(method, "") for method in methods] + list(named.items())
-    return [Job(suite, seed + i, method, noise, program) for noise in noises
+    return [Job(suite, seed + i, method, noise, program, mcap) for noise in noises
             for suite in suites for i in range(n) for method, program in pairs]
 
 
@@ -102,7 +105,8 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
         _recognizer = load_or_train("svm")
     scenario = random_scenario(job.seed, job.suite, job.noise)
     folder = Path(out) / "episodes" / job.key
-    run = run_method(job.method, scenario, _recognizer, folder, program=job.program)
+    run = run_method(job.method, scenario, _recognizer, folder, program=job.program,
+                     mcap=job.mcap)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
     s = run.summary
     row = {**_job_fields(job), "status": s["status"], "reached": s["reached"],

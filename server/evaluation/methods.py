@@ -112,12 +112,18 @@ class EpisodeRun:
 
 
 def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
-               out_dir: Path | None = None, program: str = "") -> EpisodeRun:
+               out_dir: Path | None = None, program: str = "", mcap: bool = False) \
+        -> EpisodeRun:
     """One episode of method `name` (or of the decision program at `program`) in
     `scenario`'s world; the record goes to out_dir if given (summary.json, trace.jsonl;
-    for a decision program also transcript.txt and log.txt)."""
+    for a decision program also transcript.txt and log.txt; with `mcap` episode.mcap)."""
     method = program_method(program) if program else get_method(name)
-    executor = SimExecutor(scenario, recognizer, out_dir)
+    observer = None
+    if mcap and out_dir is not None:
+        from server.foxglove.recorder import mcap_recorder  # the SDK only where it is used
+
+        observer = mcap_recorder(out_dir / "episode.mcap")
+    executor = SimExecutor(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
     return EpisodeRun(executor.final_summary, decided.operators, path, decided.error)
@@ -138,7 +144,9 @@ def run_program(program: Path, executor: SimExecutor, max_decisions: int,
     transcript_path = None if out_dir is None else out_dir / "transcript.txt"
     log = None if out_dir is None else (out_dir / "log.txt").open("w")
     try:
+        observer = executor.observer
         with EpisodeThread([executor], transcript_paths=[transcript_path],
+                           transcript_listeners=[None if observer is None else observer.wire],
                            max_decisions=max_decisions, idle_timeout_s=idle_timeout_s,
                            join_timeout_s=idle_timeout_s + 10) as served:
             try:

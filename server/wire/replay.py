@@ -30,7 +30,7 @@ from server.actions.executor import (
 class ReplayExecutor:
     """Plays `blocks` (the first is the one sent on connect) and `looks` back."""
 
-    robot = None  # no body: a decider that makes moves of its own cannot be replayed
+    body = None  # no body: a decider that makes moves of its own cannot be replayed
 
     def __init__(self, blocks: Sequence[SensorBlock], looks: Sequence[Sighting] = (), *,
                  cycle: bool = False):

@@ -19,7 +19,7 @@ from server.actions.budget import DecisionBudget
 from server.actions.executor import EpisodeResult, Executor
 from server.wire.episode import Episode
 from server.wire.listener import ActionServer
-from server.wire.transcript import Transcript
+from server.wire.transcript import Transcript, TranscriptListener
 
 
 def serve_episode(conn: socket.socket, executor: Executor, transcript: Transcript, *,
@@ -36,11 +36,13 @@ class EpisodeThread:
 
     Use it as a context manager: on exit the server stops listening (a client already
     accepted is still served) and the thread is joined; an exception raised in the
-    thread is raised there.  `transcripts[i]` is episode i's transcript.
+    thread is raised there.  `transcripts[i]` is episode i's transcript;
+    `transcript_listeners[i]`, when given, is told its entries (Transcript's listener).
     """
 
     def __init__(self, executors: Sequence[Executor], *,
                  transcript_paths: Sequence[Path | None] | None = None,
+                 transcript_listeners: Sequence[TranscriptListener | None] | None = None,
                  max_decisions: int | None = None, idle_timeout_s: float | None = None,
                  join_timeout_s: float = 30.0):
         self.server = ActionServer("127.0.0.1", 0)
@@ -51,6 +53,7 @@ class EpisodeThread:
         self._executors = deque(executors)
         self._planned = len(executors)
         self._paths = deque(transcript_paths or [None] * len(executors))
+        self._listeners = deque(transcript_listeners or [None] * len(executors))
         self._options = {"max_decisions": max_decisions, "idle_timeout_s": idle_timeout_s}
         self._join_timeout_s = join_timeout_s
         self._thread = threading.Thread(target=self._serve, daemon=True, name="qbo-episodes")
@@ -74,7 +77,8 @@ class EpisodeThread:
 
     def _episode(self, conn: socket.socket) -> None:
         executor = self._executors.popleft()
-        transcript = Transcript(self._paths.popleft(), executor.sim_time_s)
+        transcript = Transcript(self._paths.popleft(), executor.sim_time_s,
+                                listener=self._listeners.popleft())
         self.transcripts.append(transcript)
         self.results.append(serve_episode(conn, executor, transcript, **self._options))
 

@@ -18,13 +18,18 @@ from pathlib import Path
 from typing import TextIO
 
 SIDES = ("server", "client", "error", "end")
+TranscriptListener = Callable[[float, str, str], None]  # (sim_s, side, text)
 
 
 class Transcript:
     """Appends entries to a file (or keeps them in memory when `path` is None)."""
 
-    def __init__(self, path: Path | None, sim_clock: Callable[[], float] = lambda: 0.0):
+    def __init__(self, path: Path | None, sim_clock: Callable[[], float] = lambda: 0.0, *,
+                 listener: TranscriptListener | None = None):
+        """`listener(sim_s, side, text)`, when given, is told each entry as it is added
+        (the Foxglove recorder's `wire`)."""
         self._sim_clock = sim_clock
+        self._listener = listener
         self._start = time.perf_counter()
         self._file: TextIO | None = None
         self.entries: list[tuple[str, str]] = []
@@ -37,6 +42,8 @@ class Transcript:
         if side not in SIDES:
             raise ValueError(f"unknown transcript side {side!r}, expected one of {SIDES}")
         self.entries.append((side, text))
+        if self._listener is not None:
+            self._listener(self._sim_clock(), side, text)
         if self._file is not None:
             wall = time.perf_counter() - self._start
             self._file.write(f"{wall:.6f}\t{self._sim_clock():.3f}\t{side}\t{text}\n")

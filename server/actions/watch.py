@@ -1,0 +1,108 @@
+"""Watching an episode as it runs: what the atomic actions sensed and did, in robot time.
+
+An `EpisodeObserver` is told everything a viewer of the run needs (the world, every
+control tick's poses, every sonar reading and camera image the actions used, every
+decision's trace record, the events), as it happens.  The Foxglove recorder
+(server/foxglove/) is one; the executor calls none when it has no observer.
+
+`WatchedRobot` stands between the actions and the robot: it forwards every call
+unchanged and tells the observer what went through it, so what is recorded is what the
+actions sensed (no extra sonar reading, which would draw noise and change the run).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from sim.robot import Odometry, Robot
+
+if TYPE_CHECKING:
+    from classifier.recognizer import Detection
+    from sim.scenario import Box, Scenario
+
+Pose2D = tuple[float, float, float]  # world x (m), y (m), yaw (degrees CCW)
+
+
+class EpisodeObserver(Protocol):
+    """Told what happens in one episode; every `t_s` is the robot's clock (seconds).
+
+    All calls come from the episode's thread, in time order.
+    """
+
+    busy_s: float  # wall seconds spent in these calls so far (summary.json's "recording")
+
+    def begin(self, scenario: Scenario, obstacles: Sequence[Box], t_s: float) -> None:
+        """Once, when the world is built and the robot has settled: the static world."""
+
+    def tick(self, t_s: float, truth: Pose2D | None, odometry: Odometry,
+             head_deg: tuple[float, float]) -> None:
+        """After every control tick: the true pose (None on a robot with no ground
+        truth), the odometry and the measured head (pan, tilt)."""
+
+    def sonar(self, t_s: float, ranges_m: tuple[float, float]) -> None:
+        """Each time the actions read the sonars: (front left, front right) in metres."""
+
+    def image(self, t_s: float, image: np.ndarray, detection: Detection) -> None:
+        """Each camera image the recogniser was shown, with what it found."""
+
+    def obstacle_placed(self, t_s: float, name: str, box: Box) -> None:
+        """An event put a new obstacle in the world."""
+
+    def decision(self, t_s: float, record: dict) -> None:
+        """After each decision: its trace record (the line of trace.jsonl)."""
+
+    def event(self, t_s: float, event: dict) -> None:
+        """An episode event (target_found, obstacle_found, reached, ...)."""
+
+    def wire(self, t_s: float, side: str, text: str) -> None:
+        """A transcript entry: a line to or from the decision program (wire/transcript.py)."""
+
+    def end(self) -> None:
+        """Once, last, also when the episode was interrupted or failed: whatever the
+        observer writes must be whole after this."""
+
+
+class WatchedRobot:
+    """A Robot that forwards to `robot` and tells `observer` what passed through."""
+
+    def __init__(self, robot: Robot, observer: EpisodeObserver,
+                 truth: Callable[[], Pose2D] | None = None):
+        self._robot = robot
+        self._observer = observer
+        self._truth = truth
+        self.control_period_s = robot.control_period_s
+
+    def set_base_velocity(self, linear_mps: float, angular_radps: float) -> None:
+        self._robot.set_base_velocity(linear_mps, angular_radps)
+
+    def set_head(self, pan_deg: float, tilt_deg: float) -> None:
+        self._robot.set_head(pan_deg, tilt_deg)
+
+    def head_position(self) -> tuple[float, float]:
+        return self._robot.head_position()
+
+    def tick(self) -> None:
+        self._robot.tick()
+        self.observe_tick()
+
+    def observe_tick(self) -> None:
+        """Tell the observer the present poses (also called by the executor at the start)."""
+        self._observer.tick(self._robot.time_s(), None if self._truth is None else self._truth(),
+                            self._robot.odometry(), self._robot.head_position())
+
+    def time_s(self) -> float:
+        return self._robot.time_s()
+
+    def odometry(self) -> Odometry:
+        return self._robot.odometry()
+
+    def sonar_ranges(self) -> tuple[float, float]:
+        ranges = self._robot.sonar_ranges()
+        self._observer.sonar(self._robot.time_s(), ranges)
+        return ranges
+
+    def camera_image(self) -> np.ndarray:
+        return self._robot.camera_image()

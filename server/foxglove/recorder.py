@@ -1,0 +1,226 @@
+"""An episode on Foxglove's channels: the EpisodeObserver that feeds an MCAP file and
+the live view.
+
+Each call of the observer becomes messages on the topics of topics.py, stamped with the
+robot's clock.  With `mcap_path` the recorder writes the file (to `NAME.partial`, renamed
+when the episode ends, so that an `episode.mcap` is always whole); with `pace` it holds
+each control tick back until the wall clock has caught up with robot time / pace, for
+people watching live.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import foxglove
+import numpy as np
+from foxglove.mcap import MCAPWriteOptions
+from foxglove.messages import (
+    Color,
+    CompressedImage,
+    FrameTransforms,
+    ImageAnnotations,
+    JointState,
+    JointStates,
+    LaserScan,
+    Log,
+    LogLevel,
+    Point2,
+    PointsAnnotation,
+    PointsAnnotationType,
+    TextAnnotation,
+)
+
+from classifier.recognizer import Detection
+from server.foxglove.scene import pose_transforms, robot_scene, timestamp, world_scene
+from server.foxglove.topics import CAMERA_FRAME, SONAR_FRAMES, Channels
+from sim.geometry import normalize_degrees
+from sim.qbo import SONAR_FAN_DEG
+from sim.robot import Odometry
+from sim.scenario import Box, Scenario
+
+JPEG_QUALITY = 80  # a 320x240 look is about 10 kB: experiment 1's file stays under 2 MB
+WIRE_SOURCES = {"client": ("decision program", LogLevel.Info),
+                "server": ("action server", LogLevel.Debug),
+                "error": ("action server", LogLevel.Error),
+                "end": ("action server", LogLevel.Info)}
+
+
+def nanoseconds(t_s: float) -> int:
+    return round(t_s * 1e9)
+
+
+def _timed(method):
+    """Count the wall time of an observer call in `busy_s` (what recording costs)."""
+    @functools.wraps(method)
+    def timed(self, *args):
+        started = time.perf_counter()
+        try:
+            return method(self, *args)
+        finally:
+            self.busy_s += time.perf_counter() - started
+    return timed
+
+
+class FoxgloveRecorder:
+    """Logs one episode on `channels`; writes it to `mcap_path` when given."""
+
+    def __init__(self, channels: Channels, *, mcap_path: Path | None = None,
+                 pace: float | None = None):
+        self.channels = channels
+        self.mcap_path = mcap_path
+        self._pace = pace
+        self._writer = None
+        if mcap_path is not None:
+            mcap_path.parent.mkdir(parents=True, exist_ok=True)
+            # one compression thread: an episode process uses one core (sim/cores.py)
+            self._writer = foxglove.open_mcap(
+                self._partial_path(), allow_overwrite=True, context=channels.context,
+                writer_options=MCAPWriteOptions(compression_threads=0))
+        self._lock = threading.Lock()  # the live view re-sends the scene from its thread
+        self._scenario: Scenario | None = None
+        self._obstacles: list[tuple[str, Box, bool]] = []
+        self._start = (0.0, 0.0, 0.0)
+        self._last_t_s = 0.0
+        self._paced_from: tuple[float, float] | None = None  # (wall, robot) at the start
+        self.busy_s = 0.0  # wall time spent encoding and logging (pacing's waits not counted)
+
+    def _partial_path(self) -> Path:
+        return self.mcap_path.with_name(self.mcap_path.name + ".partial")
+
+    def _log(self, topic: str, message, t_s: float) -> None:
+        self.channels[topic].log(message, log_time=nanoseconds(t_s))
+
+    # ------------------------------------------------------------ EpisodeObserver
+
+    @_timed
+    def begin(self, scenario: Scenario, obstacles: Sequence[Box], t_s: float) -> None:
+        with self._lock:
+            self._scenario = scenario
+            self._obstacles = [(f"obstacle {i}", box, False) for i, box in enumerate(obstacles, 1)]
+            self._start = (scenario.robot.x, scenario.robot.y, scenario.robot.yaw_deg)
+            self._last_t_s = t_s
+        self.send_scene()
+        self._paced_from = (time.perf_counter(), t_s)
+
+    @_timed
+    def tick(self, t_s: float, truth, odometry: Odometry, head_deg: tuple[float, float]) -> None:
+        self._last_t_s = t_s
+        self._log("/tf", FrameTransforms(
+            transforms=pose_transforms(t_s, self._start, truth, odometry, head_deg)), t_s)
+        self._log("/joint_states", JointStates(timestamp=timestamp(t_s), joints=[
+            JointState(name="head_pan_joint", position=math.radians(head_deg[0])),
+            JointState(name="head_tilt_joint", position=math.radians(head_deg[1]))]), t_s)
+        if truth is not None:
+            believed = odometry.heading_deg + self._start[2]
+            self._log("/heading_error", {"deg": normalize_degrees(truth[2] - believed)}, t_s)
+        self._hold_to_pace(t_s)
+
+    @_timed
+    def sonar(self, t_s: float, ranges_m: tuple[float, float]) -> None:
+        half_cone = math.radians(max(abs(a) for a in SONAR_FAN_DEG))
+        for topic, frame, reading in zip(("/sonar/front_left", "/sonar/front_right"),
+                                         SONAR_FRAMES, ranges_m, strict=True):
+            self._log(topic, LaserScan(timestamp=timestamp(t_s), frame_id=frame,
+                                       start_angle=-half_cone, end_angle=half_cone,
+                                       ranges=[reading] * len(SONAR_FAN_DEG)), t_s)
+        self._log("/sonar/ranges", {"left_m": ranges_m[0], "right_m": ranges_m[1]}, t_s)
+
+    @_timed
+    def image(self, t_s: float, image: np.ndarray, detection: Detection) -> None:
+        ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
+                                [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+        if not ok:
+            raise RuntimeError(f"OpenCV could not encode a {image.shape} camera image as JPEG")
+        stamp = timestamp(t_s)
+        self._log("/camera/image", CompressedImage(timestamp=stamp, frame_id=CAMERA_FRAME,
+                                                   data=jpeg.tobytes(), format="jpeg"), t_s)
+        self._log("/camera/detection", detection_annotations(detection, t_s), t_s)
+
+    @_timed
+    def obstacle_placed(self, t_s: float, name: str, box: Box) -> None:
+        with self._lock:
+            self._obstacles.append((name, box, True))
+        self._send_world(t_s)
+
+    @_timed
+    def decision(self, t_s: float, record: dict) -> None:
+        self._log("/decision", record, t_s)
+        moved = f", moved {record['moved_m']:.2f} m" if record["moved_m"] else ""
+        contacts = f", touched {len(record['contacts'])}" if record["contacts"] else ""
+        self._log("/log", Log(timestamp=timestamp(t_s), level=LogLevel.Info, name="decision",
+                              message=f"decision {record['decision']}: {record['operator']} "
+                                      f"ended by {record['ended_by']}{moved}{contacts}"), t_s)
+
+    @_timed
+    def event(self, t_s: float, event: dict) -> None:
+        self._log("/events", event, t_s)
+        self._log("/log", Log(timestamp=timestamp(t_s), level=LogLevel.Warning, name="event",
+                              message=event["kind"]), t_s)
+
+    @_timed
+    def wire(self, t_s: float, side: str, text: str) -> None:
+        name, level = WIRE_SOURCES[side]
+        self._log("/log", Log(timestamp=timestamp(t_s), level=level, name=name,
+                              message=f"{side}: {text}"), t_s)
+
+    @_timed
+    def end(self) -> None:
+        if self._writer is None:
+            return
+        self._writer.close()
+        self._writer = None
+        self._partial_path().replace(self.mcap_path)
+
+    # ------------------------------------------------------------ the scene
+
+    def send_scene(self) -> None:
+        """The world and the robot's outline as they stand (also for a late viewer)."""
+        self._send_world(self._last_t_s)
+        self._log("/robot", robot_scene(self._last_t_s), self._last_t_s)
+
+    def _send_world(self, t_s: float) -> None:
+        with self._lock:
+            if self._scenario is None:
+                return
+            scene = world_scene(self._scenario, list(self._obstacles), t_s)
+        self._log("/world", scene, t_s)
+
+    def _hold_to_pace(self, t_s: float) -> None:
+        if self._pace is None or self._paced_from is None:
+            return
+        wall0, robot0 = self._paced_from
+        wait = wall0 + (t_s - robot0) / self._pace - time.perf_counter()
+        if wait > 0:
+            time.sleep(wait)
+            self.busy_s -= wait  # waiting for the viewer is not the recording's cost
+
+
+def detection_annotations(detection: Detection, t_s: float) -> ImageAnnotations:
+    """The recogniser's best window as a box on the image, with its score."""
+    stamp = timestamp(t_s)
+    colour = Color(r=0.1, g=0.9, b=0.2, a=1.0) if detection.present \
+        else Color(r=0.9, g=0.3, b=0.2, a=1.0)
+    label = (f"target, score {detection.score:.2f}, bearing {detection.bearing_deg:.1f} deg"
+             if detection.present else f"no target (best score {detection.score:.2f})")
+    points = []
+    if detection.box is not None:
+        x0, y0, x1, y1 = detection.box
+        points.append(PointsAnnotation(
+            timestamp=stamp, type=PointsAnnotationType.LineLoop, outline_color=colour,
+            thickness=2.0, points=[Point2(x=x0, y=y0), Point2(x=x1, y=y0), Point2(x=x1, y=y1),
+                                   Point2(x=x0, y=y1)]))
+    return ImageAnnotations(points=points, texts=[TextAnnotation(
+        timestamp=stamp, position=Point2(x=4.0, y=14.0), text=label, font_size=12.0,
+        text_color=colour, background_color=Color(r=0.0, g=0.0, b=0.0, a=0.6))])
+
+
+def mcap_recorder(mcap_path: Path) -> FoxgloveRecorder:
+    """A recorder that writes one episode to `mcap_path`, on channels of its own."""
+    return FoxgloveRecorder(Channels(foxglove.Context()), mcap_path=mcap_path)

@@ -1,0 +1,265 @@
+"""Runs you can look at: episode.mcap read back with the `mcap` reader, and the live view
+received by a WebSocket client on 127.0.0.1 (Foxglove's protocol, foxglove.sdk.v1)."""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import struct
+import subprocess
+import sys
+import time
+
+import psutil
+import pytest
+from mcap.records import Schema
+from mcap_protobuf.decoder import DecoderFactory
+from websockets.sync.client import connect
+
+from server.foxglove.live import LiveView
+from server.foxglove.topics import TOPIC_NAMES
+from server.run import LISTENING, LIVE, run
+from server.wire.decision_client import run_pyswip
+from sim.scenario import load_scenario
+from tests.mcap_files import read_mcap
+
+SCHEMAS = {"/world": "foxglove.SceneUpdate", "/robot": "foxglove.SceneUpdate",
+           "/tf": "foxglove.FrameTransforms", "/joint_states": "foxglove.JointStates",
+           "/sonar/front_left": "foxglove.LaserScan", "/sonar/front_right": "foxglove.LaserScan",
+           "/sonar/ranges": "qbo.SonarRanges", "/heading_error": "qbo.HeadingError",
+           "/camera/image": "foxglove.CompressedImage",
+           "/camera/detection": "foxglove.ImageAnnotations", "/log": "foxglove.Log",
+           "/decision": "qbo.Decision", "/events": "qbo.Event"}
+
+
+@pytest.fixture(scope="module")
+def experiment2(tmp_path_factory):
+    """`qbo run experiment2` once: its record folder, read back."""
+    out = tmp_path_factory.mktemp("mcap") / "experiment2"
+    assert run("experiment2", load_scenario("experiment2"), out, client="swipl") == 0, \
+        (out / "transcript.txt").read_text()
+    schemas, messages = read_mcap(out / "episode.mcap")
+    trace = [json.loads(line) for line in (out / "trace.jsonl").read_text().splitlines()]
+    summary = json.loads((out / "summary.json").read_text())
+    return out, schemas, messages, trace, summary
+
+
+def _yaw_deg(q) -> float:
+    return math.degrees(2 * math.atan2(q.z, q.w))
+
+
+def test_every_topic_is_recorded_with_its_schema(experiment2):
+    out, schemas, _, _, _ = experiment2
+    assert schemas == SCHEMAS
+    assert set(SCHEMAS) == set(TOPIC_NAMES)
+    assert not list(out.glob("*.partial")), "the file was finished and renamed"
+
+
+def test_times_are_robot_time_inside_the_episode(experiment2):
+    _, _, messages, _, summary = experiment2
+    end_ns = round(summary["sim_time_s"] * 1e9)
+    outside = {topic: [t for t, _ in stamped if not 0 <= t <= end_ns]
+               for topic, stamped in messages.items()}
+    assert all(not times for times in outside.values()), outside
+    assert messages["/tf"][-1][0] == end_ns
+
+
+def test_one_image_per_image_the_recogniser_saw(experiment2):
+    _, _, messages, trace, _ = experiment2
+    seen = sum(d["look"]["images"] for d in trace if d["look"])
+    images = messages["/camera/image"]
+    assert len(images) == seen == len(messages["/camera/detection"]), (len(images), seen)
+    assert all(image.format == "jpeg" and image.data[:2] == b"\xff\xd8" for _, image in images)
+    found = [a for _, a in messages["/camera/detection"] if a.points]
+    assert found and all(len(a.points[0].points) == 4 for a in found), \
+        "a detection draws its window as a box"
+
+
+def test_one_log_message_per_decision_and_the_decisions_are_the_trace(experiment2):
+    _, _, messages, trace, _ = experiment2
+    decided = [log for _, log in messages["/log"] if log.name == "decision"]
+    assert [log.message.split(":")[0] for log in decided] == \
+        [f"decision {d['decision']}" for d in trace]
+    assert [record for _, record in messages["/decision"]] == trace
+    operators = [log.message for _, log in messages["/log"] if log.name == "decision program"]
+    assert [f"client: {d['operator']}" for d in trace] == \
+        [line for line in operators if "looking_Qbo" not in line]
+
+
+def test_the_true_pose_at_each_decision_is_the_trace_s(experiment2):
+    _, _, messages, trace, _ = experiment2
+    truth = {t: next(f for f in tf.transforms if f.child_frame_id == "base_link")
+             for t, tf in messages["/tf"]}
+    for (t, _), decision in zip(messages["/decision"], trace, strict=True):
+        frame = truth[t]
+        expected = decision["truth"]
+        assert (frame.translation.x, frame.translation.y) == (expected["x_m"], expected["y_m"]), \
+            decision
+        assert _yaw_deg(frame.rotation) == pytest.approx(expected["yaw_deg"], abs=1e-9)
+
+
+def test_the_placed_obstacle_appears_at_its_event(experiment2):
+    _, _, messages, _, summary = experiment2
+    placed = next(e for e in summary["events"] if e["kind"] == "obstacle_placed")
+    scenes = messages["/world"]
+    assert len(scenes) == 2, [t for t, _ in scenes]
+    first, (t, second) = {e.id for e in scenes[0][1].entities}, scenes[1]
+    assert {"floor", "target"} <= first and "placed obstacle" not in first
+    assert "placed obstacle" in {e.id for e in second.entities}
+    assert round(t / 1e9, 3) == placed["sim_time_s"]
+    events = [event for _, event in messages["/events"]]
+    assert events == summary["events"]
+
+
+def test_the_sonars_are_cones_in_their_frames(experiment2):
+    _, _, messages, _, _ = experiment2
+    _, left = messages["/sonar/front_left"][0]
+    assert left.frame_id == "front_left_srf10"
+    assert math.degrees(left.end_angle - left.start_angle) == pytest.approx(30.0)
+    ranges = [r for _, r in messages["/sonar/ranges"]]
+    assert len(ranges) == len(messages["/sonar/front_left"])
+    assert min(r["left_m"] for r in ranges) < 0.3, "an obstacle was found on the way"
+
+
+# ---------------------------------------------------------------- the live view
+
+class LiveClient:
+    """A Foxglove WebSocket client (subprotocol foxglove.sdk.v1) for the tests."""
+
+    def __init__(self, port: int):
+        self._connection = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"],
+                                   open_timeout=10)
+        self.channels: dict[str, dict] = {}
+        self._decoders = DecoderFactory()
+
+    def __enter__(self) -> LiveClient:
+        self.socket = self._connection.__enter__()
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self._connection.__exit__(*exc_info)
+
+    def await_channels(self, topics, timeout_s: float = 10.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not set(topics) <= set(self.channels):
+            message = self.socket.recv(timeout=max(0.01, deadline - time.monotonic()))
+            if isinstance(message, str):
+                parsed = json.loads(message)
+                if parsed["op"] == "advertise":
+                    self.channels.update({c["topic"]: c for c in parsed["channels"]})
+
+    def subscribe(self, topics) -> None:
+        self.socket.send(json.dumps({"op": "subscribe", "subscriptions": [
+            {"id": i, "channelId": self.channels[topic]["id"]}
+            for i, topic in enumerate(topics)]}))
+        self._subscribed = list(topics)
+
+    def receive(self, count: int, timeout_s: float = 20.0) -> list[tuple[str, int, object]]:
+        """The next `count` messages as (topic, log time, decoded)."""
+        got = []
+        deadline = time.monotonic() + timeout_s
+        while len(got) < count:
+            message = self.socket.recv(timeout=max(0.01, deadline - time.monotonic()))
+            if isinstance(message, bytes) and message[0] == 1:  # opcode 1: message data
+                subscription, log_time = struct.unpack_from("<IQ", message, 1)
+                topic = self._subscribed[subscription]
+                channel = self.channels[topic]
+                schema = Schema(id=1, name=channel["schemaName"], encoding="protobuf",
+                                data=base64.b64decode(channel["schema"]))
+                got.append((topic, log_time,
+                            self._decoders.decoder_for("protobuf", schema)(message[13:])))
+        return got
+
+
+def _listening(process: psutil.Process) -> list[tuple[str, int]]:
+    return [c.laddr[:2] for c in process.net_connections("inet")
+            if c.status == psutil.CONN_LISTEN]
+
+
+def test_a_late_viewer_gets_the_scene_and_then_the_run():
+    from classifier.recognizer import load_or_train
+    from server.actions.executor import EndStatus, EpisodeResult
+    from server.actions.sim_executor import SimExecutor
+
+    view = LiveView("127.0.0.1", 0, pace=20.0)
+    try:
+        assert ("127.0.0.1", view.address[1]) in _listening(psutil.Process())
+        assert all(host == "127.0.0.1" for host, _ in _listening(psutil.Process()))
+        executor = SimExecutor(load_scenario("experiment1"), load_or_train("svm"), None,
+                               observer=view.recorder(None))
+        with LiveClient(view.address[1]) as client:  # joins after the scene was logged
+            client.await_channels(["/world", "/tf"])
+            client.subscribe(["/world", "/tf"])
+            topic, _, scene = client.receive(1)[0]
+            assert topic == "/world" and {"floor", "target", "obstacle 1"} <= \
+                {e.id for e in scene.entities}
+            executor.forward_qbo(0.0)
+            moving = client.receive(5)
+            assert {topic for topic, _, _ in moving} == {"/tf"}
+        executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 1, 0, 0.0))
+    finally:
+        view.close()
+    assert ("127.0.0.1", view.address[1]) not in _listening(psutil.Process())
+
+
+def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):
+    server = subprocess.Popen(
+        [sys.executable, "-m", "server.cli", "serve", "experiment1", "--port", "0",
+         "--episodes", "1", "--live", "--live-port", "0", "--live-speed", "20",
+         "--out", str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        lines = {}
+        while len(lines) < 2:
+            line = server.stdout.readline()
+            assert line, f"qbo serve exited first ({server.wait()})"
+            for key in (LISTENING, LIVE):
+                if line.startswith(key):
+                    lines[key] = line[len(key):].split()[0].removeprefix("ws://")
+        live_port = int(lines[LIVE].rsplit(":", 1)[1])
+        assert {host for host, _ in _listening(psutil.Process(server.pid))} == {"127.0.0.1"}
+        with LiveClient(live_port) as client:
+            client.await_channels(["/log"])
+            client.subscribe(["/log"])
+            host, port = lines[LISTENING].rsplit(":", 1)
+            started = time.monotonic()
+            run_pyswip(host, int(port))
+            wall = time.monotonic() - started
+            logs = client.receive(20)
+        assert all(topic == "/log" for topic, _, _ in logs)
+        assert "client: none" in [log.message for _, _, log in logs], "from the start"
+        assert server.wait(30) == 0
+    finally:
+        if server.poll() is None:
+            server.kill()
+            server.wait()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "reached"
+    # held to robot time x 20: experiment 1's ~105 robot seconds take some 5 s, not 2.5
+    assert wall >= 0.8 * summary["sim_time_s"] / 20, (wall, summary["sim_time_s"])
+    _, messages = read_mcap(tmp_path / "episode.mcap")
+    assert len(messages["/decision"]) == summary["decisions"], "the file is recorded too"
+
+
+def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path):
+    from classifier.recognizer import load_or_train
+    from server.evaluation.methods import run_method
+
+    scenario = load_scenario("experiment1")
+    run = run_method("paper", scenario, load_or_train("svm"), tmp_path / "on", mcap=True)
+    _, messages = read_mcap(tmp_path / "on" / "episode.mcap")
+    assert len(messages["/decision"]) == run.summary["decisions"]
+    said = [log.message for _, log in messages["/log"] if log.name == "decision program"]
+    assert said[:1] == ["client: none"], "the wire lines come through the episode thread"
+    run_method("paper", scenario, load_or_train("svm"), tmp_path / "off")
+    assert not (tmp_path / "off" / "episode.mcap").exists(), "off by default"
+
+
+def test_the_layout_file_is_the_one_the_code_builds():
+    from server.foxglove.layout import LAYOUT_FILE, layout_json
+
+    assert LAYOUT_FILE.read_text() == layout_json(), \
+        "run `python -m server.foxglove.layout` after changing the layout"
+    named = {topic for topic in TOPIC_NAMES if f'"{topic}' in LAYOUT_FILE.read_text()}
+    assert named >= {"/world", "/robot", "/camera/image", "/camera/detection", "/log",
+                     "/sonar/ranges", "/heading_error"}
