@@ -20,6 +20,7 @@ from sim.disturbances import Disturbances
 from sim.geometry import normalize_degrees
 from sim.quiet import silenced
 from sim.robot import (
+    BODY_RADIUS_M,
     CAMERA_HEIGHT,
     CAMERA_HFOV_DEG,
     CAMERA_WIDTH,
@@ -29,6 +30,8 @@ from sim.robot import (
     HEAD_TILT_MAX_DEG,
     HEAD_TILT_MIN_DEG,
     MAX_ACCEL_MPS2,
+    SHELL_AXIS_AHEAD_M,
+    SONAR_HALF_CONE_DEG,
     SONAR_MAX_M,
     SONAR_MIN_M,
     WHEEL_RADIUS_M,
@@ -36,19 +39,17 @@ from sim.robot import (
     Odometry,
 )
 from sim.scenario import Pose
-from sim.world import PHYSICS_STEP_S, World, p
+from sim.world import FLOOR_GROUP, PHYSICS_STEP_S, WHEEL_GROUP, World, p
 
 URDF = Path(__file__).parent / "urdf" / "qbo.urdf"
 CONTROL_PERIOD_S = 0.05  # 20 Hz control tick (the real /odom is 15 Hz, sonars 5-10 Hz)
 STEPS_PER_TICK = round(CONTROL_PERIOD_S / PHYSICS_STEP_S)
 HEAD_TORQUE_NM = 10.0  # a servo that holds its position (the sim head has no backlash)
 WHEEL_TORQUE_NM = 4.0  # enough for 1 m/s^2 on 8 kg with 0.102 m wheels, with margin
-SONAR_FAN_DEG = (-15.0, -7.5, 0.0, 7.5, 15.0)  # SRF10 beam: a cone some 30 deg wide
+# the SRF10 beam, a cone some 30 deg wide, as five rays
+SONAR_FAN_DEG = tuple(SONAR_HALF_CONE_DEG * k for k in (-1.0, -0.5, 0.0, 0.5, 1.0))
 CAMERA_NEAR_M, CAMERA_FAR_M = 0.02, 15.0
-SHELL_AXIS_X_M = 0.03  # the shell cylinder's axis, ahead of the axle (sim/urdf/qbo.urdf)
-SHELL_RADIUS_M = 0.13  # its radius (QBO_FACTS.md: body cylinder r = 0.13 m)
 SHELL_FRICTION = 0.3  # the moulded plastic shell slides along what it scrapes (estimate)
-FLOOR_GROUP, WHEEL_GROUP = 1, 2  # collision filter bits: wheels meet only the floor
 START_HEIGHT_M = WHEEL_RADIUS_M + 0.001  # the axle, just above resting height
 
 
@@ -76,10 +77,10 @@ class SimQbo:
         self.left_wheel, self.right_wheel = joints["left_wheel_joint"], joints["right_wheel_joint"]
         self.pan_joint, self.tilt_joint = joints["head_pan_joint"], joints["head_tilt_joint"]
         # a wheel's contact sphere (r 0.102 m) sticks out 0.09 m beyond the real tyre's
-        # side: it may touch the floor only, and the base's box stands for the wheels
-        b.setCollisionFilterGroupMask(world.floor, -1, FLOOR_GROUP | WHEEL_GROUP, -1)
+        # side: it may touch the floor only (sim/world.py: the filter bits), and the
+        # base's box stands for the wheels
         for wheel in (self.left_wheel, self.right_wheel):
-            b.setCollisionFilterGroupMask(self.body, wheel, WHEEL_GROUP, WHEEL_GROUP)
+            b.setCollisionFilterGroupMask(self.body, wheel, WHEEL_GROUP, FLOOR_GROUP)
         b.changeDynamics(self.body, -1, lateralFriction=SHELL_FRICTION)
         self.eye_link = joints["left_eye_joint"]  # a fixed joint's index is its child link's
         self.sonar_links = (joints["front_left_srf10_joint"], joints["front_right_srf10_joint"])
@@ -282,5 +283,5 @@ class SimQbo:
         local, _ = self.bullet.multiplyTransforms(inverse_position, inverse_orientation,
                                                   on_robot, [0, 0, 0, 1])
         x, y = local[0] + self._com_to_axle[0], local[1] + self._com_to_axle[1]
-        return "shell" if math.hypot(x - SHELL_AXIS_X_M, y) <= SHELL_RADIUS_M + 0.005 \
+        return "shell" if math.hypot(x - SHELL_AXIS_AHEAD_M, y) <= BODY_RADIUS_M + 0.005 \
             else "tyres"

@@ -28,6 +28,17 @@ SONAR_MIN_M, SONAR_MAX_M = 0.03, 2.1  # SRF10, firmware range register 48
 # front left then front right, as sim/urdf/qbo.urdf mounts them (community URDF figures)
 SONAR_MOUNTS = ((0.1556, 0.0336, 15.0), (0.1556, -0.0336, -15.0))
 MAX_ACCEL_MPS2 = 1.0  # motor firmware limit (motores.h)
+SONAR_HALF_CONE_DEG = 15.0  # the SRF10 beam as the simulation models it (sim/qbo.py's fan)
+
+# The body's outline seen from above, metres from the axle's middle (x forward, y left),
+# from sim/urdf/qbo.urdf (community URDF figures): the shell, r = BODY_RADIUS_M about an
+# axis 0.03 m ahead of the axle, and the tyres, r = WHEEL_RADIUS_M, 0.025 m wide, beside it.
+SHELL_AXIS_AHEAD_M = 0.03
+BODY_FRONT_M = SHELL_AXIS_AHEAD_M + BODY_RADIUS_M  # 0.16: the shell's nose
+BODY_REAR_M = WHEEL_RADIUS_M  # 0.102: the tyres' backs (the shell's ends at 0.10)
+BODY_HALF_WIDTH_M = WHEEL_SEPARATION_M / 2 + 0.025 / 2  # 0.149: the tyres' outer faces
+# what the body sweeps turning in place about the axle: the tyres' outer corners
+TURN_RADIUS_M = (WHEEL_RADIUS_M ** 2 + BODY_HALF_WIDTH_M ** 2) ** 0.5  # 0.181
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,14 @@ from pybullet_utils.bullet_client import BulletClient  # noqa: E402  (after the 
 
 PHYSICS_STEP_S = 1.0 / 240.0  # PyBullet's default step; stable for wheel contacts
 
+# Collision filter bits.  A robot's wheel contact spheres may touch the floor only
+# (sim/qbo.py).  PyBullet lets a pair collide when *either* body's group meets the
+# other's mask (measured: a static box with the default filter, group 2 and mask
+# "all but 2", touched a wheel sphere whose mask left the box's group out), so every
+# solid body of the world leaves the wheel bit out of its own mask.
+FLOOR_GROUP, SOLID_GROUP, WHEEL_GROUP = 1, 2, 4
+SOLID_MASK = ~WHEEL_GROUP  # everything but the wheel spheres
+
 RED = (0.80, 0.08, 0.08, 1.0)
 WHITE = (0.95, 0.95, 0.93, 1.0)
 POLE_GREY = (0.35, 0.35, 0.35, 1.0)
@@ -63,6 +71,7 @@ class World:
         floor_look = b.createVisualShape(p.GEOM_BOX, halfExtents=[15, 15, 0.05], rgbaColor=FLOOR)
         self.floor = b.createMultiBody(0, floor_shape, floor_look, basePosition=[0, 0, -0.05])
         b.changeDynamics(self.floor, -1, lateralFriction=1.0)
+        b.setCollisionFilterGroupMask(self.floor, -1, FLOOR_GROUP, -1)
         self.target = self._add_target(*scenario.target)
         self.obstacles: list[tuple[int, Box, bool]] = []  # (body, box, placed by an event)
         for i, box in enumerate(scenario.obstacles):
@@ -84,7 +93,7 @@ class World:
                                      length=TARGET_BAND_M, rgbaColor=RED if i % 2 == 0 else WHITE)
                  for i in range(TARGET_BANDS)]
         n = TARGET_BANDS
-        return b.createMultiBody(
+        target = b.createMultiBody(
             0, pole_shape, pole_look, basePosition=[x, y, pole_height / 2],
             linkMasses=[0] * n, linkCollisionShapeIndices=[band_shape] * n,
             linkVisualShapeIndices=bands,
@@ -92,6 +101,7 @@ class World:
             linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
             linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
             linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+        return self._solid(target, links=n)
 
     def add_obstacle(self, box: Box, colour=OBSTACLE_COLOURS[0], *, placed: bool = False) -> int:
         b = self.bullet
@@ -102,6 +112,7 @@ class World:
                                 rgbaColor=PLACED_COLOUR if placed else colour),
             basePosition=[box.x, box.y, half[2]],
             baseOrientation=b.getQuaternionFromEuler([0, 0, math.radians(box.yaw_deg)]))
+        self._solid(body)
         self.obstacles.append((body, box, placed))
         return body
 
@@ -116,9 +127,15 @@ class World:
             half = [sx / 2, sy / 2, sz / 2]
             shape = b.createCollisionShape(p.GEOM_BOX, halfExtents=half)
             look = b.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=RED)
-        return b.createMultiBody(
+        return self._solid(b.createMultiBody(
             0, shape, look, basePosition=[d.x, d.y, sz / 2],
-            baseOrientation=b.getQuaternionFromEuler([0, 0, math.radians(d.yaw_deg)]))
+            baseOrientation=b.getQuaternionFromEuler([0, 0, math.radians(d.yaw_deg)])))
+
+    def _solid(self, body: int, links: int = 0) -> int:
+        """Give a solid body (and its links) the filter that keeps wheel spheres off it."""
+        for link in range(-1, links):
+            self.bullet.setCollisionFilterGroupMask(body, link, SOLID_GROUP, SOLID_MASK)
+        return body
 
     # -------------------------------------------------------------- truth
 

@@ -7,7 +7,7 @@ import pytest
 
 from classifier.recognizer import load_or_train
 from server.evaluation.methods import run_method
-from sim.scenario import load_scenario, parse_scenario
+from sim.scenario import parse_scenario
 from sim.world import World
 
 PARTS = {"shell", "tyres", "caster", "left_wheel", "right_wheel", "head_pan_link",
@@ -15,20 +15,40 @@ PARTS = {"shell", "tyres", "caster", "left_wheel", "right_wheel", "head_pan_link
          "base"}
 
 
-def test_experiment1_records_each_contact_per_decision(tmp_path):
-    run = run_method("paper-python", load_scenario("experiment1"), load_or_train("svm"),
-                     tmp_path)
+# a 6 cm post beside the first step's path (its corner at 0.24, 0.13: 2 cm inside the
+# tyres' outline), outside the sonar cones all the way: before any scan has put it in
+# the echo memory, the first forward_Qbo scrapes it
+POST_BESIDE_THE_PATH = """
+name = "post beside the path"
+[target]
+x = 2.0
+y = 0.0
+[[obstacles]]
+x = 0.27
+y = 0.16
+size = [0.06, 0.06, 0.4]
+"""
+
+
+def test_each_contact_is_recorded_with_the_decision_it_began_in(tmp_path):
+    run = run_method("paper-python", parse_scenario(POST_BESIDE_THE_PATH),
+                     load_or_train("svm"), tmp_path)
     records = [json.loads(line) for line in (tmp_path / "trace.jsonl").open()]
     contacts = [c for r in records for c in r["contacts"]]
     summary = run.summary["contacts"]
-    assert contacts, "experiment 1 touches its box (the README's contact counts)"
+    assert contacts, "the post was meant to be scraped"
     assert summary["total"] == len(contacts), (summary, contacts)
     assert {c["with"] for c in contacts} == {"obstacle 1"}, contacts
     assert {c["part"] for c in contacts} <= PARTS, contacts
     assert sum(summary["by_part"].values()) == sum(summary["by_object"].values()) \
         == len(contacts)
-    times = [c["t_s"] for c in contacts]
-    assert times == sorted(times) and 0 < times[0] <= run.summary["sim_time_s"], contacts
+    began = 0.0
+    for record in records:  # each within the decision that lists it
+        assert all(began <= c["t_s"] <= record["sim_time_s"] for c in record["contacts"]), \
+            record
+        began = record["sim_time_s"]
+    assert records[1]["operator"].startswith("forward_Qbo") and records[1]["contacts"], \
+        records[1]
 
 
 def test_bodies_are_named_as_the_scenario_lists_them():

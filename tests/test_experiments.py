@@ -6,7 +6,7 @@ import math
 from server.actions.atomic import FORWARD_STEP_M, OBSTACLE_THRESHOLD_M, forward_qbo, search_qbo
 from server.run import run
 from sim.scenario import Box, load_scenario
-from tests.test_sim import make_robot
+from tests.test_sim import BOXED_IN_WALLS, make_robot
 
 
 def _run(name, tmp_path, client="pyswip"):
@@ -61,9 +61,7 @@ def test_forward_stops_at_an_obstacle():
 
 
 def test_search_when_boxed_in_ends_without_moving_and_reports_the_obstacle():
-    walls = [Box(0.45, 0.0, (0.1, 1.0, 0.5)), Box(-0.45, 0.0, (0.1, 1.0, 0.5)),
-             Box(0.0, 0.45, (1.0, 0.1, 0.5)), Box(0.0, -0.45, (1.0, 0.1, 0.5))]
-    world, robot = make_robot(1.0, obstacles=walls, target=(3.0, 0.0))
+    world, robot = make_robot(1.0, obstacles=BOXED_IN_WALLS, target=(3.0, 0.0))
     before = robot.true_pose()
     outcome = search_qbo(robot, 0.0)
     after = robot.true_pose()

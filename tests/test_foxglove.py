@@ -200,6 +200,10 @@ def test_a_late_viewer_gets_the_scene_and_then_the_run():
         executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 1, 0, 0.0))
     finally:
         view.close()
+    deadline = time.monotonic() + 10  # the SDK's server thread lets go of the port
+    while ("127.0.0.1", view.address[1]) in _listening(psutil.Process()) \
+            and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert ("127.0.0.1", view.address[1]) not in _listening(psutil.Process())
 
 

@@ -12,6 +12,13 @@ from sim.robot import HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG, HEAD_TILT_MIN_DEG
 from sim.scenario import Box, Pose, Scenario
 from sim.world import World
 
+# Walls on all four sides, their faces 0.37 m from the centre: no step of the body (its
+# nose 0.16 m ahead of the axle, 0.3 m and a 0.1 m margin) fits in any direction, even
+# after backing off 0.15 m, whatever the sonar noise.  (At 0.40 m a 0.3 m step straight
+# ahead just fits after the back-off, and at 3x noise search_Qbo found it.)
+BOXED_IN_WALLS = (Box(0.42, 0.0, (0.1, 1.0, 0.5)), Box(-0.42, 0.0, (0.1, 1.0, 0.5)),
+                  Box(0.0, 0.42, (1.0, 0.1, 0.5)), Box(0.0, -0.42, (1.0, 0.1, 0.5)))
+
 
 def make_robot(noise_scale=0.0, obstacles=(), target=(2.0, 0.0), yaw_deg=0.0, seed=1):
     scenario = Scenario(name="test", seed=seed, robot=Pose(0.0, 0.0, yaw_deg), target=target,

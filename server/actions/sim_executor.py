@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
 from server.actions.atomic import OBSTACLE_THRESHOLD_M, forward_qbo, looking_qbo, search_qbo
+from server.actions.echoes import EchoMemory
 from server.actions.executor import (
     ActionEnd,
     EndStatus,
@@ -74,6 +75,8 @@ class SimExecutor:
         self.decisions = 0
         self.operators: list[str] = []  # every action performed, as its operator
         self._search_side = 0  # the side search_Qbo last went round an obstacle (+1 left)
+        self.echoes = EchoMemory()  # what the last scans saw, for the next actions
+        self._scan_sign = 1  # search_Qbo's scans turn left and right in turn
         self.final_summary: dict | None = None  # set by finish()
         self.recognition_s = 0.0
         self._last_look: dict | None = None
@@ -123,14 +126,16 @@ class SimExecutor:
 
     def forward_qbo(self, direction_deg: float) -> SensorBlock:
         block = self.perform(f"forward_Qbo({direction_deg})",
-                             lambda robot: forward_qbo(robot, direction_deg))
+                             lambda robot: forward_qbo(robot, direction_deg, self.echoes))
         if not block.obstacle:
             self._search_side = 0  # a free step: whatever was being gone round is passed
         return block
 
     def search_qbo(self, direction_deg: float) -> SensorBlock:
         def search(robot: Robot) -> Outcome:
-            outcome = search_qbo(robot, direction_deg, self._search_side)
+            outcome = search_qbo(robot, direction_deg, self._search_side, self.echoes,
+                                 self._scan_sign)
+            self._scan_sign = -self._scan_sign
             self._search_side = outcome.detail.get("side", self._search_side)
             return outcome
 

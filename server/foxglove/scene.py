@@ -30,7 +30,14 @@ from server.foxglove.topics import (
     SONAR_FRAMES,
     WORLD_FRAME,
 )
-from sim.robot import SONAR_MOUNTS, WHEEL_RADIUS_M, Odometry
+from sim.robot import (
+    BODY_RADIUS_M,
+    SHELL_AXIS_AHEAD_M,
+    SONAR_MOUNTS,
+    WHEEL_RADIUS_M,
+    WHEEL_SEPARATION_M,
+    Odometry,
+)
 from sim.scenario import Box, Distractor, Scenario
 from sim.world import (
     FLOOR,
@@ -46,9 +53,11 @@ from sim.world import (
     WHITE,
 )
 
-# sim/urdf/qbo.urdf, relative to the axle's middle (base_link)
-SHELL_CENTRE_M, SHELL_RADIUS_M, SHELL_LENGTH_M = (0.03, 0.0, 0.098), 0.13, 0.32
-TYRE_Y_M, TYRE_WIDTH_M = 0.1368, 0.025
+# sim/urdf/qbo.urdf, relative to the axle's middle (base_link); the outline's figures
+# are sim/robot.py's
+SHELL_CENTRE_M, SHELL_LENGTH_M = (SHELL_AXIS_AHEAD_M, 0.0, 0.098), 0.32
+SHELL_RADIUS_M = BODY_RADIUS_M
+TYRE_Y_M, TYRE_WIDTH_M = WHEEL_SEPARATION_M / 2, 0.025
 CASTER_CENTRE_M, CASTER_RADIUS_M = (0.11, 0.0, -0.072), 0.03
 HEAD_PAN_ORIGIN_M = (0.03, 0.0, 0.258)  # head_pan_joint
 HEAD_TILT_ORIGIN_M = (0.0, 0.0, 0.03)  # head_tilt_joint (axis -y: positive tilts up)
