@@ -31,7 +31,7 @@ OBSTACLE_THRESHOLD_M = 0.3  # sonar range below which an obstacle is "found"
 TURN_RATE_RADPS = 0.6  # in-place turns (faster ones scrub: see sim/disturbances.py)
 HEADING_TOLERANCE_DEG = 2.0
 SEARCH_TURN_RATE_RADPS = 0.5
-TURN_CLEARANCE_M = 0.4  # search_Qbo backs off to this sonar range before turning round
+TURN_CLEARANCE_M = 0.4  # with no fresh scan, search_Qbo backs off to this sonar range
 BACK_OFF_SPEED_MPS = 0.1
 SIDE_LOYALTY_DEG = 60.0  # search_Qbo keeps going round on its last side unless the
 # other side's free direction is this much nearer the wanted one
@@ -51,10 +51,6 @@ def heading_error_deg(target_deg: float, heading_deg: float) -> float:
 
 def nearest_obstacle_m(robot: Robot) -> float:
     return min(robot.sonar_ranges())
-
-
-def obstacle_found(robot: Robot) -> bool:
-    return nearest_obstacle_m(robot) < OBSTACLE_THRESHOLD_M
 
 
 def stop(robot: Robot) -> None:
