@@ -65,7 +65,8 @@ class SimExecutor:
         self.body: Robot = self.robot
         if observer is not None:
             watched = WatchedRobot(self.robot, observer, self.robot.true_pose)
-            observer.begin(scenario, [box for _, box, _ in self.world.obstacles],
+            observer.begin(scenario, [(self.world.body_name(body), box)
+                                      for body, box, _ in self.world.obstacles],
                            self.robot.time_s())
             watched.observe_tick()
             self.body = watched

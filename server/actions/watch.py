@@ -34,8 +34,10 @@ class EpisodeObserver(Protocol):
 
     busy_s: float  # wall seconds spent in these calls so far (summary.json's "recording")
 
-    def begin(self, scenario: Scenario, obstacles: Sequence[Box], t_s: float) -> None:
-        """Once, when the world is built and the robot has settled: the static world."""
+    def begin(self, scenario: Scenario, obstacles: Sequence[tuple[str, Box]],
+              t_s: float) -> None:
+        """Once, when the world is built and the robot has settled: the static world, each
+        obstacle with the name the record gives it (World.body_name)."""
 
     def tick(self, t_s: float, truth: Pose2D | None, odometry: Odometry,
              head_deg: tuple[float, float]) -> None:

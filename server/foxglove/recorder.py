@@ -100,10 +100,11 @@ class FoxgloveRecorder:
     # ------------------------------------------------------------ EpisodeObserver
 
     @_timed
-    def begin(self, scenario: Scenario, obstacles: Sequence[Box], t_s: float) -> None:
+    def begin(self, scenario: Scenario, obstacles: Sequence[tuple[str, Box]],
+              t_s: float) -> None:
         with self._lock:
             self._scenario = scenario
-            self._obstacles = [(f"obstacle {i}", box, False) for i, box in enumerate(obstacles, 1)]
+            self._obstacles = [(name, box, False) for name, box in obstacles]
             self._start = (scenario.robot.x, scenario.robot.y, scenario.robot.yaw_deg)
             self._last_t_s = t_s
         self.send_scene()
