@@ -8,7 +8,7 @@ QBO    := $(VENV)/bin/qbo
 STAMP  := $(VENV)/.setup-done
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup test lint prolog-test run-experiment1 run-experiment2 serve train eval bench golden clean
+.PHONY: setup test lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
 
 setup: $(STAMP)
 
@@ -39,6 +39,10 @@ run-experiment1: setup
 
 run-experiment2: setup
 	$(QBO) run experiment2 --out runs/experiment2
+
+# red, then blue, then home (data/scenarios/mission1.toml), by beliefs.pl's mission/3
+run-mission: setup
+	$(QBO) run mission1 --program prolog/beliefs.pl --out runs/mission1
 
 serve: setup
 	$(QBO) serve experiment1 --port 50001

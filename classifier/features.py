@@ -1,9 +1,22 @@
-"""Window features and the sliding-window scan over an image pyramid.
+"""Where the eye looks, and what it sees there: colour proposals and window features.
 
-A window is 16 x 32 pixels (the target's striped part is about twice as tall as it
-is wide).  Its features are OpenCV HOG descriptors of chosen channels: `gray`, and
-`red` (R - max(G, B): the target's red bands light up, grey floor and brown boxes do
-not).  Which channels, is chosen by measurement in the training report.
+Two stages, because a support vector machine over every window of an image pyramid
+costs about 9 ms an image for one class (measured 2026-12-13) and the eye must answer
+for several:
+
+1. **Proposals.**  A target's bands are one saturated colour (sim/looks.py).  Its
+   chroma plane (that colour minus the larger of the other two) lights up on them and
+   hardly anywhere else; the bands, with white between, are joined by a vertical
+   closing into one blob.  Each blob of a colour is a proposal, with where the post's
+   banded part would be if the blob were one: the window to classify.
+2. **Features** of a window, resized to 16 x 32 pixels (the banded part is twice as
+   tall as wide): OpenCV HOG descriptors of the gray image and of each chroma plane,
+   and each chroma plane's mean (colour is what tells the classes apart; HOG's block
+   normalisation takes the contrast away).
+
+Distractors, obstacles and a partly hidden post make proposals too: the SVM decides
+(classifier/recognizer.py).  A target of no colour would make none: the targets are
+coloured by design.
 """
 
 from __future__ import annotations
@@ -14,21 +27,31 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from sim.looks import TARGET_NAMES
 from sim.robot import CAMERA_HFOV_DEG
 from sim.world import TARGET_BAND_M, TARGET_BANDS
 
-TARGET_BANDS_HEIGHT_M = TARGET_BANDS * TARGET_BAND_M  # the red and white part of the post
+TARGET_BANDS_HEIGHT_M = TARGET_BANDS * TARGET_BAND_M  # the coloured and white part of the post
+# The blob is the coloured bands: the lowest band is coloured, the highest white, so it
+# spans all but one band of the banded part.
+BLOB_TO_BANDS = TARGET_BANDS / (TARGET_BANDS - 1)
 
 WINDOW_W, WINDOW_H = 16, 32
-STRIDE = 4
-# Scales of the pyramid: a 0.4 m striped part fills the 32-pixel window at about
-# 3.8 m (scale 1.05) down to 0.6 m (scale 0.16), for a 320 x 240 eye image.
-SCALES = (1.05, 0.8, 0.6, 0.46, 0.35, 0.27, 0.21, 0.16)
-# Window centres searched, in rows of the full image: the target stands at the eye's
-# height (0.45 m vs 0.415 m), so with the head level it appears near the middle row,
-# a little above it when near.  Rows 80-145 of 240 hold it from 0.5 m to the horizon.
-ROW_RANGE = (80, 145)
-CHANNELS = ("gray", "red")
+RGB_INDEX = {"red": 0, "green": 1, "blue": 2}
+CHROMA_THRESHOLD = 45  # of 255: a target's band is 80-170 under the scenes' lights, the
+#                        floor, obstacles and white bands under 25 (data/images, measured)
+# Vertical closing joins a post's bands across the white band between them: a band is
+# 0.05 m, 38 px at 0.35 m (a robot stopping at its 0.5 m reach has its eyes about
+# 0.1 m nearer; the data set looks from 0.35 m) with a 62-degree eye.
+CLOSING_KERNEL = np.ones((41, 3), np.uint8)
+MIN_BLOB_HEIGHT_PX = 6  # a post 4 m away is 30 px tall; less than this is noise
+MIN_BLOB_PIXELS = 12
+MIN_BANDS = 2  # coloured bands a column must cross to be a post's (it has four)
+SPAN_GAP_PX = 2  # columns missing from a post's run (noise) that do not split it
+MIN_SPAN_PX = 2  # a post 4 m away is 13 px wide; a narrower run is an edge of one
+WINDOW_SCALES = (0.9, 1.0, 1.12)  # the banded part's height from the blob's, +-10 %
+FEATURE_CHANNELS = ("gray", *TARGET_NAMES)
+COLOUR_FEATURE_SCALE = 4.0  # the means, in [0, 1], weigh like a few HOG entries
 
 
 def _hog() -> cv2.HOGDescriptor:
@@ -37,6 +60,7 @@ def _hog() -> cv2.HOGDescriptor:
 
 HOG = _hog()
 HOG_DIM = HOG.getDescriptorSize()
+FEATURE_DIM = len(FEATURE_CHANNELS) * HOG_DIM + len(TARGET_NAMES)
 
 
 def check_image(image: np.ndarray) -> None:
@@ -52,132 +76,164 @@ def check_image(image: np.ndarray) -> None:
                          f"{WINDOW_W}x{WINDOW_H} window")
 
 
-def channel_images(image: np.ndarray, channels: tuple[str, ...]) -> list[np.ndarray]:
-    planes = []
-    for name in channels:
-        if name == "gray":
-            planes.append(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
-        elif name == "red":
-            r = image[:, :, 0].astype(np.int16)
-            other = np.maximum(image[:, :, 1], image[:, :, 2]).astype(np.int16)
-            planes.append(np.clip(r - other, 0, 255).astype(np.uint8))
-        else:
-            raise ValueError(f"unknown feature channel {name!r}; known: {CHANNELS}")
-    return planes
+def chroma(image: np.ndarray, colour: str) -> np.ndarray:
+    """`colour` minus the larger of the other two channels, saturated at 0 (uint8)."""
+    index = RGB_INDEX[colour]
+    others = [image[:, :, i] for i in range(3) if i != index]
+    return cv2.subtract(np.ascontiguousarray(image[:, :, index]), cv2.max(*others))
 
 
-def window_features(window: np.ndarray, channels: tuple[str, ...]) -> np.ndarray:
-    """Features of one RGB window, resized to WINDOW_W x WINDOW_H."""
-    if window.shape[:2] != (WINDOW_H, WINDOW_W):
-        window = cv2.resize(window, (WINDOW_W, WINDOW_H), interpolation=cv2.INTER_AREA)
-    return np.concatenate([HOG.compute(plane).ravel()
-                           for plane in channel_images(window, channels)])
+# ---------------------------------------------------------------- proposals
 
 
-@dataclass
-class Windows:
-    """All windows of one image: features and where each window is in the full image."""
+@dataclass(frozen=True)
+class Proposal:
+    """A blob of one colour and the window where a post's banded part would be."""
 
-    features: np.ndarray  # n x d float32
-    boxes: np.ndarray  # n x 4 (x0, y0, x1, y1), full-image pixels
+    colour: str
+    blob: tuple[int, int, int, int]  # x0, y0, x1, y1 of the coloured pixels
+    centre_x: float  # the post's centre column, allowing for a frame edge cutting it
+    window: tuple[float, float, float, float]  # x0, y0, x1, y1: the banded part, 1:2
 
 
-def strips(image: np.ndarray, scales, row_range):
-    """Per pyramid scale: (scale, the strip of rows searched, its top row in the scaled
-    image, rows and columns of windows in it); scales too small for a window are skipped."""
+def proposals(image: np.ndarray, colours=TARGET_NAMES) -> list[Proposal]:
+    """Every striped blob of each colour's chroma plane, largest first per colour."""
     check_image(image)
-    for scale in scales:
-        resized = cv2.resize(image, None, fx=scale, fy=scale,
-                             interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
-        height, width = resized.shape[:2]
-        top = max(0, int(row_range[0] * scale) - WINDOW_H // 2)
-        bottom = min(height, math.ceil(row_range[1] * scale) + WINDOW_H // 2)
-        if bottom - top < WINDOW_H or width < WINDOW_W:
+    found = []
+    for colour in colours:
+        mask = cv2.threshold(chroma(image, colour), CHROMA_THRESHOLD, 1, cv2.THRESH_BINARY)[1]
+        if not mask.any():
             continue
-        yield (scale, resized[top:bottom], top, (bottom - top - WINDOW_H) // STRIDE + 1,
-               (width - WINDOW_W) // STRIDE + 1)
+        closed = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, CLOSING_KERNEL)
+        count, _, stats, _ = cv2.connectedComponentsWithStats(closed, connectivity=8)
+        spans = []
+        for i in range(1, count):
+            if stats[i, cv2.CC_STAT_HEIGHT] >= MIN_BLOB_HEIGHT_PX \
+                    and stats[i, cv2.CC_STAT_AREA] >= MIN_BLOB_PIXELS:
+                spans += _striped_spans(mask, stats[i])
+        spans.sort(key=lambda box: -(box[2] - box[0]) * (box[3] - box[1]))
+        found += [_proposal(colour, box, image.shape[1]) for box in spans]
+    return found
 
 
-def scan(image: np.ndarray, channels: tuple[str, ...], scales=SCALES,
-         row_range=ROW_RANGE) -> Windows:
-    """Every window of the pyramid whose centre row is in row_range (full-image rows)."""
-    feats, boxes = [], []
-    for scale, strip, top, n_rows, n_cols in strips(image, scales, row_range):
-        per_channel = [HOG.compute(plane, (STRIDE, STRIDE)).reshape(n_rows, n_cols, HOG_DIM)
-                       for plane in channel_images(strip, channels)]
-        feats.append(np.concatenate(per_channel, axis=2).reshape(n_rows * n_cols, -1))
-        rows, cols = np.meshgrid(np.arange(n_rows), np.arange(n_cols), indexing="ij")
-        x0 = cols.ravel() * STRIDE / scale
-        y0 = (top + rows.ravel() * STRIDE) / scale
-        boxes.append(np.stack([x0, y0, x0 + WINDOW_W / scale, y0 + WINDOW_H / scale], axis=1))
-    return Windows(np.concatenate(feats), np.concatenate(boxes))
+def _striped_spans(mask: np.ndarray, stat: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Within one closed blob, the runs of columns that cross at least MIN_BANDS bands of
+    colour: a post's (a box of the same colour, which the closing may have joined to it,
+    is one band from top to bottom); each as the box of its coloured pixels."""
+    x0, y0 = int(stat[cv2.CC_STAT_LEFT]), int(stat[cv2.CC_STAT_TOP])
+    x1, y1 = x0 + int(stat[cv2.CC_STAT_WIDTH]), y0 + int(stat[cv2.CC_STAT_HEIGHT])
+    block = mask[y0:y1, x0:x1]
+    bands = block[0].astype(np.int32) + np.count_nonzero(np.diff(block, axis=0) == 1, axis=0)
+    striped = np.flatnonzero(bands >= MIN_BANDS)
+    if striped.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(striped) > SPAN_GAP_PX + 1)
+    spans = []
+    for first, last in zip(np.r_[0, breaks + 1], np.r_[breaks, striped.size - 1], strict=True):
+        left, right = int(striped[first]), int(striped[last]) + 1
+        if right - left < MIN_SPAN_PX:
+            continue
+        top, bottom = _banded_rows(block[:, left:right])
+        spans.append((x0 + left, y0 + top, x0 + right, y0 + bottom))
+    return spans
 
 
-@dataclass
-class ScoreMap:
-    """A linear model's score for every window of one pyramid scale."""
-
-    scores: np.ndarray  # n_rows x n_cols
-    scale: float
-    top: int  # first row of the strip, in the scaled image
-
-
-_STRIP_HOGS: dict[tuple[int, int], cv2.HOGDescriptor] = {}
-
-
-def strip_blocks(plane: np.ndarray) -> np.ndarray:
-    """HOG blocks of a whole strip as a grid: (blocks across, blocks down, 36).
-
-    OpenCV orders a descriptor's blocks column by column; a window's blocks are the
-    same numbers as the strip's blocks under it, so one strip descriptor gives every
-    window's (checked exactly in tests/test_recognizer.py).
-    """
-    height, width = plane.shape
-    size = (8 + (width - 8) // STRIDE * STRIDE, 8 + (height - 8) // STRIDE * STRIDE)
-    hog = _STRIP_HOGS.get(size)
-    if hog is None:
-        hog = _STRIP_HOGS[size] = cv2.HOGDescriptor(size, (8, 8), (4, 4), (4, 4), 9)
-    across, down = (size[0] - 8) // STRIDE + 1, (size[1] - 8) // STRIDE + 1
-    # the whole plane, not a crop: the gradients at the window's edge need the pixels
-    # beyond it; the plane is less than a stride larger, so this is one descriptor
-    return hog.compute(plane)[:across * down * 36].reshape(across, down, 36)
+def _banded_rows(columns: np.ndarray) -> tuple[int, int]:
+    """The rows from a post's top coloured band to its lowest: the runs of rows coloured
+    across most of its columns, where a first or last run more than twice the others'
+    length (something of the same colour behind, joined to the band) is cut to theirs."""
+    coloured = np.r_[0, (columns.mean(axis=1) >= 0.5).astype(np.int8), 0]
+    edges = np.flatnonzero(np.diff(coloured))
+    runs = list(zip(edges[::2], edges[1::2], strict=True))  # [start, end) of each band
+    if not runs:
+        rows = np.flatnonzero(columns.any(axis=1))
+        return int(rows[0]), int(rows[-1]) + 1
+    if len(runs) >= 3:
+        band = float(np.median([end - start for start, end in runs[1:-1]]))
+        (first_start, first_end), (last_start, last_end) = runs[0], runs[-1]
+        if first_end - first_start > 2 * band:
+            runs[0] = (int(first_end - band), first_end)
+        if last_end - last_start > 2 * band:
+            runs[-1] = (last_start, int(last_start + band))
+    return int(runs[0][0]), int(runs[-1][1])
 
 
-def score_maps(image: np.ndarray, channels: tuple[str, ...], weights: np.ndarray, bias: float,
-               scales=SCALES, row_range=ROW_RANGE) -> list[ScoreMap]:
-    """The linear score `features @ weights + bias` of every window that `scan` makes,
-    without building the features: per block, then summed over each window's blocks."""
-    blocks_across = (WINDOW_W - 8) // STRIDE + 1
-    blocks_down = (WINDOW_H - 8) // STRIDE + 1
-    templates = weights.reshape(len(channels), blocks_across, blocks_down, 36)
-    maps = []
-    for scale, strip, top, n_rows, n_cols in strips(image, scales, row_range):
-        total = np.full((n_cols, n_rows), bias, dtype=np.float32)
-        for plane, template in zip(channel_images(strip, channels), templates, strict=True):
-            per_block = np.tensordot(strip_blocks(plane), template, axes=([2], [2]))
-            for bx in range(blocks_across):
-                for by in range(blocks_down):
-                    total += per_block[bx:bx + n_cols, by:by + n_rows, bx, by]
-        maps.append(ScoreMap(total.T, scale, top))
-    return maps
+def _proposal(colour: str, blob: tuple[int, int, int, int], image_width: int) -> Proposal:
+    x0, y0, x1, y1 = blob
+    height = (y1 - y0) * BLOB_TO_BANDS
+    width = height * WINDOW_W / WINDOW_H
+    centre = (x0 + x1) / 2
+    if x1 - x0 < 0.8 * width:  # narrower than a post: the frame's edge may cut it
+        if x0 == 0:
+            centre = x1 - width / 2
+        elif x1 == image_width:
+            centre = x0 + width / 2
+    return Proposal(colour, (x0, y0, x1, y1), centre,
+                    (centre - width / 2, y1 - height, centre + width / 2, y1))
 
 
-def window_box(score_map: ScoreMap, row: int, col: int) -> tuple[float, float, float, float]:
-    """A window of a score map, in full-image pixels."""
-    x0 = col * STRIDE / score_map.scale
-    y0 = (score_map.top + row * STRIDE) / score_map.scale
-    return x0, y0, x0 + WINDOW_W / score_map.scale, y0 + WINDOW_H / score_map.scale
+def proposal_windows(proposal: Proposal) -> list[tuple[float, float, float, float]]:
+    """The windows classified for a proposal: its banded part at WINDOW_SCALES, each
+    standing on the blob's bottom (the lowest band is the lowest coloured pixel)."""
+    _, y0, _, y1 = proposal.window
+    height, cx = y1 - y0, proposal.centre_x
+    windows = []
+    for scale in WINDOW_SCALES:
+        h = height * scale
+        w = h * WINDOW_W / WINDOW_H
+        windows.append((cx - w / 2, y1 - h, cx + w / 2, y1))
+    return windows
 
 
-def range_m(box_height_px: float, width: int, hfov_deg: float = CAMERA_HFOV_DEG) -> float:
-    """The target's distance from the height of its window, by the pinhole model: the
-    window is trained to frame the banded part of the post (TARGET_BANDS_HEIGHT_M).
-    A monocular estimate: median error 13 % on the held-out images (measured 2026-12-13)."""
-    focal = (width / 2) / math.tan(math.radians(hfov_deg) / 2)
-    return TARGET_BANDS_HEIGHT_M * focal / box_height_px
+# ---------------------------------------------------------------- features
+
+
+def crop_window(image: np.ndarray, box: tuple[float, float, float, float]) -> np.ndarray:
+    """The box's pixels (the frame's edge replicated where it reaches past it), resized
+    to WINDOW_W x WINDOW_H."""
+    height, width = image.shape[:2]
+    x0, y0 = round(box[0]), round(box[1])
+    x1, y1 = max(round(box[2]), x0 + 1), max(round(box[3]), y0 + 2)
+    pad = max(0, -x0, -y0, x1 - width, y1 - height)
+    if pad:
+        image = cv2.copyMakeBorder(image, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
+        x0, y0, x1, y1 = x0 + pad, y0 + pad, x1 + pad, y1 + pad
+    crop = image[y0:y1, x0:x1]
+    interpolation = cv2.INTER_AREA if crop.shape[0] > WINDOW_H else cv2.INTER_LINEAR
+    return cv2.resize(crop, (WINDOW_W, WINDOW_H), interpolation=interpolation)
+
+
+def window_features(window: np.ndarray) -> np.ndarray:
+    """The features of one RGB window of WINDOW_W x WINDOW_H (crop_window's)."""
+    gray = cv2.cvtColor(window, cv2.COLOR_RGB2GRAY)
+    planes = [chroma(window, colour) for colour in TARGET_NAMES]
+    means = [float(plane.mean()) / 255.0 * COLOUR_FEATURE_SCALE for plane in planes]
+    return np.concatenate([HOG.compute(gray).ravel(),
+                           *(HOG.compute(plane).ravel() for plane in planes),
+                           np.asarray(means, dtype=np.float32)])
+
+
+def features_of(image: np.ndarray, boxes) -> np.ndarray:
+    """n x FEATURE_DIM float32: the features of each box of `image`."""
+    if not len(boxes):
+        return np.zeros((0, FEATURE_DIM), dtype=np.float32)
+    return np.stack([window_features(crop_window(image, box)) for box in boxes])
+
+
+# ---------------------------------------------------------------- geometry
+
+
+def focal_px(width: int, hfov_deg: float = CAMERA_HFOV_DEG) -> float:
+    return (width / 2) / math.tan(math.radians(hfov_deg) / 2)
+
+
+def range_m(window_height_px: float, width: int, hfov_deg: float = CAMERA_HFOV_DEG) -> float:
+    """The target's distance from the height of its banded part, by the pinhole model
+    (TARGET_BANDS_HEIGHT_M tall).  A monocular estimate; its error on the held-out
+    images is in `qbo train`'s report."""
+    return TARGET_BANDS_HEIGHT_M * focal_px(width, hfov_deg) / window_height_px
 
 
 def bearing_deg(x_centre: float, width: int, hfov_deg: float = CAMERA_HFOV_DEG) -> float:
     """Degrees from the camera axis of an image column, counter-clockwise (left) positive."""
-    focal = (width / 2) / math.tan(math.radians(hfov_deg) / 2)
-    return math.degrees(math.atan((width / 2 - x_centre) / focal))
+    return math.degrees(math.atan((width / 2 - x_centre) / focal_px(width, hfov_deg)))

@@ -38,20 +38,53 @@ program does not look then, it turns first.  Two kinds of evidence drop a
 believed position: three looks in a row that should have seen it and did
 not, and standing on it (the episode would have ended at the target).
 
+Missions (PROTOCOL.md, Missions; the paper's "multiple goals"):
+mission(Host, Port, Goals) plays the goals in order, one connection
+each, and keeps across them what one goal cannot know by itself:
+
+  - home, the odometry position of the mission's first sensor block (the
+    odometry runs on across goals: it is never zeroed between them);
+  - every target's sightings, filed under its name when its goal ends and
+    taken up again if the mission comes back to it (the turns are counted
+    across the whole mission, so old and new rays stay in order);
+  - where each reached target's post stands (its fix, else 0.65 m along
+    its last sighting): a post is an obstacle the sonars hardly see (its
+    bands are above their plane, its pole 3 cm wide), so every later step
+    whose way passes within 0.4 m of one is turned to pass beside it.
+  - how fast its odometry heading drifts as it drives (degrees a metre): a
+    wheel radius believed 1 % wrong turns the believed heading by some 3
+    degrees a metre of travel, 30 degrees over a mission, and home would
+    be missed by metres.  Every sighting is kept with where the robot was
+    and how far it had driven; a target stands still, so its rays should
+    meet in one point.  With the path and the rays turned back by a drift
+    of K degrees a metre, they meet best at the true K: the program tries
+    K from -10 to 10 by 0.25 when home is the goal, keeps the best, and
+    from then on tracks where it is with each odometry step turned back by
+    the drift accumulated so far.
+A goal `home` has nothing to look at (looking_Qbo answers false there):
+the program does not look, and heads for home along that corrected
+track, round obstacles as the paper goes round them.  Arrived where it
+believes home is, and the goal not over (the correction is not exact),
+it searches round that place, on rings of 0.5, 1.3, 2.1 and 2.9 m: the
+goal ends when the robot passes within reach of the true home.
+
 The log is decide.pl's (the Fig. 4 lines) plus one line a turn saying what
 the program believes and why it chose its operator:
 
     belief: target at (2.03, 0.41) from 3 sightings, last seen 2 turns ago; \
     heading 11.4: lost sight, toward the triangulated target
 
-Run it as decide.pl runs:
+Run it as decide.pl runs, or on a mission:
 
     $ swipl -g 'top(localhost,50001)' -t halt prolog/beliefs.pl
+    $ swipl -g 'mission(localhost,50001,[red,blue,home])' -t halt prolog/beliefs.pl
 */
 
 :- module(beliefs,
           [ top/2,                  % +Host, +Port
-            run_top/3               % +Host, +Port, -Error (for pyswip)
+            mission/3,              % +Host, +Port, +Goals
+            run_top/3,              % +Host, +Port, -Error (for pyswip)
+            run_mission/4           % +Host, +Port, +Goals, -Error (for pyswip)
           ]).
 
 :- use_module(qbo_wire).
@@ -59,8 +92,19 @@ Run it as decide.pl runs:
 :- use_module(library(apply)).
 
 :- dynamic
-    turn/1,                 % turn(N): the number of this episode's current turn
-    initial_state/3,        % initial_state(D, X, Y): the first sensor block
+    turn/1,                 % turn(N): the current turn, counted across a mission
+    initial_state/3,        % initial_state(D, X, Y): this goal's first sensor block
+    home/2,                 % home(X, Y): the mission's first sensor block's position
+    filed_sightings/3,      % filed_sightings(Target, Sightings, LastSeen): a past goal's
+    current_goal/1,         % current_goal(Goal): the goal being played
+    goal_started/1,         % goal_started(N): the turn of this goal's first block
+    post/3,                 % post(Target, X, Y): where a reached target stands
+    track/5,                % track(X, Y, S, CX, CY): the last block's odometry, the
+                            % odometry path length S, the position corrected for drift
+    path_point/3,           % path_point(S, X, Y): every block's odometry, in order
+    ray_at/3,               % ray_at(Target, S, Dir): every sighting, at path length S
+    drift_estimate/2,       % drift_estimate(K, Rays): deg/m, fitted to that many rays
+    home_waypoint/1,        % home_waypoint(I): searching round home, at its I-th point
     sighting/4,             % sighting(N, X, Y, Dir): turn N, seen from (X, Y) along Dir
     last_seen/1,            % last_seen(N): the turn of the latest sighting
     contradicted/1,         % contradicted(K): looks in a row that missed the belief
@@ -82,6 +126,19 @@ parameter(contradict_range_m, 0.7).     % nearer than this a look may miss the t
 parameter(contradict_within_deg, 60).   % a look surely covers this much of the heading
 parameter(contradictions_to_drop, 3).   % failed looks in a row that drop a belief
 parameter(lost_turns_to_look_behind, 5).    % about 1.5 m without the target in view
+parameter(post_clearance_m, 0.4).       % post radius 0.1 + half the body 0.15 + margin
+parameter(post_range_m, 0.65).          % a post from its last sighting: the reaching
+                                        % step (0.3 m) then ended within 0.5 m of it
+parameter(step_m, 0.6).                 % as far as one step goes (forward_Qbo 0.3 m,
+                                        % search_Qbo's corridor to 0.4 m), with margin
+parameter(drift_max_deg_per_m, 10).     % 1 % per wheel is some 3 deg/m: 3 sd and more
+parameter(drift_step_deg_per_m, 0.25).
+parameter(drift_min_rays, 3).           % a target's rays must be this many to count
+parameter(home_arrived_m, 0.3).         % this near the believed home: search round it
+parameter(first_ring_m, 0.5).
+parameter(ring_spacing_m, 0.8).         % the reach (0.5 m) sweeps 1 m: rings overlap
+parameter(ring_point_spacing_m, 0.8).   % points along a ring
+parameter(waypoint_reached_m, 0.25).
 
 
                  /*******************************
@@ -96,12 +153,134 @@ top(Host, Port) :-
     initialize,
     qbo_episode(Host, Port, turns).
 
+%!  mission(+Host, +Port, +Goals) is det.
+%
+%   Play the goals of a mission in order, one connection each (PROTOCOL.md,
+%   Missions), keeping home and the targets' sightings across them.  Goals
+%   is a list of target names and `home`.  A goal the server ended
+%   unreached ends the mission: the next goal's connection is refused, and
+%   that is the error raised.
+mission(Host, Port, Goals) :-
+    must_be(list(atom), Goals),
+    initialize,
+    forall(member(Goal, Goals), play_goal(Host, Port, Goal)).
+
+%!  play_goal(+Host, +Port, +Goal) is det.
+play_goal(Host, Port, Goal) :-
+    begin_goal(Goal),
+    format("goal: ~w~n", [Goal]),
+    qbo_episode(Host, Port, turns),
+    file_sightings(Goal).
+
+%!  begin_goal(+Goal) is det.
+%
+%   Forget what belonged to the goal before (its initial state, its
+%   looks), take up the sightings filed under Goal's name, if any.
+begin_goal(Goal) :-
+    retractall(current_goal(_)),
+    assertz(current_goal(Goal)),
+    retractall(initial_state(_, _, _)),
+    retractall(sighting(_, _, _, _)),
+    retractall(last_seen(_)),
+    retractall(turned_round(_)),
+    set_contradicted(0),
+    (   retract(filed_sightings(Goal, Sightings, LastSeen))
+    ->  forall(member(S, Sightings), assertz(S)),
+        forall(member(L, LastSeen), assertz(L))
+    ;   true
+    ).
+
+%!  file_sightings(+Goal) is det.
+%
+%   Keep the goal's sightings under its name, for a later goal to it, and
+%   where its post stands, for every later goal to keep clear of.
+file_sightings(Goal) :-
+    findall(sighting(N, X, Y, D), sighting(N, X, Y, D), Sightings),
+    findall(last_seen(N), last_seen(N), LastSeen),
+    assertz(filed_sightings(Goal, Sightings, LastSeen)),
+    retractall(post(Goal, _, _)),
+    (   post_estimate(PX, PY)
+    ->  assertz(post(Goal, PX, PY))
+    ;   true
+    ).
+
+%!  post_estimate(-PX, -PY) is semidet.
+%
+%   Where the current goal's target stands: its fix, else post_range_m
+%   along its last sighting.  Fails when it was never seen (home).
+post_estimate(PX, PY) :-
+    believed_target(0.0, 0.0, at(PX, PY, _)),
+    !.
+post_estimate(PX, PY) :-
+    recent_sightings(Rays),
+    last(Rays, ray(_, X, Y, D)),
+    parameter(post_range_m, Range),
+    PX is X + Range * cos(D * pi / 180),
+    PY is Y + Range * sin(D * pi / 180).
+
+%!  steer_clear(+X, +Y, +Heading0, -Heading) is det.
+%
+%   Heading0, unless the next step from (X, Y) along it passes within
+%   post_clearance_m of a known post (another goal's target): then the
+%   nearer to Heading0 of the two headings that pass beside the nearest
+%   such post (square to it when the robot is already that near).  The
+%   nearer one, so that turn after turn the robot keeps to one side.
+steer_clear(X, Y, Heading0, Heading) :-
+    findall(D-post(Name, PX, PY),
+            ( post(Name, PX, PY),
+              \+ current_goal(Name),
+              in_the_way(X, Y, Heading0, PX, PY),
+              D is sqrt((PX - X)**2 + (PY - Y)**2) ),
+            Blocking),
+    (   keysort(Blocking, [Distance-post(Name, PX, PY)|_])
+    ->  Bearing is atan2(PY - Y, PX - X) * 180 / pi,
+        parameter(post_clearance_m, Clear),
+        (   Distance =< Clear
+        ->  Off = 90.0
+        ;   Off is asin(Clear / Distance) * 180 / pi
+        ),
+        Right is Bearing - Off,
+        Left is Bearing + Off,
+        angle_diff(Right, Heading0, ToRight),
+        angle_diff(Left, Heading0, ToLeft),
+        (   abs(ToRight) =< abs(ToLeft)
+        ->  Heading = Right
+        ;   Heading = Left
+        ),
+        format("belief: the ~w post at (~2f, ~2f) is in the way: heading ~1f -> ~1f~n",
+               [Name, PX, PY, Heading0, Heading])
+    ;   Heading = Heading0
+    ).
+
+%!  in_the_way(+X, +Y, +Heading, +PX, +PY) is semidet.
+%
+%   A step from (X, Y) along Heading would pass within post_clearance_m
+%   of the point (PX, PY) ahead (a step away from a post behind cannot).
+in_the_way(X, Y, Heading, PX, PY) :-
+    ray_offset(X, Y, Heading, PX, PY, Along, Across),
+    parameter(post_clearance_m, Clear),
+    parameter(step_m, Step),
+    abs(Across) < Clear,
+    Along > 0,
+    Along < Step + Clear.
+
 %!  initialize is det.
 %
 %   Reset every belief, so that top/2 can run again in one session.
 initialize :-
     retractall(turn(_)),
     retractall(initial_state(_, _, _)),
+    retractall(home(_, _)),
+    retractall(filed_sightings(_, _, _)),
+    retractall(current_goal(_)),
+    retractall(goal_started(_)),
+    retractall(post(_, _, _)),
+    retractall(track(_, _, _, _, _)),
+    retractall(path_point(_, _, _)),
+    retractall(ray_at(_, _, _)),
+    retractall(drift_estimate(_, _)),
+    retractall(home_waypoint(_)),
+    assertz(track(0.0, 0.0, 0.0, 0.0, 0.0)),
     retractall(sighting(_, _, _, _)),
     retractall(last_seen(_)),
     retractall(contradicted(_)),
@@ -118,6 +297,7 @@ turns(In, Out) :-
     ->  true
     ;   qbo_log_block(Block),
         next_turn(N),
+        update_track(Block),
         decide(N, Block, In, Out, Operator),
         qbo_send(Out, Operator),
         turns(In, Out)
@@ -131,12 +311,39 @@ next_turn(N) :-
 
 %!  decide(+N, +Block, +In, +Out, -Operator) is det.
 %
-%   The first block records the initial state and answers `none` (as the
-%   paper's program does); every later one perceives, updates the
-%   beliefs, and chooses.
-decide(1, sensors(D, X, Y, _), _In, _Out, none) :-
+%   A goal's first block records its initial state (and the mission's first
+%   block, home) and answers `none` (as the paper's program does); every
+%   later one perceives, updates the beliefs, and chooses.  Toward home
+%   there is nothing to look at: the odometry leads.
+decide(N, sensors(D, X, Y, _), _In, _Out, none) :-
+    \+ initial_state(_, _, _),
     !,
-    assertz(initial_state(D, X, Y)).
+    assertz(initial_state(D, X, Y)),
+    retractall(goal_started(_)),
+    assertz(goal_started(N)),
+    (   home(_, _)
+    ->  true
+    ;   assertz(home(X, Y))
+    ).
+decide(_N, sensors(_D, X, Y, Obj), _In, _Out, Operator) :-
+    current_goal(home),
+    !,
+    (   drift_estimate(_, _)
+    ->  true
+    ;   estimate_drift
+    ),
+    home(HX, HY),
+    track(_, _, S, CX, CY),
+    drift(K, Samples),
+    home_aim(HX, HY, CX, CY, AX, AY, What),
+    % the way in the corrected frame, turned into the odometry's heading
+    Toward is atan2(AY - CY, AX - CX) * 180 / pi + K * S,
+    steer_clear(X, Y, Toward, Heading),
+    operator(Obj, Heading, Operator),
+    Distance is sqrt((HX - CX)**2 + (HY - CY)**2),
+    format("belief: home ~2f m away, at (~2f, ~2f) from (~2f, ~2f) by odometry \c
+            corrected for a drift of ~2f deg/m (~w sightings); heading ~1f: ~w~n",
+           [Distance, HX, HY, CX, CY, K, Samples, Heading, What]).
 decide(N, sensors(D, X, Y, Obj), In, Out, Operator) :-
     drop_a_belief_the_path_contradicts(X, Y),
     (   believed_target(X, Y, Belief),
@@ -148,9 +355,172 @@ decide(N, sensors(D, X, Y, Obj), In, Out, Operator) :-
         Looked = looked(Found, Seen),
         perceive(Found, Seen, N, D, X, Y, Obj)
     ),
-    choose(Looked, N, D, X, Y, Heading-Why),
-    operator(Obj, Heading, Operator),
-    log_belief(N, X, Y, Heading, Why).
+    choose(Looked, N, D, X, Y, Chosen-Why),
+    log_belief(N, X, Y, Chosen, Why),
+    steer_clear(X, Y, Chosen, Heading),
+    operator(Obj, Heading, Operator).
+
+                 /*******************************
+                 *      ODOMETRY AND DRIFT      *
+                 *******************************/
+
+%!  home_aim(+HX, +HY, +CX, +CY, -AX, -AY, -What) is det.
+%
+%   Where to head for, from the corrected position (CX, CY): home, until
+%   the robot is within home_arrived_m of where it believes home is; from
+%   then on the points of rings round it, in turn (What says which).
+home_aim(HX, HY, CX, CY, HX, HY, "toward home") :-
+    \+ home_waypoint(_),
+    parameter(home_arrived_m, Arrived),
+    sqrt((HX - CX)**2 + (HY - CY)**2) > Arrived,
+    !.
+home_aim(HX, HY, CX, CY, AX, AY, What) :-
+    (   home_waypoint(I0)
+    ->  true
+    ;   I0 = 0,
+        assertz(home_waypoint(0))
+    ),
+    ring_point(HX, HY, I0, PX, PY),
+    parameter(waypoint_reached_m, Near),
+    (   sqrt((PX - CX)**2 + (PY - CY)**2) < Near
+    ->  I is I0 + 1,
+        retractall(home_waypoint(_)),
+        assertz(home_waypoint(I))
+    ;   I = I0
+    ),
+    ring_point(HX, HY, I, AX, AY),
+    format(string(What), "not home yet: searching round it, point ~w", [I]).
+
+%!  ring_point(+HX, +HY, +I, -PX, -PY) is det.
+%
+%   The I-th point (from 0) of the rings round (HX, HY): ring k (from 0)
+%   has radius first_ring_m + k * ring_spacing_m and as many points as keep
+%   them ring_point_spacing_m apart; after the fourth ring, the first again.
+ring_point(HX, HY, I, PX, PY) :-
+    parameter(first_ring_m, First),
+    parameter(ring_spacing_m, Spacing),
+    parameter(ring_point_spacing_m, Apart),
+    findall(R-J-Count,
+            ( between(0, 3, K),
+              R is First + K * Spacing,
+              Count is ceiling(2 * pi * R / Apart),
+              between(1, Count, J) ),
+            Points),
+    length(Points, All),
+    Index is I mod All,
+    nth0(Index, Points, R-J-Count),
+    Angle is 2 * pi * J / Count,
+    PX is HX + R * cos(Angle),
+    PY is HY + R * sin(Angle).
+
+%!  update_track(+Block) is det.
+%
+%   Extend the corrected track by the block's odometry step, turned back
+%   by the drift accumulated over the path so far (the odometry and the
+%   truth agree where the mission starts).
+update_track(sensors(_, X, Y, _)) :-
+    retract(track(X0, Y0, S0, CX0, CY0)),
+    drift(K, _),
+    DX is X - X0, DY is Y - Y0,
+    Step is sqrt(DX**2 + DY**2),
+    S is S0 + Step,
+    Back is -K * S * pi / 180,
+    CX is CX0 + DX * cos(Back) - DY * sin(Back),
+    CY is CY0 + DX * sin(Back) + DY * cos(Back),
+    assertz(track(X, Y, S, CX, CY)),
+    assertz(path_point(S, X, Y)).
+
+%!  drift(-K, -Rays) is det.
+%
+%   The odometry heading's drift in degrees a metre of travel, as
+%   estimated (estimate_drift/0), else 0 from no rays.
+drift(K, Rays) :-
+    (   drift_estimate(K, Rays)
+    ->  true
+    ;   K = 0.0, Rays = 0
+    ).
+
+%!  estimate_drift is det.
+%
+%   Fit the drift to every target's sightings of the mission: the K whose
+%   turned-back path and rays meet best (the least sum of squared misses of
+%   each target's least-squares point), then track the position again
+%   from the start with it.
+estimate_drift :-
+    \+ path_point(_, _, _),
+    !,
+    assertz(drift_estimate(0.0, 0)).
+estimate_drift :-
+    findall(S-X-Y, path_point(S, X, Y), Path),
+    findall(T, ( ray_at(T, _, _), \+ current_goal(T) ), Ts0),
+    sort(Ts0, Targets),
+    parameter(drift_max_deg_per_m, Max),
+    parameter(drift_step_deg_per_m, Step),
+    Steps is round(Max / Step),
+    findall(Cost-K,
+            ( Low is -Steps,
+              between(Low, Steps, I),
+              K is I * Step,
+              corrected_path(Path, K, Corrected),
+              rays_cost(Targets, Corrected, K, Cost, _) ),
+            Costs),
+    keysort(Costs, [_-Best|_]),
+    corrected_path(Path, Best, Corrected),
+    rays_cost(Targets, Corrected, Best, _, Rays),
+    retractall(drift_estimate(_, _)),
+    (   Rays > 0
+    ->  assertz(drift_estimate(Best, Rays))
+    ;   assertz(drift_estimate(0.0, 0))
+    ),
+    drift(K, _),
+    retract(track(X, Y, S, _, _)),
+    last(Corrected, _-CX-CY),               % the latest block's, corrected
+    assertz(track(X, Y, S, CX, CY)),
+    format("belief: odometry drift ~2f deg/m, fitted to ~w sightings of the \c
+            targets ~w~n", [K, Rays, Targets]).
+
+%!  corrected_path(+Path, +K, -Corrected) is det.
+%
+%   The odometry path (S-X-Y per block) as S-CX-CY with each step turned
+%   back by K degrees a metre of the path before it.
+corrected_path([S0-X0-Y0|Path], K, [S0-X0-Y0|Corrected]) :-
+    foldl(correct_step(K), Path, Corrected, S0-X0-Y0-X0-Y0, _).
+
+correct_step(K, S-X-Y, S-CX-CY, _-PX-PY-PCX-PCY, S-X-Y-CX-CY) :-
+    Back is -K * S * pi / 180,
+    DX is X - PX, DY is Y - PY,
+    CX is PCX + DX * cos(Back) - DY * sin(Back),
+    CY is PCY + DX * sin(Back) + DY * cos(Back).
+
+%!  rays_cost(+Targets, +Corrected, +K, -Cost, -Rays) is det.
+%
+%   How badly each target's rays, from the corrected path and turned back
+%   by K, miss their least-squares point: the sum of the squared angles
+%   (degrees) between each ray and the direction to that point (angles:
+%   the eye's error is one of bearing, whatever the range), over the
+%   targets with drift_min_rays rays or more.
+rays_cost(Targets, Corrected, K, Cost, Rays) :-
+    foldl(target_cost(Corrected, K), Targets, 0.0-0, Cost-Rays).
+
+target_cost(Corrected, K, Target, Cost0-Rays0, Cost-Rays) :-
+    findall(ray(0, CX, CY, Dir),
+            ( ray_at(Target, S, Seen),
+              memberchk(S-CX-CY, Corrected),
+              Dir is Seen - K * S ),
+            TargetRays),
+    length(TargetRays, N),
+    (   parameter(drift_min_rays, Min),
+        N >= Min,
+        least_squares(TargetRays, TX, TY)
+    ->  foldl([ray(_, RX, RY, D), C0, C1]>>( Toward is atan2(TY - RY, TX - RX) * 180 / pi,
+                                              angle_diff(D, Toward, Miss),
+                                              C1 is C0 + Miss ** 2 ),
+              TargetRays, 0.0, Misses),
+        Cost is Cost0 + Misses,
+        Rays is Rays0 + N
+    ;   Cost = Cost0,
+        Rays = Rays0
+    ).
 
 %!  operator(+Obj, +Heading, -Operator) is det.
 %
@@ -172,6 +542,12 @@ operator(_, Heading, forward_Qbo(Heading)).
 perceive(true, Seen, N, _D, X, Y, _Obj) :-
     !,
     write('target found'), nl,
+    track(_, _, S, _, _),
+    (   current_goal(Target)
+    ->  true
+    ;   Target = target
+    ),
+    assertz(ray_at(Target, S, Seen)),
     assertz(sighting(N, X, Y, Seen)),
     retractall(last_seen(_)),
     assertz(last_seen(N)),
@@ -439,12 +815,14 @@ prior_fix(N, PX, PY) :-
 %!  time_to_look_behind(+N) is semidet.
 %
 %   The target has been out of sight for lost_turns_to_look_behind turns
-%   (or never seen that long), and the robot has not turned round for as
+%   (or never seen that long in this goal), and the robot has not turned round for as
 %   long: a look covers only the front +-97 degrees, and a target passed by
 %   is behind.
 time_to_look_behind(N) :-
     parameter(lost_turns_to_look_behind, Lost),
     (   last_seen(Last)
+    ->  true
+    ;   goal_started(Last)              % never seen in this goal: since it began
     ->  true
     ;   Last = 1
     ),
@@ -525,3 +903,9 @@ reason(look_behind, "out of sight too long: turn round, the next look covers wha
 %   top/2 for an embedding host (pyswip): Error is '' or the message.
 run_top(Host, Port, Error) :-
     catch(( top(Host, Port), Error = '' ), E, qbo_error_message(E, Error)).
+
+%!  run_mission(+Host, +Port, +Goals, -Error) is det.
+%
+%   mission/3 for an embedding host (pyswip): Error is '' or the message.
+run_mission(Host, Port, Goals, Error) :-
+    catch(( mission(Host, Port, Goals), Error = '' ), E, qbo_error_message(E, Error)).

@@ -199,6 +199,103 @@ test(standing_near_it_keeps_it, Left == [2, 3, 4]) :-
 
 :- end_tests(path_contradiction).
 
+:- begin_tests(missions).
+
+%   on_goal(+Goal): a mission under way, its home at the origin, now playing Goal.
+on_goal(Goal) :-
+    beliefs:initialize,
+    assertz(beliefs:home(0.0, 0.0)),
+    beliefs:begin_goal(Goal),
+    assertz(beliefs:initial_state(0.0, 0.0, 0.0)).
+
+test(goals_must_be_a_list_of_atoms, error(type_error(list(atom), red))) :-
+    beliefs:mission(localhost, 1, red).
+
+test(the_mission_s_first_block_is_home, Home == home(0.5, 0.2)) :-
+    beliefs:initialize,
+    turn_with("", 1, sensors(0.0, 0.5, 0.2, 0), none, _, _),
+    Home = home(_, _),
+    beliefs:Home.
+
+test(a_later_goal_keeps_home, Home-Initial == home(0.5, 0.2)-initial_state(90.0, 2.0, 1.0)) :-
+    beliefs:initialize,
+    beliefs:begin_goal(red),
+    turn_with("", 1, sensors(0.0, 0.5, 0.2, 0), none, _, _),
+    beliefs:file_sightings(red),
+    beliefs:begin_goal(blue),
+    turn_with("", 9, sensors(90.0, 2.0, 1.0, 0), none, _, _),
+    Home = home(_, _), beliefs:Home,
+    Initial = initial_state(_, _, _), beliefs:Initial.
+
+test(a_target_s_sightings_wait_for_its_next_goal, Back-Meanwhile == [3, 4]-[]) :-
+    on_goal(red),
+    assertz(beliefs:sighting(3, 0.0, 0.0, 10.0)),
+    assertz(beliefs:sighting(4, 0.3, 0.0, 12.0)),
+    beliefs:file_sightings(red),
+    beliefs:begin_goal(blue),
+    findall(N, beliefs:sighting(N, _, _, _), Meanwhile),
+    beliefs:file_sightings(blue),
+    beliefs:begin_goal(red),
+    findall(N, beliefs:sighting(N, _, _, _), Back).
+
+test(a_reached_post_is_where_its_last_sighting_points, Cm == 65-0) :-
+    on_goal(red),
+    assertz(beliefs:sighting(3, 0.0, 0.0, 0.0)),
+    beliefs:file_sightings(red),
+    beliefs:post(red, PX, PY),
+    cm(PX, CX), cm(PY, CY), Cm = CX-CY.
+
+test(a_post_in_the_way_is_passed_beside, Heading == -47) :-
+    on_goal(blue),
+    assertz(beliefs:post(red, 0.5, 0.05)),   % just left of the way straight ahead
+    with_output_to(string(_), beliefs:steer_clear(0.0, 0.0, 0.0, H)),
+    Heading is round(H).
+
+test(a_post_off_the_way_changes_nothing, Heading == 0.0) :-
+    on_goal(blue),
+    assertz(beliefs:post(red, 0.5, 1.0)),
+    beliefs:steer_clear(0.0, 0.0, 0.0, Heading).
+
+test(a_post_behind_is_left_behind, Heading == 180.0) :-
+    on_goal(blue),
+    assertz(beliefs:post(red, 0.2, 0.05)),   % near, but the way leads off from it
+    beliefs:steer_clear(0.0, 0.0, 180.0, Heading).
+
+test(the_goal_s_own_post_is_no_obstacle, Heading == 0.0) :-
+    on_goal(red),
+    assertz(beliefs:post(red, 0.5, 0.05)),
+    beliefs:steer_clear(0.0, 0.0, 0.0, Heading).
+
+test(home_is_headed_for_without_a_look, Sent-Heading == ""-180) :-
+    on_goal(home),
+    assertz(beliefs:track(1.0, 0.0, 1.0, 1.0, 0.0)),
+    retract(beliefs:track(0.0, 0.0, 0.0, 0.0, 0.0)),
+    turn_with("", 2, sensors(0.0, 1.0, 0.0, 0), forward_Qbo(H), Sent, _),
+    Heading is round(H).
+
+test(the_drift_is_fitted_to_the_rays, K == 2.0) :-
+    % truly along x, 0.3 m a block, a post at (3, 1); the odometry turns 2 deg a metre
+    on_goal(red),
+    numlist(1, 10, Blocks),
+    foldl([I, X0-Y0, X-Y]>>( S is I * 0.3,
+                             X is X0 + 0.3 * cos(2 * S * pi / 180),
+                             Y is Y0 + 0.3 * sin(2 * S * pi / 180),
+                             assertz(beliefs:path_point(S, X, Y)),
+                             D is atan2(1.0, 3.0 - S) * 180 / pi + 2 * S,
+                             assertz(beliefs:ray_at(red, S, D)) ),
+          Blocks, 0.0-0.0, _),
+    beliefs:begin_goal(home),
+    with_output_to(string(_), beliefs:estimate_drift),
+    beliefs:drift_estimate(K, 10).
+
+test(home_s_rings_widen_by_0_8_m, Radii == [50, 130, 210, 290]) :-
+    findall(R, ( between(0, 60, I),
+                 beliefs:ring_point(0.0, 0.0, I, X, Y),
+                 R is round(100 * sqrt(X**2 + Y**2)) ), All),
+    sort(All, Radii).
+
+:- end_tests(missions).
+
 :- begin_tests(looking_behind).
 
 test(five_turns_out_of_sight_turn_round, Op-Printed == forward_Qbo(-150.0)-Log) :-

@@ -136,27 +136,35 @@ def bench_body() -> list[Row]:
 
 
 def bench_eye() -> list[Row]:
-    """Recogniser ms per 320x240 image, next to one bare HOG pass over the image."""
+    """Recogniser ms per 320x240 image, for one class and for all, next to one bare HOG
+    pass over the whole gray image (what a sliding-window eye does at least once)."""
     import cv2
 
     from classifier.dataset import load_image, load_manifest
-    from classifier.features import strip_blocks
     from classifier.recognizer import load_or_train
 
-    images = [load_image(s) for s in load_manifest("test")][:120]
+    samples = load_manifest("test")[::3]
+    images = [load_image(s) for s in samples]
+    whole = cv2.HOGDescriptor((320, 240), (8, 8), (4, 4), (4, 4), 9)
     started = time.perf_counter()
-    for image in images:  # the least any HOG recogniser does: one pass of HOG blocks
-        strip_blocks(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
+    for image in images:
+        whole.compute(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
     ceiling = (time.perf_counter() - started) / len(images) * 1000
     rows = [Row("eye", "HOG blocks of one gray 320x240 (reference)", ceiling, "ms/image")]
     for method in ("svm", "opencv-svm"):
         recognizer = load_or_train(method)
         started = time.perf_counter()
+        for sample, image in zip(samples, images, strict=True):
+            recognizer.detect(image, sample.cls)
+        one = (time.perf_counter() - started) / len(images) * 1000
+        started = time.perf_counter()
         for image in images:
-            recognizer.detect(image)
-        ms = (time.perf_counter() - started) / len(images) * 1000
-        rows.append(Row("eye", f"recogniser {method} ({'+'.join(recognizer.channels)})", ms,
-                        "ms/image", "<= 2", ms / ceiling, ms <= 2))
+            recognizer.detect_all(image)
+        every = (time.perf_counter() - started) / len(images) * 1000
+        rows += [Row("eye", f"recogniser {method}, one class", one, "ms/image", "<= 2",
+                     one / ceiling, one <= 2),
+                 Row("eye", f"recogniser {method}, all {len(recognizer.classes) - 1} classes",
+                     every, "ms/image", "<= 3", every / ceiling, every <= 3)]
     return rows
 
 

@@ -96,13 +96,15 @@ def _run(args: argparse.Namespace) -> int:
 
 def _eval(args: argparse.Namespace) -> int:
     from server.evaluation.cluster import check_engine
-    from server.evaluation.harness import evaluate, format_table, plan_jobs
-    from server.evaluation.methods import method_names
+    from server.evaluation.harness import evaluate, format_goal_table, format_table, plan_jobs
+    from server.evaluation.methods import get_method, method_names
 
     suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
     try:
-        # without --method: every registered method, or only the --program files
-        methods = args.method or ([] if args.program else list(method_names()))
+        # without --method: every registered method (that runs missions, for the mission
+        # suite), or only the --program files
+        every = [m for m in method_names() if "mission" not in suites or get_method(m).missions]
+        methods = args.method or ([] if args.program else every)
         jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
                               programs=args.program, mcap=args.mcap)
         check_engine(args.executor, args.address)
@@ -120,6 +122,8 @@ def _eval(args: argparse.Namespace) -> int:
     summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout,
                        engine=args.executor, address=args.address)
     print(format_table(summary))
+    if "mission" in suites:
+        print(format_goal_table(summary))
     agreement = summary["paper_vs_paper_python"]
     if agreement["compared"]:
         print(f"paper vs paper-python: equal operators on {agreement['equal']} of "
@@ -183,7 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.set_defaults(handler=_train)
 
     evaluation = commands.add_parser("eval", help="every method on the same random worlds")
-    evaluation.add_argument("--suite", choices=("static", "dynamic", "all"), default="all")
+    evaluation.add_argument("--suite", choices=("static", "dynamic", "mission", "all"),
+                            default="all", help="all: static and dynamic (missions apart)")
     evaluation.add_argument("--n", type=int, default=20, help="worlds per suite (default 20)")
     evaluation.add_argument("--seed", type=int, default=1, help="first world's seed")
     evaluation.add_argument("--jobs", type=int, default=2, help="worker processes")

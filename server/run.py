@@ -1,11 +1,12 @@
 """`qbo serve` and `qbo run`: the action server on a scenario, and one whole episode.
 
 `serve` waits for the decision program and runs one episode per connection, resetting
-the world after each; the record's pictures are drawn in a background process, so the
-next client is answered at once.  `run` starts `serve` in its own process on a free
-port, runs prolog/decide.pl against it (through pyswip, or the swipl executable) with
-its log on stdout and in log.txt, and reports how the episode ended once the server
-has written the whole record.
+the world after each; a mission's goals (PROTOCOL.md, Missions) are one connection
+each in one world, reset when the mission is over.  The record's pictures are drawn
+in a background process, so the next client is answered at once.  `run` starts
+`serve` in its own process on a free port, runs prolog/decide.pl against it (through
+pyswip, or the swipl executable) with its log on stdout and in log.txt, and reports
+how the episode (or mission) ended once the server has written the whole record.
 """
 
 from __future__ import annotations
@@ -20,12 +21,17 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from server.actions.executor import EndStatus
 from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
 from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript
 from sim.scenario import Scenario
+
+if TYPE_CHECKING:  # the simulation loads only where it runs
+    from server.actions.sim_executor import SimExecutor
 
 LISTENING = "qbo serve: listening on"
 LIVE = "qbo serve: live view on"
@@ -50,37 +56,57 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
     # in the background by a shell inherits SIGINT ignored and Python then leaves it so
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    count = 0
+    missions = 0
     pictures = PictureQueue()
     view = None if live is None else start_live_view(live, allow_remote)
+    current: SimExecutor | None = None  # the goal just served, while its mission goes on
 
     def episode(conn) -> None:
-        nonlocal count
-        count += 1
-        folder = None if out is None else (out if episodes == 1 else out / f"episode{count}")
-        mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
-        if view is not None:
-            recorder = view.recorder(mcap_path)
-        else:
-            recorder = None if mcap_path is None else mcap_recorder(mcap_path)
-        executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=pictures,
-                               observer=recorder)
-        transcript = Transcript(None if folder is None else folder / "transcript.txt",
+        nonlocal missions, current
+        if current is None:  # a new mission: a fresh world
+            missions += 1
+            folder = None if out is None else (out if episodes == 1 else
+                                               out / f"episode{missions}")
+            mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
+            if view is not None:
+                recorder = view.recorder(mcap_path)
+            else:
+                recorder = None if mcap_path is None else mcap_recorder(mcap_path)
+            executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=pictures,
+                                   observer=recorder)
+        else:  # the mission's next goal, from where the robot stands
+            executor = current.next_goal()
+        folder = executor.mission.out_dir
+        recorder = executor.observer
+        transcript = Transcript(None if folder is None else folder / transcript_name(executor),
                                 executor.sim_time_s,
                                 listener=None if recorder is None else recorder.wire)
         result = serve_episode(conn, executor, transcript,
                                max_decisions=scenario.limits.max_decisions,
                                idle_timeout_s=idle_timeout_s)
         where = f", record in {folder}" if folder is not None else ""
-        print(f"qbo serve: episode {count}: {result.status} after {result.decisions} "
+        goal = f" goal {executor.goal_index + 1} ({executor.goal})" if scenario.is_mission else ""
+        print(f"qbo serve: episode {missions}{goal}: {result.status} after {result.decisions} "
               f"decisions{where}", flush=True)
+        current = None if executor.mission_over else executor
+        if current is None and episodes is not None and missions >= episodes:
+            server.close()  # the last mission is over: serve() returns
 
     try:
-        server.serve(episode, max_episodes=episodes)
+        server.serve(episode)
     finally:  # the records are whole before the server exits, interrupted or not
+        if current is not None:  # interrupted between two goals of a mission
+            current.mission.end(EndStatus.INTERRUPTED)
         pictures.close()
         if view is not None:
             view.close()
+
+
+def transcript_name(executor: SimExecutor) -> str:
+    """transcript.txt; for a mission of several goals one per goal, `transcript-2-blue.txt`."""
+    if not executor.scenario.is_mission:
+        return "transcript.txt"
+    return f"transcript-{executor.goal_index + 1}-{executor.goal}.txt"
 
 
 @dataclass(frozen=True)
@@ -155,10 +181,12 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         address = _await_listening(server)
         with tee_stdout(out / "log.txt"):
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
-            (run_swipl if client == "swipl" else run_pyswip)(*address, program=program)
+            (run_swipl if client == "swipl" else run_pyswip)(*address, program=program,
+                                                             goals=scenario.goals)
         server.wait(60)
     except DecisionProgramError as error:
-        print(f"qbo run: the decision program failed: {error}", file=sys.stderr)
+        if not _mission_ended_early(summary_path):  # else: its next goal found no server
+            print(f"qbo run: the decision program failed: {error}", file=sys.stderr)
         server.terminate()
         server.wait(30)
     except KeyboardInterrupt:
@@ -171,11 +199,24 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         return 1
     summary = json.loads(summary_path.read_text())
     kinds = " -> ".join(event["kind"] for event in summary["events"])
-    print(f"qbo run: {summary['scenario']} seed {summary['seed']}: {summary['status']} after "
-          f"{summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot time, "
+    goals = ""
+    if summary.get("mission"):
+        goals = " (goals " + ", ".join(f"{row['goal']} {row['status']}"
+                                       for row in summary["per_goal"]) + ")"
+    print(f"qbo run: {summary['scenario']} seed {summary['seed']}: {summary['status']}{goals} "
+          f"after {summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot time, "
           f"{summary['wall_time_s']:.1f} s wall, path {summary['path_length_m']:.2f} m, "
           f"{summary['collisions']} collisions; events: {kinds}; record in {out}")
     return 0 if summary["reached"] else 1
+
+
+def _mission_ended_early(summary_path: Path) -> bool:
+    """A mission's goal ended unreached before its last: the server ended the mission."""
+    if not summary_path.exists():
+        return False
+    summary = json.loads(summary_path.read_text())
+    return bool(summary.get("mission")) and summary["status"] != "under_way" \
+        and len(summary["per_goal"]) < len(summary["goals"])
 
 
 def _await_listening(server: subprocess.Popen) -> tuple[str, int]:

@@ -3,12 +3,15 @@
     name = "experiment1"
     seed = 1
     [robot]        x, y (m), yaw_deg (CCW)              start pose, world frame
-    [target]       x, y (m)                             the striped post to reach
+    [target]       x, y (m), name = "red"               the striped post to reach
+  or, for a mission of several goals (PROTOCOL.md, Missions):
+    [[targets]]    name (its look: red, blue, green), x, y (m)
+    goals = ["red", "blue", "home"]                     in order; home: the start pose
     [[obstacles]]  x, y, size = [sx, sy, sz] (m), yaw_deg   static boxes
-    [[distractors]] x, y, shape = "box" | "cylinder", size   red like the target
+    [[distractors]] x, y, shape = "box" | "cylinder", size, colour (default "red")
     [[events]]     when = "target_first_seen", ahead (m), size, lateral (m)
     [noise]        scale (0 ideal robot, 1 default disturbances)
-    [limits]       max_decisions, max_sim_time_s, reach_distance_m
+    [limits]       max_decisions, max_sim_time_s, reach_distance_m   (per goal)
 
 A bad file is rejected with ScenarioError naming the file, the key and the reason.
 """
@@ -19,6 +22,8 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from sim.looks import HOME, TARGET_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO / "data" / "scenarios"
@@ -53,12 +58,26 @@ class Box:
 
 
 @dataclass(frozen=True)
+class Target:
+    """A striped post; its name is its look (sim/looks.py), one class of the eye."""
+
+    name: str
+    x: float
+    y: float
+
+    @property
+    def position(self) -> tuple[float, float]:
+        return (self.x, self.y)
+
+
+@dataclass(frozen=True)
 class Distractor:
     x: float
     y: float
     shape: str
     size: tuple[float, float, float]
     yaw_deg: float = 0.0
+    colour: str = "red"  # a target's colour on something that is not a target
 
 
 @dataclass(frozen=True)
@@ -71,23 +90,51 @@ class Event:
 
 @dataclass(frozen=True)
 class Limits:
-    max_decisions: int = 200
-    max_sim_time_s: float = 600.0
-    reach_distance_m: float = 0.5  # robot centre to target centre, ground truth
+    max_decisions: int = 200  # per goal
+    max_sim_time_s: float = 600.0  # robot seconds per goal
+    reach_distance_m: float = 0.5  # robot centre to target (or home) centre, ground truth
 
 
 @dataclass(frozen=True)
 class Scenario:
+    """A world and its mission: the goals in order, each a target's name or `home`
+    (a single-target scenario is a mission of one goal, its target's name)."""
+
     name: str
     seed: int
     robot: Pose
-    target: tuple[float, float]
+    targets: tuple[Target, ...]
+    goals: tuple[str, ...] = ()  # () means every target, in the order given
     obstacles: tuple[Box, ...] = ()
     distractors: tuple[Distractor, ...] = ()
     events: tuple[Event, ...] = ()
     noise_scale: float = 1.0
     limits: Limits = field(default_factory=Limits)
     description: str = ""
+
+    def __post_init__(self):
+        if not self.goals:
+            object.__setattr__(self, "goals", tuple(t.name for t in self.targets))
+
+    @property
+    def target(self) -> tuple[float, float]:
+        """Where the first goal is: a single-target scenario's target."""
+        return self.goal_position(self.goals[0])
+
+    def goal_position(self, goal: str) -> tuple[float, float]:
+        """A goal's place in the world frame: its target's centre, or the start (home)."""
+        if goal == HOME:
+            return (self.robot.x, self.robot.y)
+        for target in self.targets:
+            if target.name == goal:
+                return target.position
+        raise KeyError(f"scenario {self.name}: no target {goal!r} "
+                       f"(targets: {', '.join(t.name for t in self.targets)})")
+
+    @property
+    def is_mission(self) -> bool:
+        """More than one goal (PROTOCOL.md, Missions)."""
+        return len(self.goals) > 1
 
 
 # ------------------------------------------------------------------ reading
@@ -128,6 +175,7 @@ class _Reader:
 
     def __init__(self, source: str):
         self.source = source
+        self.one_target = True  # a [target] table (errors name `target`, not `targets[0]`)
 
     def fail(self, key: str, reason: str):
         raise ScenarioError(self.source, key, reason)
@@ -204,17 +252,17 @@ class _Reader:
         return value
 
     def scenario(self, data: dict) -> Scenario:
-        self.table(data, "", {"name", "seed", "description", "robot", "target", "obstacles",
-                              "distractors", "events", "noise", "limits"}, {"name", "target"})
+        self.table(data, "", {"name", "seed", "description", "robot", "target", "targets",
+                              "goals", "obstacles", "distractors", "events", "noise", "limits"},
+                   {"name"})
         name = self.string(data, "name", "name")
         seed = self.integer(data, "seed", "seed", 1, low=0)
         robot = self.table(data.get("robot", {}), "robot", {"x", "y", "yaw_deg"})
         start = Pose(self.number(robot, "x", "robot.x", 0.0),
                      self.number(robot, "y", "robot.y", 0.0),
                      self.number(robot, "yaw_deg", "robot.yaw_deg", 0.0))
-        target_table = self.table(data["target"], "target", {"x", "y"}, {"x", "y"})
-        target = (self.number(target_table, "x", "target.x"),
-                  self.number(target_table, "y", "target.y"))
+        targets = self.targets(data)
+        goals = self.goals(data, targets)
         obstacles = tuple(self.box(item, f"obstacles[{i}]")
                           for i, item in enumerate(self.array(data, "obstacles")))
         distractors = tuple(self.distractor(item, f"distractors[{i}]")
@@ -231,12 +279,54 @@ class _Reader:
             self.number(limits_table, "reach_distance_m", "limits.reach_distance_m", 0.5,
                         positive=True))
         scenario = Scenario(
-            name=name, seed=seed, robot=start, target=target, obstacles=obstacles,
+            name=name, seed=seed, robot=start, targets=targets, goals=goals, obstacles=obstacles,
             distractors=distractors, events=events,
             noise_scale=self.number(noise, "scale", "noise.scale", 1.0, low=0.0, high=10.0),
             limits=limits, description=self.string(data, "description", "description", ""))
         self.check_layout(scenario)
         return scenario
+
+    def targets(self, data: dict) -> tuple[Target, ...]:
+        if "target" not in data and "targets" not in data:
+            self.fail("target", "missing (one [target], or [[targets]] for a mission)")
+        if "target" in data and "targets" in data:
+            self.fail("targets", "give one [target] or a list of [[targets]], not both")
+        self.one_target = "target" in data
+        if self.one_target:
+            item = self.table(data["target"], "target", {"x", "y", "name"}, {"x", "y"})
+            return (Target(self.string(item, "name", "target.name", "red", TARGET_NAMES),
+                           self.number(item, "x", "target.x"), self.number(item, "y", "target.y")),)
+        items = self.array(data, "targets")
+        if not items:
+            self.fail("targets", "must list at least one target")
+        targets: list[Target] = []
+        for i, item in enumerate(items):
+            path = f"targets[{i}]"
+            self.table(item, path, {"name", "x", "y"}, {"name", "x", "y"})
+            name = self.string(item, "name", f"{path}.name", choices=TARGET_NAMES)
+            if any(t.name == name for t in targets):
+                self.fail(f"{path}.name", f"duplicate target name {name!r} (each target has "
+                          "its own look, and a goal names one)")
+            targets.append(Target(name, self.number(item, "x", f"{path}.x"),
+                                  self.number(item, "y", f"{path}.y")))
+        return tuple(targets)
+
+    def goals(self, data: dict, targets: tuple[Target, ...]) -> tuple[str, ...]:
+        if "goals" not in data:
+            return tuple(t.name for t in targets)
+        goals = data["goals"]
+        if not isinstance(goals, list) or not goals:
+            self.fail("goals", f"must be a non-empty list of goal names, not {goals!r}")
+        known = [t.name for t in targets] + [HOME]
+        for i, goal in enumerate(goals):
+            if goal not in known:
+                self.fail(f"goals[{i}]", f"unknown goal {goal!r} (known: {', '.join(known)})")
+            if i == 0 and goal == HOME:
+                self.fail("goals[0]", "the mission starts at home: home cannot be its first goal")
+            if i > 0 and goal == goals[i - 1]:
+                self.fail(f"goals[{i}]", f"{goal!r} twice in a row: the second is already "
+                          "reached")
+        return tuple(goals)
 
     def box(self, item: dict, path: str) -> Box:
         self.table(item, path, {"x", "y", "size", "yaw_deg"}, {"x", "y", "size"})
@@ -244,12 +334,14 @@ class _Reader:
                    self.size(item, path), self.number(item, "yaw_deg", f"{path}.yaw_deg", 0.0))
 
     def distractor(self, item: dict, path: str) -> Distractor:
-        self.table(item, path, {"x", "y", "shape", "size", "yaw_deg"}, {"x", "y", "size"})
+        self.table(item, path, {"x", "y", "shape", "size", "yaw_deg", "colour"},
+                   {"x", "y", "size"})
         return Distractor(self.number(item, "x", f"{path}.x"),
                           self.number(item, "y", f"{path}.y"),
                           self.string(item, "shape", f"{path}.shape", "box", SHAPES),
                           self.size(item, path),
-                          self.number(item, "yaw_deg", f"{path}.yaw_deg", 0.0))
+                          self.number(item, "yaw_deg", f"{path}.yaw_deg", 0.0),
+                          self.string(item, "colour", f"{path}.colour", "red", TARGET_NAMES))
 
     def event(self, item: dict, path: str) -> Event:
         self.table(item, path, {"when", "ahead", "size", "lateral"}, {"when", "ahead", "size"})
@@ -260,15 +352,23 @@ class _Reader:
 
     def check_layout(self, scenario: Scenario) -> None:
         start = (scenario.robot.x, scenario.robot.y)
-        if math.dist(start, scenario.target) < ROBOT_CLEARANCE_M + TARGET_RADIUS_M:
-            self.fail("target", f"overlaps the robot's start at {start}")
+        # (key, how an error names it, target)
+        places = [("target", "the target", t) if self.one_target else
+                  (f"targets[{i}]", f"targets[{i}]", t) for i, t in enumerate(scenario.targets)]
+        for i, (key, _, target) in enumerate(places):
+            if math.dist(start, target.position) < ROBOT_CLEARANCE_M + TARGET_RADIUS_M:
+                self.fail(key, f"overlaps the robot's start at {start}")
+            for _, earlier_name, earlier in places[:i]:
+                if math.dist(target.position, earlier.position) < 2 * TARGET_RADIUS_M:
+                    self.fail(key, f"overlaps {earlier_name} at {earlier.position}")
         things = [(f"obstacles[{i}]", o) for i, o in enumerate(scenario.obstacles)] + \
                  [(f"distractors[{i}]", d) for i, d in enumerate(scenario.distractors)]
         for path, thing in things:
             if footprint_distance(thing, start) < ROBOT_CLEARANCE_M:
                 self.fail(path, f"overlaps the robot's start at {start}")
-            if footprint_distance(thing, scenario.target) < TARGET_RADIUS_M:
-                self.fail(path, f"overlaps the target at {scenario.target}")
+            for _, name, target in places:
+                if footprint_distance(thing, target.position) < TARGET_RADIUS_M:
+                    self.fail(path, f"overlaps {name} at {target.position}")
 
 
 def footprint_distance(thing: Box | Distractor, point: tuple[float, float]) -> float:
@@ -297,15 +397,24 @@ def dump_scenario(scenario: Scenario) -> str:
     lines = [f"name = {_toml_string(scenario.name)}", f"seed = {scenario.seed}"]
     if scenario.description:
         lines.append(f"description = {_toml_string(scenario.description)}")
+    one_red_target = scenario.goals == ("red",) and len(scenario.targets) == 1
+    if not one_red_target:
+        lines.append("goals = [" + ", ".join(_toml_string(g) for g in scenario.goals) + "]")
     r = scenario.robot
-    lines += ["", "[robot]", f"x = {num(r.x)}", f"y = {num(r.y)}", f"yaw_deg = {num(r.yaw_deg)}",
-              "", "[target]", f"x = {num(scenario.target[0])}", f"y = {num(scenario.target[1])}"]
+    lines += ["", "[robot]", f"x = {num(r.x)}", f"y = {num(r.y)}", f"yaw_deg = {num(r.yaw_deg)}"]
+    if one_red_target:
+        lines += ["", "[target]", f"x = {num(scenario.target[0])}",
+                  f"y = {num(scenario.target[1])}"]
+    for t in scenario.targets if not one_red_target else ():
+        lines += ["", "[[targets]]", f"name = {_toml_string(t.name)}", f"x = {num(t.x)}",
+                  f"y = {num(t.y)}"]
     for o in scenario.obstacles:
         lines += ["", "[[obstacles]]", f"x = {num(o.x)}", f"y = {num(o.y)}",
                   f"size = {size(o.size)}", f"yaw_deg = {num(o.yaw_deg)}"]
     for d in scenario.distractors:
         lines += ["", "[[distractors]]", f"x = {num(d.x)}", f"y = {num(d.y)}",
-                  f'shape = "{d.shape}"', f"size = {size(d.size)}", f"yaw_deg = {num(d.yaw_deg)}"]
+                  f'shape = "{d.shape}"', f"size = {size(d.size)}", f"yaw_deg = {num(d.yaw_deg)}",
+                  f'colour = "{d.colour}"']
     for e in scenario.events:
         lines += ["", "[[events]]", f'when = "{e.when}"', f"ahead = {num(e.ahead)}",
                   f"size = {size(e.size)}", f"lateral = {num(e.lateral)}"]

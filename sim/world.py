@@ -1,9 +1,9 @@
-"""The world of a scenario in PyBullet: floor, target, obstacles, distractors.
+"""The world of a scenario in PyBullet: floor, targets, obstacles, distractors.
 
-The target is a striped post (red and white bands on a thin grey pole) at about
-camera height: recognisable by shape and texture, not by colour alone, since the
-distractors share its red.  Obstacles are grey-brown boxes.  Ground truth lives
-here and is for scoring, events and pictures only.
+A target is a striped post (bands of its colour and white on a thin grey pole) at
+about camera height: recognisable by shape and texture, not by colour alone, since
+distractors share its colours (sim/looks.py).  Obstacles are grey-brown boxes.
+Ground truth lives here and is for scoring, events and pictures only.
 """
 
 from __future__ import annotations
@@ -13,13 +13,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.looks import (
+    FLOOR,
+    OBSTACLE_COLOURS,
+    PLACED_COLOUR,
+    POLE_GREY,
+    TARGET_COLOURS,
+    WHITE,
+)
 from sim.quiet import import_pybullet, silenced
-from sim.scenario import Box, Distractor, Scenario
+from sim.scenario import Box, Distractor, Scenario, Target
 
 p = import_pybullet()
 from pybullet_utils.bullet_client import BulletClient  # noqa: E402  (after the quiet import)
 
 PHYSICS_STEP_S = 1.0 / 240.0  # PyBullet's default step; stable for wheel contacts
+# Half the floor's side: farther than a robot wandering at 0.2 m/s goes in a goal's
+# default budget of 600 s robot time (a mission's lost goal must not drive off it).
+FLOOR_HALF_M = 150.0
 
 # Collision filter bits.  A robot's wheel contact spheres may touch the floor only
 # (sim/qbo.py).  PyBullet lets a pair collide when *either* body's group meets the
@@ -29,20 +40,18 @@ PHYSICS_STEP_S = 1.0 / 240.0  # PyBullet's default step; stable for wheel contac
 FLOOR_GROUP, SOLID_GROUP, WHEEL_GROUP = 1, 2, 4
 SOLID_MASK = ~WHEEL_GROUP  # everything but the wheel spheres
 
-RED = (0.80, 0.08, 0.08, 1.0)
-WHITE = (0.95, 0.95, 0.93, 1.0)
-POLE_GREY = (0.35, 0.35, 0.35, 1.0)
-FLOOR = (0.62, 0.60, 0.55, 1.0)
-OBSTACLE_COLOURS = ((0.45, 0.38, 0.30, 1.0), (0.40, 0.42, 0.45, 1.0), (0.55, 0.50, 0.40, 1.0))
-PLACED_COLOUR = (0.25, 0.30, 0.50, 1.0)  # an obstacle placed by an event
-
 # The target: eight 5 cm bands, r 0.10 m, from 0.25 m to 0.65 m above the floor, on a
-# 1.5 cm pole.  The Q.bo's left eye is at 0.415 m, the middle of the striped part.
+# pole of r 3 cm.  The Q.bo's left eye is at 0.415 m, the middle of the striped part;
+# its sonars, at 0.15 m, see the pole only (the bands are above their plane): thick
+# enough to be seen, thin enough that the paper's 0.3 m obstacle stop comes only
+# within the 0.5 m reach (0.3 m + the sonars 0.156 m ahead of the axle + 0.03 m
+# = 0.486 m), so that a target is reached before it is taken for an obstacle, and a
+# mission's earlier targets are obstacles the sonars see.
 TARGET_RADIUS_M = 0.10
 TARGET_BAND_M = 0.05
 TARGET_BANDS = 8
 TARGET_POLE_TOP_M = 0.25
-TARGET_POLE_RADIUS_M = 0.015
+TARGET_POLE_RADIUS_M = 0.03
 TARGET_TOP_M = TARGET_POLE_TOP_M + TARGET_BANDS * TARGET_BAND_M
 
 
@@ -67,12 +76,14 @@ class World:
         b.setTimeStep(PHYSICS_STEP_S)
         self.scenario = scenario
         self.light = Light()
-        floor_shape = b.createCollisionShape(p.GEOM_BOX, halfExtents=[15, 15, 0.05])
-        floor_look = b.createVisualShape(p.GEOM_BOX, halfExtents=[15, 15, 0.05], rgbaColor=FLOOR)
+        floor_half = [FLOOR_HALF_M, FLOOR_HALF_M, 0.05]
+        floor_shape = b.createCollisionShape(p.GEOM_BOX, halfExtents=floor_half)
+        floor_look = b.createVisualShape(p.GEOM_BOX, halfExtents=floor_half, rgbaColor=FLOOR)
         self.floor = b.createMultiBody(0, floor_shape, floor_look, basePosition=[0, 0, -0.05])
         b.changeDynamics(self.floor, -1, lateralFriction=1.0)
         b.setCollisionFilterGroupMask(self.floor, -1, FLOOR_GROUP, -1)
-        self.target = self._add_target(*scenario.target)
+        # name -> body, in the scenario's order
+        self.targets = {t.name: self._add_target(t) for t in scenario.targets}
         self.obstacles: list[tuple[int, Box, bool]] = []  # (body, box, placed by an event)
         for i, box in enumerate(scenario.obstacles):
             self.add_obstacle(box, OBSTACLE_COLOURS[i % len(OBSTACLE_COLOURS)])
@@ -80,8 +91,9 @@ class World:
 
     # -------------------------------------------------------------- building
 
-    def _add_target(self, x: float, y: float) -> int:
+    def _add_target(self, target: Target) -> int:
         b = self.bullet
+        x, y, colour = target.x, target.y, TARGET_COLOURS[target.name]
         pole_height = TARGET_POLE_TOP_M
         pole_shape = b.createCollisionShape(p.GEOM_CYLINDER, radius=TARGET_POLE_RADIUS_M,
                                             height=pole_height)
@@ -90,7 +102,8 @@ class World:
         band_shape = b.createCollisionShape(p.GEOM_CYLINDER, radius=TARGET_RADIUS_M,
                                             height=TARGET_BAND_M)
         bands = [b.createVisualShape(p.GEOM_CYLINDER, radius=TARGET_RADIUS_M,
-                                     length=TARGET_BAND_M, rgbaColor=RED if i % 2 == 0 else WHITE)
+                                     length=TARGET_BAND_M,
+                                     rgbaColor=colour if i % 2 == 0 else WHITE)
                  for i in range(TARGET_BANDS)]
         n = TARGET_BANDS
         target = b.createMultiBody(
@@ -119,14 +132,15 @@ class World:
     def _add_distractor(self, d: Distractor) -> int:
         b = self.bullet
         sx, sy, sz = d.size
+        colour = TARGET_COLOURS[d.colour]
         if d.shape == "cylinder":
             radius = max(sx, sy) / 2
             shape = b.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=sz)
-            look = b.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=sz, rgbaColor=RED)
+            look = b.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=sz, rgbaColor=colour)
         else:
             half = [sx / 2, sy / 2, sz / 2]
             shape = b.createCollisionShape(p.GEOM_BOX, halfExtents=half)
-            look = b.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=RED)
+            look = b.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=colour)
         return self._solid(b.createMultiBody(
             0, shape, look, basePosition=[d.x, d.y, sz / 2],
             baseOrientation=b.getQuaternionFromEuler([0, 0, math.radians(d.yaw_deg)])))
@@ -141,13 +155,16 @@ class World:
 
     def solid_bodies(self) -> list[int]:
         """Everything a robot can bump into (not the floor)."""
-        return [self.target, *(body for body, _, _ in self.obstacles), *self.distractors]
+        return [*self.targets.values(), *(body for body, _, _ in self.obstacles),
+                *self.distractors]
 
     def body_name(self, body: int) -> str:
-        """What a solid body is, as the record names it: `target`, `obstacle N` (N from 1,
-        in the scenario's order), `placed obstacle` (an event's), `distractor N`."""
-        if body == self.target:
-            return "target"
+        """What a solid body is, as the record names it: `target` (the one of a world with
+        one; else `target NAME`), `obstacle N` (N from 1, in the scenario's order),
+        `placed obstacle` (an event's), `distractor N`."""
+        for name, target in self.targets.items():
+            if body == target:
+                return "target" if len(self.targets) == 1 else f"target {name}"
         static = [b for b, _, placed in self.obstacles if not placed]
         if body in static:
             return f"obstacle {static.index(body) + 1}"

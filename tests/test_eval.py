@@ -49,7 +49,7 @@ def fake_episode(task: tuple[Job, str]) -> dict:
            "wall_time_s": 1.0, "path_length_m": 2.0, "collisions": 0, "start_distance_m": 2.0,
            "final_distance_m": 0.4, "odometry_heading_error_deg": 1.5, "operators_sha1": "x",
            "error": ""}
-    return {"row": row, "path": [(0.0, 0.0), (1.0, 0.5)], "target": [2.0, 0.0]}
+    return {"row": row, "path": [(0.0, 0.0), (1.0, 0.5)], "goals": [[2.0, 0.0]]}
 
 
 def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):

@@ -44,7 +44,7 @@ from server.wire.protocol import (
 from server.wire.replay import ReplayExecutor
 from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
-from sim.scenario import Box, Pose, Scenario
+from sim.scenario import Box, Pose, Scenario, Target
 from sim.world import World
 from tests.mcap_files import read_mcap
 from tests.scripted import server_thread
@@ -307,7 +307,8 @@ def _world(spec):
     else:
         boxes = [Box(x, y, (sx, sy, sz), yaw) for x, y, sx, sy, sz, yaw in spec["boxes"]
                  if math.hypot(x, y) > 0.7]
-    scenario = Scenario(name="property", seed=spec["seed"], robot=Pose(), target=(1.6, 0.0),
+    scenario = Scenario(name="property", seed=spec["seed"], robot=Pose(),
+                        targets=(Target("red", 1.6, 0.0),),
                         obstacles=tuple(boxes), noise_scale=spec["noise"])
     world = World(scenario)
     robot = SimQbo(world, scenario.robot, Disturbances(spec["seed"], spec["noise"]))

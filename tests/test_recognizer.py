@@ -1,12 +1,13 @@
-"""The eye: the recogniser's exactness, reproducibility, persistence, accuracy, bad input."""
+"""The eye: proposals, the one-vs-one model against libsvm's, reproducibility,
+persistence, held-out accuracy per class, and bad input."""
 
 import numpy as np
 import pytest
 
 from classifier.dataset import load_image, load_manifest
 from classifier.evaluate import evaluate
-from classifier.features import scan, score_maps
-from classifier.recognizer import Recognizer, load_or_train, train
+from classifier.features import proposals
+from classifier.recognizer import CLASSES, Recognizer, _fit, load_or_train, train, training_set
 
 
 @pytest.fixture(scope="module")
@@ -20,21 +21,27 @@ def test_images():
     return samples, [load_image(s) for s in samples]
 
 
-def test_fast_score_maps_equal_the_window_features(recognizer, test_images):
-    image = test_images[1][0]
-    windows = scan(image, recognizer.channels)
-    slow = windows.features @ recognizer.weights + recognizer.bias
-    fast = np.concatenate([m.scores.ravel() for m in
-                           score_maps(image, recognizer.channels, recognizer.weights,
-                                      recognizer.bias)])
-    assert fast.shape == slow.shape
-    assert np.abs(fast - slow).max() < 1e-3
+def test_votes_equal_libsvm_predictions():
+    """Recognizer.classify's one-vs-one votes over scikit-learn's coef_ rows are the
+    classes libsvm itself predicts (the pair order and sign conventions hold)."""
+    from sklearn.svm import SVC
+
+    features, labels = training_set(load_manifest("train")[::6], seed=1)
+    model = SVC(kernel="linear", C=0.01, class_weight="balanced",
+                decision_function_shape="ovo").fit(features, labels)
+    ours = _fit("svm", features, labels, 0.01, 1)
+    winner, _ = ours.classify(features)
+    assert np.array_equal(winner, model.predict(features))
+    opencv = _fit("opencv-svm", features, labels, 0.01, 1)
+    agreement = np.mean(opencv.classify(features)[0] == labels)
+    assert agreement > 0.95, agreement
 
 
 def test_training_is_reproducible_for_a_seed():
     subset = load_manifest("train")[::8]
     first, second = train("svm", seed=3, samples=subset), train("svm", seed=3, samples=subset)
-    assert np.array_equal(first.weights, second.weights) and first.bias == second.bias
+    assert np.array_equal(first.weights, second.weights)
+    assert np.array_equal(first.biases, second.biases)
     other = train("svm", seed=4, samples=subset)
     assert not np.array_equal(first.weights, other.weights)
 
@@ -42,29 +49,55 @@ def test_training_is_reproducible_for_a_seed():
 def test_saved_model_loads_and_answers_the_same(recognizer, test_images, tmp_path):
     recognizer.save(tmp_path / "model.npz")
     loaded = Recognizer.load(tmp_path / "model.npz")
-    for image in test_images[1][:10]:
-        assert loaded.detect(image) == recognizer.detect(image)
+    assert loaded.classes == CLASSES
+    for image in test_images[1][:30]:
+        assert loaded.detect_all(image) == recognizer.detect_all(image)
 
 
-def test_known_target_image_is_recognised_and_empty_one_is_not(recognizer, test_images):
+def test_a_striped_post_is_proposed_and_a_box_of_its_colour_beside_it_is_cut_away(test_images):
+    """A target in front of a distractor of its own colour: the closing joins them into
+    one blob, the proposal is the striped columns only."""
     samples, images = test_images
-    target = next(i for i, s in enumerate(samples) if s.case == "mid")
+    for sample, image in zip(samples, images, strict=True):
+        seen = sample.seen(sample.cls)
+        if sample.case == "near" and seen is not None and seen.visible_fraction == 1.0:
+            found = [p for p in proposals(image, (sample.cls,))]
+            x0, _, x1, _ = seen.box
+            assert any(abs(p.centre_x - (x0 + x1) / 2) < 3 for p in found), (sample.file, found)
+
+
+def test_each_class_is_found_where_it_stands_and_not_taken_for_another(recognizer, test_images):
+    samples, images = test_images
+    pair = next(i for i, s in enumerate(samples) if s.case == "pair")
+    answer = recognizer.detect_all(images[pair])
+    for seen in samples[pair].targets:
+        assert answer[seen.name].present, (samples[pair].file, answer)
+        assert abs(answer[seen.name].bearing_deg - seen.bearing_deg) < 1.5, (seen, answer)
+    absent = [name for name in CLASSES[1:] if samples[pair].seen(name) is None]
+    assert all(not answer[name].present for name in absent), answer
     empty = next(i for i, s in enumerate(samples) if s.case == "empty")
-    found = recognizer.detect(images[target])
-    assert found.present, found
-    assert abs(found.bearing_deg - samples[target].bearing_deg) < 3.0, \
-        (found, samples[target].bearing_deg)
-    assert not recognizer.detect(images[empty]).present
+    assert not any(d.present for d in recognizer.detect_all(images[empty]).values())
 
 
-def test_held_out_accuracy_matches_the_report_and_the_goal(recognizer, test_images):
-    samples, images = test_images
+def test_one_class_answers_as_all_classes_do(recognizer, test_images):
+    """The same windows, classified in a batch of another size: equal but for the
+    score's last float32 digits."""
+    for sample, image in zip(*test_images, strict=True):
+        if sample.case in ("pair", "hiding", "distractors"):
+            one, every = recognizer.detect(image, sample.cls), \
+                recognizer.detect_all(image)[sample.cls]
+            assert (one.present, one.bearing_deg, one.box) == \
+                (every.present, every.bearing_deg, every.box), sample.file
+            assert one.score == pytest.approx(every.score, rel=1e-5), sample.file
+
+
+def test_held_out_accuracy_per_class_meets_the_goals(recognizer):
     report = evaluate(recognizer)
-    right = sum(bool(s.label) == recognizer.detect(image).present
-                for s, image in zip(samples, images, strict=True))
-    assert report["accuracy"] == pytest.approx(right / len(samples))
-    assert report["accuracy"] >= 0.95, report["by_case"]
-    assert report["bearing_error_median_deg"] <= 3.0
+    for name, result in report.classes.items():
+        assert result.accuracy >= 0.95, (name, result.by_case)
+        assert result.bearing_error_median_deg <= 1.0, (name, result)
+    assert report.confusion_between_targets <= 0.02, report.confusion
+    assert sum(report.confusion["none"].values()) > 0  # the empty images are counted
 
 
 @pytest.mark.parametrize("bad, message", [
@@ -76,3 +109,8 @@ def test_held_out_accuracy_matches_the_report_and_the_goal(recognizer, test_imag
 def test_bad_input_gets_a_clear_error(recognizer, bad, message):
     with pytest.raises(ValueError, match=message):
         recognizer.detect(bad)
+
+
+def test_an_unknown_class_gets_a_clear_error(recognizer):
+    with pytest.raises(ValueError, match="knows no target 'purple'; it knows red, blue, green"):
+        recognizer.detect(np.zeros((240, 320, 3), dtype=np.uint8), "purple")

@@ -9,7 +9,7 @@ import pytest
 from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
 from sim.robot import HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG, HEAD_TILT_MIN_DEG
-from sim.scenario import Box, Pose, Scenario
+from sim.scenario import Box, Pose, Scenario, Target
 from sim.world import World
 
 # Walls on all four sides, their faces 0.37 m from the centre: no step of the body (its
@@ -21,7 +21,8 @@ BOXED_IN_WALLS = (Box(0.42, 0.0, (0.1, 1.0, 0.5)), Box(-0.42, 0.0, (0.1, 1.0, 0.
 
 
 def make_robot(noise_scale=0.0, obstacles=(), target=(2.0, 0.0), yaw_deg=0.0, seed=1):
-    scenario = Scenario(name="test", seed=seed, robot=Pose(0.0, 0.0, yaw_deg), target=target,
+    scenario = Scenario(name="test", seed=seed, robot=Pose(0.0, 0.0, yaw_deg),
+                        targets=(Target("red", *target),),
                         obstacles=tuple(obstacles), noise_scale=noise_scale)
     world = World(scenario)
     robot = SimQbo(world, scenario.robot, Disturbances(seed, noise_scale))

@@ -141,7 +141,9 @@ class Executor(Protocol):
     """The body side of an episode.  The lifecycle, in the order a decider meets it:
 
     1. construction (the executor's own): the world and the robot are set up, the
-       odometry is zeroed at the start pose.  Once per episode.
+       odometry is zeroed at the start pose.  Once per episode; in a mission
+       (PROTOCOL.md, Missions) once per mission, and each later goal's executor starts
+       where the goal before it ended, the odometry running on.
     2. `sense()`: the first sensor block, when the decider starts (the wire sends it
        on connect).  Once, before any action.
     3. the actions, repeated until the episode ends: `looking_qbo()`, `none()`,
@@ -160,7 +162,8 @@ class Executor(Protocol):
     of actions/atomic.py.  It is read between decisions; it moves only in `perform`."""
 
     def sim_time_s(self) -> float:
-        """The robot's clock in seconds since the episode began, for records.  Any time."""
+        """The robot's clock in seconds since the episode (or mission) began, for records.
+        Any time."""
 
     def sense(self) -> SensorBlock:
         """The sensor block now (odometry and the obstacle flag), without moving."""
@@ -185,8 +188,8 @@ class Executor(Protocol):
         end within its own bound; `name` is what the trace records as the operator."""
 
     def end_status(self) -> EndStatus | None:
-        """REACHED or BUDGET_EXHAUSTED once the episode should end, else None.  Asked
-        after every decision."""
+        """REACHED (the current goal) or BUDGET_EXHAUSTED once the episode should end,
+        else None.  Asked after every decision."""
 
     def finish(self, result: EpisodeResult) -> None:
         """The episode is over: write the record, release the world.  Exactly once."""

@@ -1,10 +1,10 @@
 """The pictures of an episode's record, like the paper's Figs. 3 and 5.
 
-trajectory.png: a top-down map: the target, the obstacles (those placed by an event
-hatched), the distractors, the true path and the odometry path, numbered markers at
-the events.  figure.png: third-person snapshots taken at the events, captioned like
-the panels of the paper's figures.  Both use ground truth: they are for people, never
-for the decision program.
+trajectory.png: a top-down map: the targets (a mission's goals numbered in order,
+home among them), the obstacles (those placed by an event hatched), the distractors,
+the true path and the odometry path, numbered markers at the events.  figure.png:
+third-person snapshots taken at the events, captioned like the panels of the paper's
+figures.  Both use ground truth: they are for people, never for the decision program.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
 from sim.files import write_atomically
+from sim.looks import HOME, TARGET_COLOURS
 from sim.scenario import Box, Scenario
 
 CAPTIONS = {
@@ -38,6 +39,9 @@ CAPTIONS = {
     "obstacle_avoided": "Q.bo avoided obstacle",
     "reached": "Q.bo reached a point in front of target",
 }
+
+
+EVENTS_PER_COLUMN = 38  # lines of the events' legend a column holds at 7 points
 
 
 def _corners(box: Box) -> list[tuple[float, float]]:
@@ -53,7 +57,11 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
                     events: list[dict], status: str) -> None:
     """`track`: (t, true x, true y, odometry x, odometry y); odometry drawn in the world
     frame through the start pose, which is where the odometry frame begins."""
-    figure, axes = plt.subplots(figsize=(8.0, 6.4), dpi=100)
+    # the events' legend in columns beside the map, as many as its lines need
+    columns = max(1, math.ceil(len(events) / EVENTS_PER_COLUMN))
+    figure, (axes, *panels) = plt.subplots(
+        1, 1 + columns, figsize=(5.6 + 2.4 * columns, 6.4), dpi=100,
+        gridspec_kw={"width_ratios": [5.6] + [2.4] * columns})
     for box, placed in obstacles:
         axes.add_patch(Polygon(_corners(box), closed=True, facecolor="#8c7b6b" if not placed
                                else "#5566aa", hatch="//" if placed else None,
@@ -61,11 +69,21 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
                                label="placed obstacle" if placed else "obstacle"))
     for d in scenario.distractors:
         axes.add_patch(Polygon(_corners(Box(d.x, d.y, d.size, d.yaw_deg)), closed=True,
-                               facecolor="none", edgecolor="#cc2222", label="red distractor"))
-    axes.add_patch(Circle(scenario.target, 0.1, facecolor="#cc2222", edgecolor="white",
-                          label="target"))
-    axes.add_patch(Circle(scenario.target, scenario.limits.reach_distance_m, fill=False,
-                          linestyle=":", edgecolor="#cc2222"))
+                               facecolor="none", edgecolor=TARGET_COLOURS[d.colour][:3],
+                               label=f"{d.colour} distractor"))
+    for target in scenario.targets:
+        colour = TARGET_COLOURS[target.name][:3]
+        axes.add_patch(Circle(target.position, 0.1, facecolor=colour, edgecolor="white",
+                              label="target" if len(scenario.targets) == 1
+                              else f"target {target.name}"))
+    reach = scenario.limits.reach_distance_m
+    for number, goal in enumerate(scenario.goals, 1):
+        place = scenario.goal_position(goal)
+        colour = "black" if goal == HOME else TARGET_COLOURS[goal][:3]
+        axes.add_patch(Circle(place, reach, fill=False, linestyle=":", edgecolor=colour))
+        if scenario.is_mission:
+            axes.text(place[0], place[1] - reach, f"goal {number}: {goal}", ha="center",
+                      va="top", fontsize=7, color=colour)
     start = scenario.robot
     yaw = math.radians(start.yaw_deg)
     true_x = [p[1] for p in track]
@@ -84,17 +102,20 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
                       xytext=(12 * math.cos(angle), 12 * math.sin(angle)),
                       textcoords="offset points", ha="center", va="center", fontsize=7,
                       arrowprops={"arrowstyle": "-", "linewidth": 0.5})
-    legend_text = "\n".join(f"{n}. {e['kind']} (decision {e['decision']})"
-                            for n, e in enumerate(events, 1))
-    axes.text(1.02, 1.0, legend_text, transform=axes.transAxes, va="top", fontsize=7)
+    lines = [f"{n}. {e['kind']} ({e['goal'] + ', ' if scenario.is_mission else ''}"
+             f"decision {e['decision']})" for n, e in enumerate(events, 1)]
+    for c, panel in enumerate(panels):
+        panel.axis("off")
+        panel.text(0.0, 1.0, "\n".join(lines[c * EVENTS_PER_COLUMN:(c + 1) * EVENTS_PER_COLUMN]),
+                   transform=panel.transAxes, va="top", fontsize=7)
     handles, labels = axes.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
     axes.legend(unique.values(), unique.keys(), loc="upper center", fontsize=7, ncol=3,
                 bbox_to_anchor=(0.5, -0.14))
-    reach = scenario.limits.reach_distance_m
-    xs = [*true_x, *odo_x, scenario.target[0] - reach, scenario.target[0] + reach] + \
+    places = [scenario.goal_position(goal) for goal in scenario.goals]
+    xs = [*true_x, *odo_x, *(x + side * reach for x, _ in places for side in (-1, 1))] + \
         [x for box, _ in obstacles for x, _ in _corners(box)]
-    ys = [*true_y, *odo_y, scenario.target[1] - reach, scenario.target[1] + reach] + \
+    ys = [*true_y, *odo_y, *(y + side * reach for _, y in places for side in (-1, 1))] + \
         [y for box, _ in obstacles for _, y in _corners(box)]
     centre = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
     half = max(max(xs) - min(xs), max(ys) - min(ys), 2.0) / 2 + 0.3

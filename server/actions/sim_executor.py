@@ -1,11 +1,17 @@
 """The executor of a simulated episode: the atomic actions on a Q.bo in a scenario world.
 
 It answers the decider's operators with the atomic actions (actions/atomic.py), fires
-the scenario's events, decides when the target is reached (ground truth, for scoring
+the scenario's events, decides when the goal is reached (ground truth, for scoring
 only: the sensor blocks carry odometry and the obstacle flag), and writes the record:
 trace.jsonl (one line per decision) and summary.json, each written so that an
 interrupted run leaves no half file; the pictures are drawn off the episode's path
 (actions/pictures.py's PictureQueue).
+
+A scenario is a mission (PROTOCOL.md, Missions): its goals in order, each one episode.
+actions/mission.py's `SimMission` holds what outlives a goal (the world, the robot and
+its odometry, the echo memory, the events, the record); a `SimExecutor` is one goal of
+it, and `next_goal()` continues the mission from where the robot stands.  A
+single-target scenario is a mission of one goal, and its record is what it always was.
 """
 
 from __future__ import annotations
@@ -20,7 +26,6 @@ from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
 from server.actions.atomic import OBSTACLE_THRESHOLD_M, forward_qbo, looking_qbo, search_qbo
-from server.actions.echoes import EchoMemory
 from server.actions.executor import (
     ActionEnd,
     EndStatus,
@@ -29,69 +34,71 @@ from server.actions.executor import (
     SensorBlock,
     Sighting,
 )
-from server.actions.watch import EpisodeObserver, WatchedRobot
-from sim.disturbances import Disturbances
-from sim.files import write_atomically
-from sim.geometry import normalize_degrees
-from sim.qbo import SimQbo
+from server.actions.mission import SimMission, contact_counts, odometry_heading_error_deg
+from server.actions.watch import EpisodeObserver
+from sim.looks import HOME
 from sim.robot import Robot
 from sim.scenario import Box, Scenario
-from sim.world import World
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
     from server.actions.pictures import PictureQueue
 
 
 class SimExecutor:
-    """The Executor of actions/executor.py on a simulated Q.bo in `scenario`'s world."""
+    """The Executor of actions/executor.py for one goal of a mission on a simulated Q.bo:
+    built on a scenario, it is its first goal; `next_goal()` gives the next."""
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
                  observer: EpisodeObserver | None = None):
-        self.scenario = scenario
-        # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
-        # snapshots taken for them)
-        self.pictures = pictures
-        self.recognizer = recognizer
-        self.out_dir = out_dir
-        self.world = World(scenario, gui=gui)
-        self.robot = SimQbo(self.world, scenario.robot,
-                            Disturbances(scenario.seed, scenario.noise_scale))
-        for _ in range(5):  # settle on the floor before the first sensor block
-            self.robot.tick()
-        self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of an episode
-        # the Robot the actions (and the baselines) drive: watched when someone observes
-        self.observer = observer
-        self.body: Robot = self.robot
-        if observer is not None:
-            watched = WatchedRobot(self.robot, observer, self.robot.true_pose)
-            observer.begin(scenario, [(self.world.body_name(body), box)
-                                      for body, box, _ in self.world.obstacles],
-                           self.robot.time_s())
-            watched.observe_tick()
-            self.body = watched
+        self._begin(SimMission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
+                               observer=observer), 0)
+
+    @property
+    def mission_over(self) -> bool:
+        """After finish(): no goal follows this one (the last, or this one unreached)."""
+        return self.mission.over
+
+    def next_goal(self) -> SimExecutor | None:
+        """After finish(): the executor of the mission's next goal, starting where the
+        robot stands with the odometry running on; None once the mission is over."""
+        if self.mission.over:
+            return None
+        following = SimExecutor.__new__(SimExecutor)
+        following._begin(self.mission, self.goal_index + 1)
+        return following
+
+    def _begin(self, mission: SimMission, goal_index: int) -> None:
+        self.mission = mission
+        self.scenario = mission.scenario
+        self.recognizer = mission.recognizer
+        self.world, self.robot, self.body = mission.world, mission.robot, mission.body
+        self.observer = mission.observer
+        self.echoes = mission.echoes
+        self.goal_index = goal_index
+        self.goal = self.scenario.goals[goal_index]
+        self.goal_position = self.scenario.goal_position(self.goal)
         self._started_wall = time.perf_counter()
-        self._pending_events = list(scenario.events)
-        self.events: list[dict] = []
+        # a goal's robot time and path count from its start; the first goal's from the
+        # world's (its settling included), as a single-target episode always counted
+        self._started_s = 0.0 if goal_index == 0 else self.robot.time_s()
+        self._started_path_m = 0.0 if goal_index == 0 else self.robot.path_length_m
+        self._start_distance_m = self.distance_to_target()
+        # the wall-time split counts from the goal's start too (the first goal's from the
+        # world's building): physics, camera, recognition, recording so far
+        self._spent_before = {} if goal_index == 0 else self._spent_so_far()
+        self._events_before = len(mission.events)
         self.decisions = 0
         self.operators: list[str] = []  # every action performed, as its operator
         self._search_side = 0  # the side search_Qbo last went round an obstacle (+1 left)
-        self.echoes = EchoMemory()  # what the last scans saw, for the next actions
-        self._scan_sign = 1  # search_Qbo's scans turn left and right in turn
         self.final_summary: dict | None = None  # set by finish()
-        self.recognition_s = 0.0
         self._last_look: dict | None = None
         self._saw_target = False
         self._targets_found = 0
         self._sonar = self.body.sonar_ranges()
         self._obstacle = min(self._sonar) < OBSTACLE_THRESHOLD_M
-        self.snapshots: list[tuple[str, object]] = []
-        self._contacts_traced = 0  # robot.contacts already written to the trace
-        self._trace = None
-        if out_dir is not None:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            self._trace = (out_dir / "trace.jsonl").open("w", encoding="utf-8", buffering=1)
-            self._snapshot("start")
+        if goal_index > 0:
+            self._event("goal_started")
 
     # ----------------------------------------------------------- the Executor protocol
 
@@ -110,6 +117,10 @@ class SimExecutor:
         return self._after(Outcome("none", ActionEnd.NOTHING), "none")
 
     def looking_qbo(self) -> Sighting:
+        if self.goal == HOME:  # PROTOCOL.md, Missions: there is nothing to see of home
+            self._last_look = {"found": False, "direction_deg": 0.0, "range_m": None,
+                               "images": 0, "duration_s": 0.0}
+            return Sighting(False, 0.0)
         sighting, outcome = looking_qbo(self.body, self._recognise)
         found = sighting.found
         self._last_look = {"found": found, "direction_deg": sighting.direction_deg,
@@ -134,9 +145,10 @@ class SimExecutor:
 
     def search_qbo(self, direction_deg: float) -> SensorBlock:
         def search(robot: Robot) -> Outcome:
+            mission = self.mission
             outcome = search_qbo(robot, direction_deg, self._search_side, self.echoes,
-                                 self._scan_sign)
-            self._scan_sign = -self._scan_sign
+                                 mission.scan_sign)
+            mission.scan_sign = -mission.scan_sign
             self._search_side = outcome.detail.get("side", self._search_side)
             return outcome
 
@@ -151,65 +163,58 @@ class SimExecutor:
     def end_status(self) -> EndStatus | None:
         if self.distance_to_target() <= self.scenario.limits.reach_distance_m:
             return EndStatus.REACHED
-        if self.robot.time_s() >= self.scenario.limits.max_sim_time_s:
+        if self.robot.time_s() - self._started_s >= self.scenario.limits.max_sim_time_s:
             return EndStatus.BUDGET_EXHAUSTED
         return None
 
     def finish(self, result: EpisodeResult) -> None:
-        try:
-            if result.status == EndStatus.REACHED:
-                self._event("reached")
-            if self._trace is not None:
-                self._trace.close()
-            if self.observer is not None:  # first: its finishing counts in the summary
-                self.observer.end()
-            self.final_summary = self.summary(result)
-            if self.out_dir is not None:
-                write_atomically(self.out_dir / "summary.json",
-                                 json.dumps(self.final_summary, indent=2) + "\n")
-                if self.pictures is not None:
-                    self.pictures.draw(self.out_dir, self.scenario,
-                                       [(box, placed) for _, box, placed in self.world.obstacles],
-                                       list(self.robot.path), self.events, self.snapshots,
-                                       result.status)
-        finally:
-            self.world.close()
+        """This goal is over: its summary joins the mission's; the mission ends with it
+        unless it was reached and another goal follows."""
+        if result.status == EndStatus.REACHED:
+            self._event("reached")
+        self.final_summary = self.summary(result)
+        self.mission.goal_ended(self.final_summary)
 
     # ----------------------------------------------------------- record
 
     def distance_to_target(self) -> float:
+        """From the robot's true centre to the goal's place (a target's centre, or home)."""
         x, y, _ = self.robot.true_pose()
-        return math.dist((x, y), self.scenario.target)
+        return math.dist((x, y), self.goal_position)
 
     def odometry_heading_error_deg(self) -> float:
         """How far the odometry heading is from the truth (slip, scrapes, drift)."""
-        _, _, yaw = self.robot.true_pose()
-        believed = self.robot.odometry().heading_deg + self.scenario.robot.yaw_deg
-        return normalize_degrees(yaw - believed)
+        return odometry_heading_error_deg(self.mission)
 
     def summary(self, result: EpisodeResult) -> dict:
+        mission = self.mission
         wall = time.perf_counter() - self._started_wall
-        spent = {"physics": self.robot.wall_s["physics"], "camera": self.robot.wall_s["camera"],
-                 "recognition": self.recognition_s,
-                 "decision_program_and_protocol": result.client_wait_s,
-                 "recording": 0.0 if self.observer is None else self.observer.busy_s}
+        spent = {key: value - self._spent_before.get(key, 0.0)
+                 for key, value in self._spent_so_far().items()}
+        spent["decision_program_and_protocol"] = result.client_wait_s
         spent["other"] = wall - sum(spent.values())
         return {
-            "scenario": self.scenario.name, "seed": self.scenario.seed,
+            "scenario": self.scenario.name, "seed": self.scenario.seed, "goal": self.goal,
             "status": result.status, "reached": result.status == EndStatus.REACHED,
             "decisions": result.decisions, "bad_lines": result.bad_lines,
-            "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
+            "sim_time_s": round(self.robot.time_s() - self._started_s, 3),
+            "wall_time_s": round(wall, 3),
             "wall_time_split_s": {k: round(v, 3) for k, v in spent.items()},
-            "path_length_m": round(self.robot.path_length_m, 4),
-            "start_distance_m": round(math.dist((self.scenario.robot.x, self.scenario.robot.y),
-                                                self.scenario.target), 4),
+            "path_length_m": round(self.robot.path_length_m - self._started_path_m, 4),
+            "start_distance_m": round(self._start_distance_m, 4),
             "final_distance_m": round(self.distance_to_target(), 4),
             "odometry_heading_error_deg": round(self.odometry_heading_error_deg(), 2),
             "collisions": len(self.robot.collisions),
-            "contacts": self._contact_counts(),
+            "contacts": contact_counts(mission),
             "noise_scale": self.scenario.noise_scale,
-            "events": self.events,
+            "events": mission.events[self._events_before:],
         }
+
+    def _spent_so_far(self) -> dict[str, float]:
+        """Wall seconds the mission has spent so far, per part (its clocks run on)."""
+        return {"physics": self.robot.wall_s["physics"], "camera": self.robot.wall_s["camera"],
+                "recognition": self.mission.recognition_s,
+                "recording": 0.0 if self.observer is None else self.observer.busy_s}
 
     def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
         self.decisions += 1
@@ -222,11 +227,13 @@ class SimExecutor:
         elif not block.obstacle and self._obstacle and outcome.action == "search_Qbo":
             self._event("obstacle_avoided")
         self._obstacle = block.obstacle
-        if self._trace is not None or self.observer is not None:
+        trace = self.mission.trace
+        if trace is not None or self.observer is not None:
             x, y, yaw = self.robot.true_pose()
             left, right = self._sonar
             record = {
-                "decision": self.decisions, "sim_time_s": round(self.robot.time_s(), 3),
+                "goal": self.goal, "decision": self.decisions,
+                "sim_time_s": round(self.robot.time_s(), 3),
                 "truth": {"x_m": x, "y_m": y, "yaw_deg": yaw},
                 "odometry": {"x_m": block.x_m, "y_m": block.y_m,
                              "heading_deg": block.direction_deg},
@@ -236,35 +243,25 @@ class SimExecutor:
                 "detail": outcome.detail, "distance_to_target_m": self.distance_to_target(),
                 "contacts": self._new_contacts(),
             }
-            if self._trace is not None:
-                self._trace.write(json.dumps(record) + "\n")
+            if trace is not None:
+                trace.write(json.dumps(record) + "\n")
             if self.observer is not None:
                 self.observer.decision(self.robot.time_s(), record)
         self._last_look = None
         return block
 
-    def _contact_counts(self) -> dict:
-        """How many contacts began, per part of the body and per thing touched."""
-        parts: dict[str, int] = {}
-        things: dict[str, int] = {}
-        for _, part, body in self.robot.contacts:
-            parts[part] = parts.get(part, 0) + 1
-            name = self.world.body_name(body)
-            things[name] = things.get(name, 0) + 1
-        return {"total": len(self.robot.contacts), "by_part": parts, "by_object": things}
-
     def _new_contacts(self) -> list[dict]:
         """The contacts that began since the last decision: when, which part of the body,
         with what (a contact is a defect of the actions: issue 11)."""
-        new = self.robot.contacts[self._contacts_traced:]
-        self._contacts_traced = len(self.robot.contacts)
+        new = self.robot.contacts[self.mission.contacts_traced:]
+        self.mission.contacts_traced = len(self.robot.contacts)
         return [{"t_s": round(t, 2), "part": part, "with": self.world.body_name(body)}
                 for t, part, body in new]
 
     def _recognise(self, image):
         started = time.perf_counter()
-        detection = self.recognizer.detect(image)
-        self.recognition_s += time.perf_counter() - started
+        detection = self.recognizer.detect(image, self.goal)
+        self.mission.recognition_s += time.perf_counter() - started
         if self.observer is not None:
             self.observer.image(self.robot.time_s(), image, detection)
         return detection
@@ -272,25 +269,21 @@ class SimExecutor:
     def _event(self, kind: str, picture: str | None = None) -> None:
         """Record an event (where the robot truly was), with a snapshot the first time."""
         x, y, _ = self.robot.true_pose()
-        self.events.append({"decision": self.decisions,
-                            "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
-                            "x_m": round(x, 4), "y_m": round(y, 4)})
+        events = self.mission.events
+        events.append({"goal": self.goal, "decision": self.decisions,
+                       "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
+                       "x_m": round(x, 4), "y_m": round(y, 4)})
         if self.observer is not None:
-            self.observer.event(self.robot.time_s(), self.events[-1])
-        self._snapshot(picture or kind)
-
-    def _snapshot(self, key: str) -> None:
-        """A third-person picture for figure.png, once per kind of moment."""
-        if self.out_dir is not None and self.pictures is not None \
-                and key not in {k for k, _ in self.snapshots}:
-            self.snapshots.append((key, self.world.snapshot()))
+            self.observer.event(self.robot.time_s(), events[-1])
+        self.mission.snapshot(picture or kind)
 
     def _fire(self, when: str) -> None:
         """Place the obstacles of the events that happen now (ground truth geometry)."""
-        for event in [e for e in self._pending_events if e.when == when]:
-            self._pending_events.remove(event)
+        pending = self.mission.pending_events
+        for event in [e for e in pending if e.when == when]:
+            pending.remove(event)
             x, y, _ = self.robot.true_pose()
-            tx, ty = self.scenario.target
+            tx, ty = self.goal_position
             heading = math.atan2(ty - y, tx - x)
             cx = x + event.ahead * math.cos(heading) - event.lateral * math.sin(heading)
             cy = y + event.ahead * math.sin(heading) + event.lateral * math.cos(heading)

@@ -8,13 +8,18 @@ same seed gives the same worlds and, PyBullet being deterministic, the same resu
 and the evaluation goes on.  In DIR:
 
 - results.csv: one row per episode and method, appended as episodes end (so that an
-  interrupted evaluation keeps what it did), sorted when the evaluation ends;
+  interrupted evaluation keeps what it did), sorted when the evaluation ends; in the
+  mission suite an episode is a mission (its goals, how many were reached, each goal's
+  status; the distances are its last goal's);
 - paths.jsonl: each episode's true path, for the trajectory plots;
 - episodes/<suite>-<seed>-<method>-noise<scale>/: summary.json, trace.jsonl (and for
   `paper` transcript.txt, log.txt), the traces to learn from;
 - summary.json: success rate (with a 95 % Wilson interval), time to goal and the rest
-  per method, suite and noise scale; paper vs paper-python operator agreement;
-- success_rate.png, time_to_goal.png, trajectories_<suite>.png.
+  per method, suite and noise scale (a mission succeeds when every goal is reached; its
+  per-goal success by place in the mission, targets and home apart); paper vs
+  paper-python operator agreement;
+- success_rate.png, time_to_goal.png, trajectories_<suite>.png, goal_success.png
+  (missions).
 """
 
 from __future__ import annotations
@@ -30,17 +35,21 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from server.actions.executor import EndStatus
 from server.evaluation.cluster import check_engine, run_tasks
-from server.evaluation.methods import method_names, program_method
+from server.evaluation.methods import get_method, method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
 from sim.files import write_atomically
 from sim.generator import SUITES
+from sim.looks import HOME
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
-           "final_distance_m", "odometry_heading_error_deg", "operators_sha1", "error")
+           "final_distance_m", "odometry_heading_error_deg", "goals", "goals_reached",
+           "goal_statuses", "operators_sha1", "error")
 EPISODE_TIMEOUT_S = 300.0  # wall seconds; an episode that takes longer has hung
+NOT_TRIED = "not_tried"  # a mission's goal after one not reached
 
 
 @dataclass(frozen=True)
@@ -77,6 +86,10 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
         if method not in method_names():
             raise ValueError(f"unknown method {method!r}, expected one of "
                              f"{', '.join(method_names())}")
+        if "mission" in suites and not get_method(method).missions:
+            raise ValueError(f"method {method!r} does not run the mission suite (missions "
+                             "of several goals): the decision programs do, e.g. paper, "
+                             "beliefs or --program FILE.pl")
     if n < 1:
         raise ValueError(f"--n must be at least 1, not {n}")
     for noise in noises:
@@ -109,15 +122,21 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
                      mcap=job.mcap)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
     s = run.summary
+    goals = s["per_goal"] if s.get("mission") else [s]  # a single target: one goal
     row = {**_job_fields(job), "status": s["status"], "reached": s["reached"],
            "decisions": s["decisions"], "sim_time_s": s["sim_time_s"],
            "wall_time_s": s["wall_time_s"], "path_length_m": s["path_length_m"],
-           "collisions": s["collisions"], "start_distance_m": s["start_distance_m"],
-           "final_distance_m": s["final_distance_m"],
+           "collisions": s["collisions"], "start_distance_m": goals[-1]["start_distance_m"],
+           "final_distance_m": goals[-1]["final_distance_m"],
            "odometry_heading_error_deg": s["odometry_heading_error_deg"],
+           "goals": len(scenario.goals), "goals_reached": sum(g["reached"] for g in goals),
+           "goal_statuses": " ".join(
+               f"{goal}:{goals[i]['status'] if i < len(goals) else NOT_TRIED}"
+               for i, goal in enumerate(scenario.goals)),
            "operators_sha1": hashlib.sha1("\n".join(run.operators).encode()).hexdigest()[:12],
            "error": run.error.splitlines()[0] if run.error else ""}
-    return {"row": row, "path": run.path, "target": list(scenario.target)}
+    return {"row": row, "path": run.path,
+            "goals": [list(scenario.goal_position(goal)) for goal in scenario.goals]}
 
 
 def _quiet_into(log: Path) -> None:
@@ -156,7 +175,7 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
             if end.ok:
                 row = end.value["row"]
                 paths.write(json.dumps({"key": job.key, **_job_fields(job),
-                                        "reached": row["reached"], "target": end.value["target"],
+                                        "reached": row["reached"], "goals": end.value["goals"],
                                         "path": end.value["path"]}) + "\n")
                 paths.flush()
             else:  # the episode never gave a row: record how it ended instead
@@ -235,6 +254,8 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
                                    if not r["reached"]])},
             "statuses": statuses,
         })
+        if suite == "mission":
+            table[-1]["goal_success"] = goal_success(members)
     return {"episodes": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
             "jobs": jobs, "wall_time_s": round(wall_s, 1), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),
@@ -242,6 +263,30 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
                      "methods": order,
                      "noises": sorted({j.noise for j in jobs_list})},
             "paper_vs_paper_python": _agreement(rows)}
+
+
+def goal_success(rows: list[dict]) -> dict:
+    """Per place in the missions (1st goal, 2nd, ...) and for targets and home apart:
+    goals reached, of those the missions tried, of those planned (a goal after an
+    unreached one is never tried)."""
+    places: dict[int, list[int]] = {}
+    kinds = {"target": [0, 0, 0], "home": [0, 0, 0]}
+    for row in rows:
+        for index, entry in enumerate(str(row.get("goal_statuses") or "").split()):
+            goal, status = entry.split(":")
+            for tally in (places.setdefault(index + 1, [0, 0, 0]),
+                          kinds["home" if goal == HOME else "target"]):
+                tally[0] += status == EndStatus.REACHED
+                tally[1] += status != NOT_TRIED
+                tally[2] += 1
+
+    def shaped(tally: list[int]) -> dict:
+        reached, tried, planned = tally
+        return {"reached": reached, "tried": tried, "planned": planned,
+                "success_rate": round(reached / planned, 4) if planned else None}
+
+    return {"by_place": {f"goal {k}": shaped(places[k]) for k in sorted(places)},
+            "targets": shaped(kinds["target"]), "home": shaped(kinds["home"])}
 
 
 def _agreement(rows: list[dict]) -> dict:
@@ -276,6 +321,24 @@ def format_table(summary: dict) -> str:
                      f"{100 * high:.0f}) | {time_to_goal} | {decisions} | "
                      f"{g['episodes_with_collisions']} | {others or '-'} | "
                      f"{g['failed_farther_than_start']} |")
+    return "\n".join(lines)
+
+
+def format_goal_table(summary: dict) -> str:
+    """The missions' per-goal success as a Markdown table: reached / planned (tried)."""
+    rows = [g for g in summary["table"] if "goal_success" in g]
+    if not rows:
+        return ""
+    places = list(dict.fromkeys(p for g in rows for p in g["goal_success"]["by_place"]))
+    lines = ["| noise | method | missions complete | " + " | ".join(places)
+             + " | targets | home |", "|---" * (len(places) + 5) + "|"]
+    for g in rows:
+        cells = [g["goal_success"]["by_place"].get(p) for p in places]
+        cells += [g["goal_success"]["targets"], g["goal_success"]["home"]]
+        text = ["-" if c is None else f"{c['reached']}/{c['planned']} ({c['tried']} tried)"
+                for c in cells]
+        lines.append(f"| {g['noise']:g} | {g['method']} | {g['reached']}/{g['episodes']} | "
+                     + " | ".join(text) + " |")
     return "\n".join(lines)
 
 

@@ -12,6 +12,9 @@ episode on a fresh executor and returns what it decided; a new method is one
 - `paper-python`: decide.pl's rules in Python, in process, no Prolog and no TCP.
 - `planner-strict`, `planner-replan`: the traditional planner (baselines/planner.py).
 - `bug2`: the classical reactive navigator (baselines/bug2.py).
+
+A scenario of several goals (a mission, PROTOCOL.md) is run by the decision programs
+only, one connection a goal (`Method.missions`); the others navigate to one target.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from server.wire.decision_client import (
     check_program,
     run_swipl,
 )
-from server.wire.serving import EpisodeThread
+from server.wire.serving import EpisodeThread, MissionGoals
 from sim.scenario import Scenario
 
 PATH_EVERY = 10  # keep every 10th control tick of the true path (0.5 s) for the plots
@@ -60,17 +63,19 @@ class Method:
     name: str
     run: MethodRun
     description: str
+    missions: bool = False  # it runs scenarios of several goals too
 
 
 _REGISTRY: dict[str, Method] = {}
 
 
-def register(name: str, run: MethodRun, description: str) -> Method:
+def register(name: str, run: MethodRun, description: str, *, missions: bool = False) \
+        -> Method:
     """Add a method under `name`; a name already registered raises ValueError."""
     if name in _REGISTRY:
         raise ValueError(f"method {name!r} is already registered "
                          f"({_REGISTRY[name].description})")
-    _REGISTRY[name] = Method(name, run, description)
+    _REGISTRY[name] = Method(name, run, description, missions)
     return _REGISTRY[name]
 
 
@@ -98,14 +103,14 @@ def program_method(path: Path | str) -> Method:
     if name in _REGISTRY:
         raise ValueError(f"the program {str(path)!r} would be named {name!r}, which is "
                          f"already a method ({_REGISTRY[name].description}): rename the file")
-    return Method(name, _program_over_tcp(program), f"{program} over TCP")
+    return Method(name, _program_over_tcp(program), f"{program} over TCP", missions=True)
 
 
 @dataclass
 class EpisodeRun:
     """What one method did in one world."""
 
-    summary: dict  # SimExecutor.summary: status, decisions, times, path length, ...
+    summary: dict  # the mission's summary.json: status, decisions, times, path, ...
     operators: list[str]
     path: list[tuple[float, float]]  # true positions, every PATH_EVERY ticks
     error: str = ""
@@ -118,6 +123,10 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
     `scenario`'s world; the record goes to out_dir if given (summary.json, trace.jsonl;
     for a decision program also transcript.txt and log.txt; with `mcap` episode.mcap)."""
     method = program_method(program) if program else get_method(name)
+    if scenario.is_mission and not method.missions:
+        raise ValueError(f"method {method.name!r} does not run missions of several goals "
+                         f"({scenario.name}: {', '.join(scenario.goals)}); the decision "
+                         "programs do")
     observer = None
     if mcap and out_dir is not None:
         from server.foxglove.recorder import mcap_recorder  # the SDK only where it is used
@@ -126,7 +135,7 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
     executor = SimExecutor(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
-    return EpisodeRun(executor.final_summary, decided.operators, path, decided.error)
+    return EpisodeRun(executor.mission.final_summary, decided.operators, path, decided.error)
 
 
 def _program_over_tcp(program: Path) -> MethodRun:
@@ -138,30 +147,44 @@ def _program_over_tcp(program: Path) -> MethodRun:
 def run_program(program: Path, executor: SimExecutor, max_decisions: int,
                 out_dir: Path | None, *, idle_timeout_s: float = IDLE_TIMEOUT_S) -> Decided:
     """One episode of a decision program (swipl, a free port of its own, so that parallel
-    runs never meet).  A program that fails to load, throws, hangs or speaks badly ends
-    its episode with the server's status, and `error` says why in one line."""
+    runs never meet); for a mission, its goals one connection each.  A program that
+    fails to load, throws, hangs or speaks badly ends its episode with the server's
+    status, and `error` says why in one line."""
     error = ""
-    transcript_path = None if out_dir is None else out_dir / "transcript.txt"
+    mission = executor.mission
+    goals = executor.scenario.goals
+    names = ["transcript.txt"] if len(goals) == 1 else \
+        [f"transcript-{i}-{goal}.txt" for i, goal in enumerate(goals, 1)]
     log = None if out_dir is None else (out_dir / "log.txt").open("w")
     try:
         observer = executor.observer
-        with EpisodeThread([executor], transcript_paths=[transcript_path],
-                           transcript_listeners=[None if observer is None else observer.wire],
+        with EpisodeThread(MissionGoals(executor, len(goals)),
+                           transcript_paths=[None if out_dir is None else out_dir / name
+                                             for name in names],
+                           transcript_listeners=[None if observer is None else observer.wire]
+                           * len(goals),
                            max_decisions=max_decisions, idle_timeout_s=idle_timeout_s,
                            join_timeout_s=idle_timeout_s + 10) as served:
             try:
-                run_swipl(*served.address, program=program, served=served,
+                run_swipl(*served.address, program=program, served=served, goals=goals,
                           stdout=log if log is not None else subprocess.DEVNULL)
             except DecisionProgramError as failure:
                 error = str(failure)
     finally:
         if log is not None:
             log.close()
-    if executor.final_summary is None:  # the program never connected: nothing was run
-        executor.finish(EpisodeResult(EndStatus.CLIENT_DISCONNECTED, 0))
-        error = error or f"{program.name} ended without connecting to the action server"
+    if not mission.over:  # the program left before the mission ended
+        if not mission.goal_summaries:  # it never connected: nothing was run
+            executor.finish(EpisodeResult(EndStatus.CLIENT_DISCONNECTED, 0))
+            error = error or f"{program.name} ended without connecting to the action server"
+        else:  # it did not come back for the next goal
+            mission.end(EndStatus.CLIENT_DISCONNECTED)
+            error = error or f"{program.name} ended before the mission's next goal"
+    elif len(mission.goal_summaries) < len(goals) and \
+            ("cannot connect" in error or "still running" in error):
+        error = ""  # a goal ended unreached: the mission is over, its next goal refused
     entries = [entry for t in served.transcripts for entry in t.entries]
-    if not error and executor.final_summary["status"] == EndStatus.PROTOCOL_ERROR:
+    if not error and mission.final_summary["status"] == EndStatus.PROTOCOL_ERROR:
         error = next((text for side, text in entries if side == "error"), "")
     operators = [text for side, text in entries if side == "client"]
     return Decided(operators, error)
@@ -180,9 +203,9 @@ def _navigator(make: Callable) -> MethodRun:
 
 
 register("paper", _program_over_tcp(DECIDE_PL),
-         "prolog/decide.pl over TCP, the faithful system")
+         "prolog/decide.pl over TCP, the faithful system", missions=True)
 register("beliefs", _program_over_tcp(BELIEFS_PL),
-         "prolog/beliefs.pl over TCP: beliefs from past perceptions")
+         "prolog/beliefs.pl over TCP: beliefs from past perceptions", missions=True)
 register("paper-python", _paper_python, "decide.pl's rules in Python, in process")
 register("planner-strict", _navigator(lambda e: Planner(e, replan=False)),
          "sweep, A*, open-loop moves; stops at the first deviation")

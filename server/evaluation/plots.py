@@ -1,5 +1,6 @@
 """The evaluation's pictures: success rate per method and suite, the time-to-goal
-distribution, and every trajectory of a suite overlaid (one panel per method)."""
+distribution, every trajectory of a suite overlaid (one panel per method), and for
+missions the success of each goal by its place in the mission."""
 
 from __future__ import annotations
 
@@ -22,6 +23,9 @@ def draw_all(out: Path, rows: list[dict], paths: list[dict]) -> None:
     for suite in dict.fromkeys(r["suite"] for r in rows):
         _trajectories(out / f"trajectories_{suite}.png", suite,
                       [p for p in paths if p["suite"] == suite], methods)
+    missions = [r for r in rows if r["suite"] == "mission"]
+    if missions:
+        _goal_success(out / "goal_success.png", missions, methods)
 
 
 def _success(path: Path, rows, methods, groups) -> None:
@@ -42,7 +46,7 @@ def _success(path: Path, rows, methods, groups) -> None:
                  capsize=2, label=method)
     axes.set_xticks([g + 0.4 - width / 2 for g in range(len(groups))],
                     [f"{suite}\nnoise {noise:g}" for suite, noise in groups])
-    axes.set_ylabel("target reached (% of episodes, 95 % CI)")
+    axes.set_ylabel("target reached (% of episodes, 95 % CI;\nmissions: every goal)")
     axes.set_ylim(0, 105)
     axes.legend(fontsize=7, loc="lower left")
     save_figure(figure, path, dpi=110, bbox_inches="tight")
@@ -65,18 +69,50 @@ def _time_to_goal(path: Path, rows, methods, groups) -> None:
 def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
     figure, panels = plt.subplots(1, len(methods), figsize=(3.2 * len(methods), 3.4),
                                   squeeze=False, sharex=True, sharey=True)
+    # a mission's panels frame its goals, 2 m round them: a lost program drives on
+    # for tens of metres, off the panel
+    places = [place for episode in paths for place in episode["goals"]] or [(0.0, 0.0)]
+    frame = (min(x for x, _ in places) - 2, max(x for x, _ in places) + 2,
+             min(y for _, y in places) - 2, max(y for _, y in places) + 2)
     for panel, method in zip(panels[0], methods, strict=True):
         for episode in (p for p in paths if p["method"] == method):
             xs = [x for x, _ in episode["path"]]
             ys = [y for _, y in episode["path"]]
             panel.plot(xs, ys, lw=0.6, alpha=0.6, color="tab:green" if episode["reached"]
                        else "tab:red")
-            panel.plot(*episode["target"], marker="*", color="tab:orange", ms=4)
+            for x, y in episode["goals"]:
+                panel.plot(x, y, marker="*", color="tab:orange", ms=4)
         panel.plot(0, 0, marker="o", color="black", ms=4)
         panel.set_title(method, fontsize=9)
         panel.set_aspect("equal")
-        panel.set_xlim(-1.5, 4.0)
-        panel.set_ylim(-3.0, 3.0)
+        if suite == "mission":
+            panel.set_xlim(*frame[:2])
+            panel.set_ylim(*frame[2:])
+        else:
+            panel.set_xlim(-1.5, 4.0)
+            panel.set_ylim(-3.0, 3.0)
     panels[0][0].set_ylabel(f"{suite} suite: y (m); green reached, red not")
+    save_figure(figure, path, dpi=110, bbox_inches="tight")
+
+
+def _goal_success(path: Path, rows, methods) -> None:
+    """Per method, the share of missions whose k-th goal was reached (the last: home)."""
+    places = max(int(r["goals"]) for r in rows)
+    figure, axes = plt.subplots(figsize=(2.5 + 1.2 * places, 4))
+    width = 0.8 / len(methods)
+    for m, method in enumerate(methods):
+        members = [r for r in rows if r["method"] == method]
+        rates = []
+        for place in range(places):
+            planned = [r for r in members if int(r["goals"]) > place]
+            reached = sum(1 for r in planned
+                          if str(r["goal_statuses"]).split()[place].endswith(":reached"))
+            rates.append(100 * reached / len(planned) if planned else 0.0)
+        axes.bar([k + m * width for k in range(places)], rates, width, label=method)
+    axes.set_xticks([k + 0.4 - width / 2 for k in range(places)],
+                    [f"goal {k + 1}" for k in range(places)])
+    axes.set_ylabel("goal reached (% of the missions that have it;\nhome is each one's last)")
+    axes.set_ylim(0, 105)
+    axes.legend(fontsize=7, loc="lower left")
     save_figure(figure, path, dpi=110, bbox_inches="tight")
 

@@ -155,9 +155,11 @@ class FoxgloveRecorder:
         self._log("/decision", record, t_s)
         moved = f", moved {record['moved_m']:.2f} m" if record["moved_m"] else ""
         contacts = f", touched {len(record['contacts'])}" if record["contacts"] else ""
+        goal = f" ({record['goal']})" if self._scenario.is_mission else ""
         self._log("/log", Log(timestamp=timestamp(t_s), level=LogLevel.Info, name="decision",
-                              message=f"decision {record['decision']}: {record['operator']} "
-                                      f"ended by {record['ended_by']}{moved}{contacts}"), t_s)
+                              message=f"decision {record['decision']}{goal}: "
+                                      f"{record['operator']} ended by {record['ended_by']}"
+                                      f"{moved}{contacts}"), t_s)
 
     @_timed
     def event(self, t_s: float, event: dict) -> None:

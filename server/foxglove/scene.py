@@ -30,6 +30,14 @@ from server.foxglove.topics import (
     SONAR_FRAMES,
     WORLD_FRAME,
 )
+from sim.looks import (
+    FLOOR,
+    OBSTACLE_COLOURS,
+    PLACED_COLOUR,
+    POLE_GREY,
+    TARGET_COLOURS,
+    WHITE,
+)
 from sim.robot import (
     BODY_RADIUS_M,
     SHELL_AXIS_AHEAD_M,
@@ -38,19 +46,13 @@ from sim.robot import (
     WHEEL_SEPARATION_M,
     Odometry,
 )
-from sim.scenario import Box, Distractor, Scenario
+from sim.scenario import Box, Distractor, Scenario, Target
 from sim.world import (
-    FLOOR,
-    OBSTACLE_COLOURS,
-    PLACED_COLOUR,
-    POLE_GREY,
-    RED,
     TARGET_BAND_M,
     TARGET_BANDS,
     TARGET_POLE_RADIUS_M,
     TARGET_POLE_TOP_M,
     TARGET_RADIUS_M,
-    WHITE,
 )
 
 # sim/urdf/qbo.urdf, relative to the axle's middle (base_link); the outline's figures
@@ -105,8 +107,9 @@ def box_entity(name: str, box: Box, t_s: float, *, placed: bool = False) -> Scen
                       size=Vector3(x=sx, y=sy, z=sz), color=_colour(colour))])
 
 
-def target_entity(x: float, y: float, t_s: float) -> SceneEntity:
-    """The striped post of sim/world.py: a grey pole, then red and white bands."""
+def target_entity(target: Target, t_s: float, entity_id: str = "target") -> SceneEntity:
+    """The striped post of sim/world.py: a grey pole, then bands of its colour and white."""
+    x, y, colour = target.x, target.y, TARGET_COLOURS[target.name]
     pole = CylinderPrimitive(
         pose=_pose(x, y, TARGET_POLE_TOP_M / 2),
         size=Vector3(x=2 * TARGET_POLE_RADIUS_M, y=2 * TARGET_POLE_RADIUS_M, z=TARGET_POLE_TOP_M),
@@ -114,9 +117,9 @@ def target_entity(x: float, y: float, t_s: float) -> SceneEntity:
     bands = [CylinderPrimitive(
         pose=_pose(x, y, TARGET_POLE_TOP_M + TARGET_BAND_M * (i + 0.5)),
         size=Vector3(x=2 * TARGET_RADIUS_M, y=2 * TARGET_RADIUS_M, z=TARGET_BAND_M),
-        bottom_scale=1.0, top_scale=1.0, color=_colour(RED if i % 2 == 0 else WHITE))
+        bottom_scale=1.0, top_scale=1.0, color=_colour(colour if i % 2 == 0 else WHITE))
         for i in range(TARGET_BANDS)]
-    return SceneEntity(timestamp=timestamp(t_s), frame_id=WORLD_FRAME, id="target",
+    return SceneEntity(timestamp=timestamp(t_s), frame_id=WORLD_FRAME, id=entity_id,
                        cylinders=[pole, *bands])
 
 
@@ -124,13 +127,14 @@ def distractor_entity(number: int, d: Distractor, t_s: float) -> SceneEntity:
     sx, sy, sz = d.size
     pose = _pose(d.x, d.y, sz / 2, d.yaw_deg)
     entity = {"timestamp": timestamp(t_s), "frame_id": WORLD_FRAME, "id": f"distractor {number}"}
+    colour = _colour(TARGET_COLOURS[d.colour])
     if d.shape == "cylinder":
         diameter = max(sx, sy)
         return SceneEntity(**entity, cylinders=[CylinderPrimitive(
             pose=pose, size=Vector3(x=diameter, y=diameter, z=sz), bottom_scale=1.0,
-            top_scale=1.0, color=_colour(RED))])
+            top_scale=1.0, color=colour)])
     return SceneEntity(**entity, cubes=[CubePrimitive(pose=pose, size=Vector3(x=sx, y=sy, z=sz),
-                                                      color=_colour(RED))])
+                                                      color=colour)])
 
 
 def world_scene(scenario: Scenario, obstacles: list[tuple[str, Box, bool]],
@@ -140,7 +144,9 @@ def world_scene(scenario: Scenario, obstacles: list[tuple[str, Box, bool]],
         CubePrimitive(pose=_pose(0.0, 0.0, -0.005), size=Vector3(x=30.0, y=30.0, z=0.01),
                       color=_colour(FLOOR))])
     return SceneUpdate(entities=[
-        floor, target_entity(*scenario.target, t_s),
+        floor,
+        *(target_entity(t, t_s, "target" if len(scenario.targets) == 1 else f"target {t.name}")
+          for t in scenario.targets),
         *(box_entity(name, box, t_s, placed=placed) for name, box, placed in obstacles),
         *(distractor_entity(i, d, t_s) for i, d in enumerate(scenario.distractors, 1))])
 

@@ -2,14 +2,17 @@
 
 A decision program is a Prolog file that defines `top(+Host, +Port)` as the paper's
 decide.pl does (prolog/qbo_wire.pl speaks the protocol for it); it is started as
-`swipl -q -g 'top(Host,Port)' -t halt FILE.pl`.  Two ways to run one:
+`swipl -q -g 'top(Host,Port)' -t halt FILE.pl`.  A mission of several goals
+(PROTOCOL.md, Missions) runs `mission(Host, Port, Goals)` when the program defines
+it (beliefs.pl does), else `top(Host, Port)` once per goal.  Two ways to run one:
 
 - `run_swipl`: the `swipl` executable in a child process, any program.  Given the
   EpisodeThread that serves it, the child is watched: a program that never connects
   within CONNECT_TIMEOUT_S, or is still running GRACE_S after its episodes ended
   (it hung), is killed by its pid and its failure raised.
 - `run_pyswip`: in this Python process through pyswip (the program must also define
-  `run_top/3`, as decide.pl and beliefs.pl do); never halts Prolog.
+  `run_top/3`, as decide.pl and beliefs.pl do, and `run_mission/4` for its missions);
+  never halts Prolog.
 
 Both return when the server ends the episode and raise DecisionProgramError with a
 one-line reason when the program fails.  The server must run in another process or
@@ -23,6 +26,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -33,6 +37,7 @@ REPO = Path(__file__).resolve().parents[2]
 DECIDE_PL = REPO / "prolog" / "decide.pl"  # the paper's program
 BELIEFS_PL = REPO / "prolog" / "beliefs.pl"  # the paper's future work: beliefs
 _HOST = re.compile(r"[A-Za-z0-9.:-]+")
+_GOAL = re.compile(r"[a-z][a-z0-9_]*")  # a goal's name, an atom without quotes
 CONNECT_TIMEOUT_S = 30.0  # wall seconds a program may take to load and connect
 GRACE_S = 5.0  # wall seconds a program may run on after the server ended its episodes
 
@@ -60,6 +65,25 @@ def top_goal(host: str, port: int) -> str:
     return f"top('{host}', {int(port)})"
 
 
+def goal_list(goals: Sequence[str]) -> str:
+    """The goals as a Prolog list of atoms, `[red, blue, home]`."""
+    for goal in goals:
+        if not _GOAL.fullmatch(goal):
+            raise ValueError(f"not a goal name: {goal!r}")
+    return "[" + ", ".join(goals) + "]"
+
+
+def program_goal(host: str, port: int, goals: Sequence[str] = ()) -> str:
+    """The Prolog goal that runs a scenario: `top(Host, Port)` for one goal; for a
+    mission, `mission(Host, Port, Goals)` when the program defines mission/3, else
+    top/2 once per goal (decide.pl: its initial direction is then each goal's start)."""
+    top = top_goal(host, port)
+    if len(goals) <= 1:
+        return top
+    mission = f"mission('{host}', {int(port)}, {goal_list(goals)})"
+    return f"(current_predicate(mission/3) -> {mission} ; {', '.join([top] * len(goals))})"
+
+
 def _loaded_module(program: Path):
     """Prolog, with the program loaded once per process, and the program's module.
     Nothing is imported into `user`: decide.pl and beliefs.pl both export top/2."""
@@ -76,10 +100,24 @@ def _loaded_module(program: Path):
     return Prolog, _modules[program]
 
 
-def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL) -> None:
-    """Run `top(Host, Port)` in this process through pyswip; never halts Prolog."""
+def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL,
+               goals: Sequence[str] = ()) -> None:
+    """Run the scenario's goals (program_goal's) in this process through pyswip; never
+    halts Prolog."""
     prolog, module = _loaded_module(program)
-    goal = top_goal(host, port).replace("top(", f"{module}:run_top(", 1)[:-1] + ", Error)"
+    top = top_goal(host, port).replace("top(", f"{module}:run_top(", 1)[:-1] + ", Error)"
+    if len(goals) <= 1:
+        _query(prolog, top)
+    elif list(prolog.query(f"current_predicate({module}:run_mission/4)")):
+        _query(prolog, f"{module}:run_mission('{host}', {int(port)}, {goal_list(goals)}, "
+                       "Error)")
+    else:
+        for _ in goals:
+            _query(prolog, top)
+
+
+def _query(prolog, goal: str) -> None:
+    """Run one `...(..., Error)` goal; raise DecisionProgramError with its Error."""
     answers = list(prolog.query(goal))  # consumed fully: pyswip needs that
     sys.stdout.flush()
     error = answers[0]["Error"] if answers else "run_top/3 failed"
@@ -90,10 +128,11 @@ def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL) -> None:
 
 
 def run_swipl(host: str, port: int, *, program: Path = DECIDE_PL, stdout=None,
-              served: EpisodeThread | None = None) -> None:
-    """Run `swipl -g 'top(Host,Port)' -t halt PROGRAM` in a child process, to its end."""
+              served: EpisodeThread | None = None, goals: Sequence[str] = ()) -> None:
+    """Run `swipl -g 'top(Host,Port)' -t halt PROGRAM` (program_goal's goal for a
+    mission) in a child process, to its end."""
     child = subprocess.Popen(
-        ["swipl", "-q", "-g", top_goal(host, port), "-t", "halt", str(program)],
+        ["swipl", "-q", "-g", program_goal(host, port, goals), "-t", "halt", str(program)],
         stdout=stdout, stderr=subprocess.PIPE, text=True)
     errors: list[str] = []
     reader = threading.Thread(target=lambda: errors.extend(child.stderr), daemon=True)

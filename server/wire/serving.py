@@ -2,9 +2,9 @@
 
 `serve_episode` runs one episode on a connected socket, within a decision budget;
 `qbo serve` calls it for each client in its main thread.  `EpisodeThread` serves a
-fixed list of executors on a free 127.0.0.1 port in a background thread, for a
-caller that then starts the decision program itself (the evaluation's `paper`
-method, the protocol benchmark, the tests).
+fixed list of executors, or the goals of a mission (`MissionGoals`), on a free
+127.0.0.1 port in a background thread, for a caller that then starts the decision
+program itself (the evaluation's `paper` method, the protocol benchmark, the tests).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import threading
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Protocol
 
 from server.actions.budget import DecisionBudget
 from server.actions.executor import EpisodeResult, Executor
@@ -31,6 +32,42 @@ def serve_episode(conn: socket.socket, executor: Executor, transcript: Transcrip
     return Episode(executor, transcript, idle_timeout_s=idle_timeout_s).run(conn)
 
 
+class MissionExecutor(Executor, Protocol):
+    """An executor of one goal of a mission (actions/sim_executor.py's SimExecutor)."""
+
+    @property
+    def mission_over(self) -> bool:
+        """After finish(): no goal follows this one (the last, or this one unreached)."""
+
+    def next_goal(self) -> MissionExecutor | None:
+        """After finish(): the next goal's executor; None once the mission is over."""
+
+
+class MissionGoals:
+    """The executors of a mission's goals, in order, as EpisodeThread takes them: the
+    next goal's exists only once the one before it has finished."""
+
+    def __init__(self, first: MissionExecutor, goals: int):
+        self._first: MissionExecutor | None = first
+        self._current: MissionExecutor | None = None
+        self._goals = goals
+
+    def __len__(self) -> int:
+        return self._goals
+
+    def popleft(self) -> MissionExecutor | None:
+        """The next goal's executor, None when the mission is over."""
+        if self._first is not None:
+            self._current, self._first = self._first, None
+        elif self._current is not None:
+            self._current = self._current.next_goal()
+        return self._current
+
+    @property
+    def over(self) -> bool:
+        return self._current is not None and self._current.mission_over
+
+
 class EpisodeThread:
     """Serves one episode per executor, in order, on a free loopback port, in a thread.
 
@@ -38,9 +75,11 @@ class EpisodeThread:
     accepted is still served) and the thread is joined; an exception raised in the
     thread is raised there.  `transcripts[i]` is episode i's transcript;
     `transcript_listeners[i]`, when given, is told its entries (Transcript's listener).
+    With MissionGoals, the server stops listening once the mission is over, also when a
+    goal ended unreached before the last (the next connection is refused).
     """
 
-    def __init__(self, executors: Sequence[Executor], *,
+    def __init__(self, executors: Sequence[Executor] | MissionGoals, *,
                  transcript_paths: Sequence[Path | None] | None = None,
                  transcript_listeners: Sequence[TranscriptListener | None] | None = None,
                  max_decisions: int | None = None, idle_timeout_s: float | None = None,
@@ -50,7 +89,8 @@ class EpisodeThread:
         self.results: list[EpisodeResult] = []
         self.transcripts: list[Transcript] = []
         self.error: BaseException | None = None
-        self._executors = deque(executors)
+        self._executors = executors if isinstance(executors, MissionGoals) \
+            else deque(executors)
         self._planned = len(executors)
         self._paths = deque(transcript_paths or [None] * len(executors))
         self._listeners = deque(transcript_listeners or [None] * len(executors))
@@ -77,10 +117,16 @@ class EpisodeThread:
 
     def _episode(self, conn: socket.socket) -> None:
         executor = self._executors.popleft()
+        if executor is None:  # a mission ended before its last goal: nobody to serve
+            self.server.close()
+            return
         transcript = Transcript(self._paths.popleft(), executor.sim_time_s,
                                 listener=self._listeners.popleft())
         self.transcripts.append(transcript)
         self.results.append(serve_episode(conn, executor, transcript, **self._options))
+        if isinstance(self._executors, MissionGoals) and self._executors.over:
+            self._planned = len(self.results)  # no goal follows
+            self.server.close()
 
     def join(self) -> None:
         """Stop listening, wait for the episode under way, re-raise the thread's error."""

@@ -1,0 +1,173 @@
+"""A mission on the simulated Q.bo: one world for every goal of a scenario.
+
+PROTOCOL.md, Missions: the goals of a scenario in order, each one episode (one
+connection), in a world that is not reset between them.  `SimMission` is what outlives
+a goal: the world and the robot (its odometry runs on), the echo memory and the scan
+direction of the atomic actions, the scenario's events (each fires once a mission),
+the record (trace.jsonl, summary.json with a row per goal, the pictures, the observer).
+actions/sim_executor.py's SimExecutor is one goal of it.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from classifier.recognizer import Recognizer
+from server.actions.echoes import EchoMemory
+from server.actions.watch import EpisodeObserver, WatchedRobot
+from sim.disturbances import Disturbances
+from sim.files import write_atomically
+from sim.geometry import normalize_degrees
+from sim.qbo import SimQbo
+from sim.robot import Robot
+from sim.scenario import Scenario
+from sim.world import World
+
+if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
+    from server.actions.pictures import PictureQueue
+
+
+class SimMission:
+    """One world for all the goals of a scenario: built once, kept across its goals.
+    The record folder (`out_dir`) is the mission's; summary.json holds a row per goal.
+
+    Lifecycle: construction (the world, the settled robot, its odometry zeroed at the
+    start pose; once), then `goal_ended` once per goal as each goal's executor finishes,
+    and `end` exactly once: called by the last `goal_ended`, by a goal not reached, or by
+    the server when the mission is interrupted between two goals.
+    """
+
+    def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
+                 gui: bool = False, pictures: PictureQueue | None = None,
+                 observer: EpisodeObserver | None = None):
+        self.scenario = scenario
+        # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
+        # snapshots taken for them)
+        self.pictures = pictures
+        self.recognizer = recognizer
+        self.out_dir = out_dir
+        self.world = World(scenario, gui=gui)
+        self.robot = SimQbo(self.world, scenario.robot,
+                            Disturbances(scenario.seed, scenario.noise_scale))
+        for _ in range(5):  # settle on the floor before the first sensor block
+            self.robot.tick()
+        self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of a mission
+        # the Robot the actions (and the baselines) drive: watched when someone observes
+        self.observer = observer
+        self.body: Robot = self.robot
+        if observer is not None:
+            watched = WatchedRobot(self.robot, observer, self.robot.true_pose)
+            observer.begin(scenario, [(self.world.body_name(body), box)
+                                      for body, box, _ in self.world.obstacles],
+                           self.robot.time_s())
+            watched.observe_tick()
+            self.body = watched
+        self.started_wall = time.perf_counter()
+        self.pending_events = list(scenario.events)  # each fires once a mission
+        self.events: list[dict] = []  # every goal's, in order, each naming its goal
+        self.echoes = EchoMemory()  # what the last scans saw, for the next actions
+        self.scan_sign = 1  # search_Qbo's scans turn left and right in turn
+        self.recognition_s = 0.0
+        self.goal_summaries: list[dict] = []  # one per goal ended
+        self.final_summary: dict | None = None  # set when the mission is over
+        self.snapshots: list[tuple[str, object]] = []
+        self.contacts_traced = 0  # robot.contacts already written to the trace
+        self.trace = None
+        if out_dir is not None:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            self.trace = (out_dir / "trace.jsonl").open("w", encoding="utf-8", buffering=1)
+            self.snapshot("start")
+
+    @property
+    def over(self) -> bool:
+        """The mission has ended: its last goal, or a goal not reached."""
+        return self.final_summary is not None
+
+    def goal_ended(self, summary: dict) -> None:
+        """A goal's executor finished with this summary (once per goal): the mission ends
+        with its last goal or any goal not reached; summary.json is written after every
+        goal, whole each time, so that a mission interrupted later keeps it."""
+        self.goal_summaries.append(summary)
+        last = len(self.goal_summaries) == len(self.scenario.goals)
+        if last or not summary["reached"]:
+            self.end(summary["status"])
+        elif self.out_dir is not None:
+            write_atomically(self.out_dir / "summary.json",
+                             json.dumps(self.summary(None), indent=2) + "\n")
+
+    def end(self, status: str) -> None:
+        """The mission is over, with `status` (its last goal's, or `interrupted` between
+        goals): the record's last write, the pictures, and the world released.  Once."""
+        try:
+            if self.trace is not None:
+                self.trace.close()
+            if self.observer is not None:  # first: its finishing counts in the summary
+                self.observer.end()
+            self.final_summary = self.summary(status)
+            if self.out_dir is not None:
+                write_atomically(self.out_dir / "summary.json",
+                                 json.dumps(self.final_summary, indent=2) + "\n")
+                if self.pictures is not None:
+                    self.pictures.draw(self.out_dir, self.scenario,
+                                       [(box, placed) for _, box, placed in self.world.obstacles],
+                                       list(self.robot.path), self.events, self.snapshots,
+                                       status)
+        finally:
+            self.world.close()
+
+    def summary(self, status: str | None) -> dict:
+        """One goal's summary as it is, for a mission of one; else the mission's, with a
+        row per goal (`status` None: under way)."""
+        if not self.scenario.is_mission and self.goal_summaries:
+            return self.goal_summaries[0]
+        rows = self.goal_summaries
+        reached = [row for row in rows if row["reached"]]
+        wall = time.perf_counter() - self.started_wall
+        return {
+            "scenario": self.scenario.name, "seed": self.scenario.seed, "mission": True,
+            "goals": list(self.scenario.goals),
+            "status": status or "under_way",
+            "reached": len(reached) == len(self.scenario.goals),
+            "goals_reached": len(reached),
+            "decisions": sum(row["decisions"] for row in rows),
+            "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
+            "path_length_m": round(self.robot.path_length_m, 4),
+            "odometry_heading_error_deg": round(odometry_heading_error_deg(self), 2),
+            "collisions": len(self.robot.collisions),
+            "contacts": contact_counts(self),
+            "noise_scale": self.scenario.noise_scale,
+            "per_goal": [{key: row[key] for key in GOAL_ROW} for row in rows],
+            "events": self.events,
+        }
+
+    def snapshot(self, key: str) -> None:
+        """A third-person picture for figure.png, once per kind of moment."""
+        if self.out_dir is not None and self.pictures is not None \
+                and key not in {k for k, _ in self.snapshots}:
+            self.snapshots.append((key, self.world.snapshot()))
+
+
+# a goal's row in a mission's summary.json
+GOAL_ROW = ("goal", "status", "reached", "decisions", "sim_time_s", "path_length_m",
+            "start_distance_m", "final_distance_m", "odometry_heading_error_deg")
+
+
+def odometry_heading_error_deg(mission: SimMission) -> float:
+    """How far the odometry heading is from the truth (slip, scrapes, drift)."""
+    _, _, yaw = mission.robot.true_pose()
+    believed = mission.robot.odometry().heading_deg + mission.scenario.robot.yaw_deg
+    return normalize_degrees(yaw - believed)
+
+
+def contact_counts(mission: SimMission) -> dict:
+    """How many contacts began, per part of the body and per thing touched."""
+    parts: dict[str, int] = {}
+    things: dict[str, int] = {}
+    for _, part, body in mission.robot.contacts:
+        parts[part] = parts.get(part, 0) + 1
+        name = mission.world.body_name(body)
+        things[name] = things.get(name, 0) + 1
+    return {"total": len(mission.robot.contacts), "by_part": parts, "by_object": things}
