@@ -27,7 +27,7 @@ from server.actions.executor import EndStatus
 from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
 from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
-from server.wire.transcript import Transcript
+from server.wire.transcript import Transcript, transcript_name
 from sim.scenario import Scenario
 
 if TYPE_CHECKING:  # the simulation loads only where it runs
@@ -78,7 +78,8 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
             executor = current.next_goal()
         folder = executor.mission.out_dir
         recorder = executor.observer
-        transcript = Transcript(None if folder is None else folder / transcript_name(executor),
+        name = transcript_name(scenario.goals, executor.goal_index)
+        transcript = Transcript(None if folder is None else folder / name,
                                 executor.sim_time_s,
                                 listener=None if recorder is None else recorder.wire)
         result = serve_episode(conn, executor, transcript,
@@ -100,13 +101,6 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
         pictures.close()
         if view is not None:
             view.close()
-
-
-def transcript_name(executor: SimExecutor) -> str:
-    """transcript.txt; for a mission of several goals one per goal, `transcript-2-blue.txt`."""
-    if not executor.scenario.is_mission:
-        return "transcript.txt"
-    return f"transcript-{executor.goal_index + 1}-{executor.goal}.txt"
 
 
 @dataclass(frozen=True)

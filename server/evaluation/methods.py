@@ -39,6 +39,7 @@ from server.wire.decision_client import (
     run_swipl,
 )
 from server.wire.serving import EpisodeThread, MissionGoals
+from server.wire.transcript import transcript_name
 from sim.scenario import Scenario
 
 PATH_EVERY = 10  # keep every 10th control tick of the true path (0.5 s) for the plots
@@ -153,8 +154,7 @@ def run_program(program: Path, executor: SimExecutor, max_decisions: int,
     error = ""
     mission = executor.mission
     goals = executor.scenario.goals
-    names = ["transcript.txt"] if len(goals) == 1 else \
-        [f"transcript-{i}-{goal}.txt" for i, goal in enumerate(goals, 1)]
+    names = [transcript_name(goals, i) for i in range(len(goals))]
     log = None if out_dir is None else (out_dir / "log.txt").open("w")
     try:
         observer = executor.observer

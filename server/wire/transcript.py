@@ -13,7 +13,7 @@ robot's clock (deterministic in simulation).  Sides: `server` (a line sent),
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TextIO
 
@@ -57,6 +57,14 @@ class Transcript:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+def transcript_name(goals: Sequence[str], index: int) -> str:
+    """The file of goal `index` (from 0): transcript.txt for a single goal; for a mission
+    of several one per goal, `transcript-2-blue.txt` (PROTOCOL.md, Missions)."""
+    if len(goals) == 1:
+        return "transcript.txt"
+    return f"transcript-{index + 1}-{goals[index]}.txt"
 
 
 def read_transcript(path: Path) -> list[tuple[str, str, str]]:
