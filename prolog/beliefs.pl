@@ -486,6 +486,11 @@ estimate_drift :-
 corrected_path([S0-X0-Y0|Path], K, [S0-X0-Y0|Corrected]) :-
     foldl(correct_step(K), Path, Corrected, S0-X0-Y0-X0-Y0, _).
 
+%!  correct_step(+K, +Point, -Corrected, +Previous, -Next) is det.
+%
+%   One block of corrected_path/3: the odometry step from the previous
+%   point, turned back by K degrees a metre of the path up to it, added to
+%   the previous corrected point (foldl/4's state: S-X-Y-CX-CY).
 correct_step(K, S-X-Y, S-CX-CY, _-PX-PY-PCX-PCY, S-X-Y-CX-CY) :-
     Back is -K * S * pi / 180,
     DX is X - PX, DY is Y - PY,
@@ -502,6 +507,10 @@ correct_step(K, S-X-Y, S-CX-CY, _-PX-PY-PCX-PCY, S-X-Y-CX-CY) :-
 rays_cost(Targets, Corrected, K, Cost, Rays) :-
     foldl(target_cost(Corrected, K), Targets, 0.0-0, Cost-Rays).
 
+%!  target_cost(+Corrected, +K, +Target, +Sums0, -Sums) is det.
+%
+%   Add one target's squared angular misses and its number of rays to the
+%   sums Cost-Rays (nothing for a target with too few rays).
 target_cost(Corrected, K, Target, Cost0-Rays0, Cost-Rays) :-
     findall(ray(0, CX, CY, Dir),
             ( ray_at(Target, S, Seen),
