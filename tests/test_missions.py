@@ -15,7 +15,8 @@ import time
 
 import pytest
 
-from server.evaluation.harness import evaluate, goal_success, plan_jobs
+from server.evaluation.goals import goal_success
+from server.evaluation.harness import evaluate, plan_jobs
 from sim.generator import random_scenario
 from sim.scenario import ScenarioError, dump_scenario, load_scenario, parse_scenario
 from tests.mcap_files import read_mcap

@@ -35,21 +35,19 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from server.actions.executor import EndStatus
 from server.evaluation.cluster import check_engine, run_tasks
+from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
 from sim.files import write_atomically
 from sim.generator import SUITES
-from sim.looks import HOME
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
            "final_distance_m", "odometry_heading_error_deg", "goals", "goals_reached",
            "goal_statuses", "operators_sha1", "error")
 EPISODE_TIMEOUT_S = 300.0  # wall seconds; an episode that takes longer has hung
-NOT_TRIED = "not_tried"  # a mission's goal after one not reached
 
 
 @dataclass(frozen=True)
@@ -263,30 +261,6 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
                      "methods": order,
                      "noises": sorted({j.noise for j in jobs_list})},
             "paper_vs_paper_python": _agreement(rows)}
-
-
-def goal_success(rows: list[dict]) -> dict:
-    """Per place in the missions (1st goal, 2nd, ...) and for targets and home apart:
-    goals reached, of those the missions tried, of those planned (a goal after an
-    unreached one is never tried)."""
-    places: dict[int, list[int]] = {}
-    kinds = {"target": [0, 0, 0], "home": [0, 0, 0]}
-    for row in rows:
-        for index, entry in enumerate(str(row.get("goal_statuses") or "").split()):
-            goal, status = entry.split(":")
-            for tally in (places.setdefault(index + 1, [0, 0, 0]),
-                          kinds["home" if goal == HOME else "target"]):
-                tally[0] += status == EndStatus.REACHED
-                tally[1] += status != NOT_TRIED
-                tally[2] += 1
-
-    def shaped(tally: list[int]) -> dict:
-        reached, tried, planned = tally
-        return {"reached": reached, "tried": tried, "planned": planned,
-                "success_rate": round(reached / planned, 4) if planned else None}
-
-    return {"by_place": {f"goal {k}": shaped(places[k]) for k in sorted(places)},
-            "targets": shaped(kinds["target"]), "home": shaped(kinds["home"])}
 
 
 def _agreement(rows: list[dict]) -> dict:

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from server.actions.pictures import save_figure
+from server.evaluation.goals import goal_success
 from server.evaluation.stats import wilson_interval
 
 
@@ -97,20 +98,15 @@ def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
 
 def _goal_success(path: Path, rows, methods) -> None:
     """Per method, the share of missions whose k-th goal was reached (the last: home)."""
-    places = max(int(r["goals"]) for r in rows)
-    figure, axes = plt.subplots(figsize=(2.5 + 1.2 * places, 4))
+    places = list(goal_success(rows)["by_place"])
+    figure, axes = plt.subplots(figsize=(2.5 + 1.2 * len(places), 4))
     width = 0.8 / len(methods)
     for m, method in enumerate(methods):
-        members = [r for r in rows if r["method"] == method]
-        rates = []
-        for place in range(places):
-            planned = [r for r in members if int(r["goals"]) > place]
-            reached = sum(1 for r in planned
-                          if str(r["goal_statuses"]).split()[place].endswith(":reached"))
-            rates.append(100 * reached / len(planned) if planned else 0.0)
-        axes.bar([k + m * width for k in range(places)], rates, width, label=method)
-    axes.set_xticks([k + 0.4 - width / 2 for k in range(places)],
-                    [f"goal {k + 1}" for k in range(places)])
+        by_place = goal_success([r for r in rows if r["method"] == method])["by_place"]
+        rates = [100 * (by_place[p]["success_rate"] or 0.0) if p in by_place else 0.0
+                 for p in places]
+        axes.bar([k + m * width for k in range(len(places))], rates, width, label=method)
+    axes.set_xticks([k + 0.4 - width / 2 for k in range(len(places))], places)
     axes.set_ylabel("goal reached (% of the missions that have it;\nhome is each one's last)")
     axes.set_ylim(0, 105)
     axes.legend(fontsize=7, loc="lower left")
