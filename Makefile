@@ -1,7 +1,12 @@
 # Every target works as the first command after a clone: it depends on `setup`,
-# which installs SWI-Prolog (Debian) when missing and the project into .venv.
+# which installs from Debian what is missing (SWI-Prolog; ROS 1's Python packages, which
+# import only under Debian's own /usr/bin/python3) and the project into .venv, made from
+# that Python with --system-site-packages so that rospy is seen beside the pip packages.
 
-PYTHON ?= python3
+PYTHON ?= /usr/bin/python3
+ROS_DEBS := python3-rospy python3-rosmaster python3-roslaunch python3-std-msgs \
+            python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-rosbag \
+            python3-rostopic python3-rosnode python3-venv
 VENV   := .venv
 PY     := $(VENV)/bin/python
 QBO    := $(VENV)/bin/qbo
@@ -12,13 +17,17 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile
 	@command -v swipl >/dev/null 2>&1 || { \
 	  echo "setup: installing SWI-Prolog from Debian (swi-prolog-nox)"; \
 	  $(SUDO) apt-get update && \
 	  $(SUDO) apt-get install -y --no-install-recommends swi-prolog-nox; }
+	@$(PYTHON) -c 'import rospy, rosbag, rosmaster, ensurepip' >/dev/null 2>&1 || { \
+	  echo "setup: installing ROS 1 from Debian (about 170 MB)"; \
+	  $(SUDO) apt-get update && \
+	  $(SUDO) apt-get install -y --no-install-recommends $(ROS_DEBS); }
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 needed, found " + sys.version'
-	$(PYTHON) -m venv $(VENV)
+	$(PYTHON) -m venv --clear --system-site-packages $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev,dask]'
 	@touch $@

@@ -88,7 +88,7 @@ def bench_protocol(cycles: int = 20000) -> list[Row]:
 
 def _physics_steps_per_s(scenario, seconds: float) -> float:
     from sim.disturbances import Disturbances
-    from sim.qbo import STEPS_PER_TICK, SimQbo
+    from sim.qbo import SimQbo
     from sim.world import World
 
     world = World(scenario)
@@ -100,7 +100,7 @@ def _physics_steps_per_s(scenario, seconds: float) -> float:
         robot.tick()  # physics steps plus odometry, contact and path bookkeeping
     elapsed = time.perf_counter() - started
     world.close()
-    return ticks * STEPS_PER_TICK / elapsed
+    return ticks * robot.steps_per_tick / elapsed
 
 
 def bench_body() -> list[Row]:
@@ -245,6 +245,87 @@ def bench_mcap(pairs: int = 6) -> list[Row]:
                 statistics.median(recording) * 100, "% episode"),
             Row("mcap", "experiment 1's episode.mcap", size_mb, "MB", "<= 2", None,
                 size_mb <= 2)]
+
+
+def _run(scenario: str, out: str, *options: str) -> float:
+    """`qbo run SCENARIO --out OUT OPTIONS`, command to exit, in wall seconds."""
+    import sys
+
+    started = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "server.cli", "run", scenario, "--out", out,
+                    *options], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - started
+
+
+def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
+    """Experiments 1 and 2 over ROS (a master, the simulated Q.bo node, the server,
+    decide.pl) against the same runs with --robot sim, alternated, seeds 1-5: reached, the
+    event sequence, decisions and robot time per run; over experiment 1's runs, the
+    medians of the real-time factor (in the episode, and command to exit) and its ratio to
+    --robot sim, the cmd_vel -> odom latency (robot time) against one odom period, the
+    late control ticks, and when a real robot's sensed criterion would have ended it."""
+    import statistics
+    import tempfile
+
+    kinds = {"sim": ("--no-mcap",), "ros": ("--no-mcap", "--robot", "ros")}
+    runs: dict[tuple[str, int, str], tuple[dict, float]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for experiment in ("experiment1", "experiment2"):
+            for i, seed in enumerate(seeds):
+                for kind in list(kinds) if i % 2 == 0 else reversed(kinds):
+                    out = f"{tmp}/{experiment}-{seed}-{kind}"
+                    wall = _run(experiment, out, "--seed", str(seed), *kinds[kind])
+                    summary = json.loads((Path(out) / "summary.json").read_text())
+                    runs[experiment, seed, kind] = (summary, wall)
+        bag_mb = (Path(tmp) / f"experiment1-{seeds[0]}-ros" / "episode.bag").stat().st_size / 1e6
+
+    def rtf(kind: str, whole: bool) -> float:
+        return statistics.median(
+            summary["sim_time_s"] / (wall if whole else summary["wall_time_s"])
+            for (experiment, _, k), (summary, wall) in runs.items()
+            if experiment == "experiment1" and k == kind)
+
+    timings = [summary["ros_timing"] for (_, _, kind), (summary, _) in runs.items()
+               if kind == "ros"]
+    p95 = statistics.median(t["cmd_vel_to_odom_s"]["p95"] for t in timings)
+    period = timings[0]["odom_period_s"]
+    late = statistics.median(t["late_ticks"] / t["ticks"] for t in timings)
+    rows = [Row("ros", "experiment 1 --robot sim, real-time factor in the episode (median)",
+                rtf("sim", False), "x real time"),
+            Row("ros", "experiment 1 --robot ros, real-time factor in the episode",
+                rtf("ros", False), "x real time", ">= 10", rtf("ros", False) / rtf("sim", False),
+                rtf("ros", False) >= 10),
+            Row("ros", "experiment 1 --robot sim, real-time factor command to exit",
+                rtf("sim", True), "x real time"),
+            Row("ros", "experiment 1 --robot ros, command to exit (master, node included)",
+                rtf("ros", True), "x real time", "", rtf("ros", True) / rtf("sim", True)),
+            Row("ros", "cmd_vel -> odom latency p95 (robot time), median over runs", p95, "s",
+                f"<= {period:.4f} (one odom period)", p95 / period, p95 <= period),
+            Row("ros", "  late control ticks (a period or more), median", late * 100, "% ticks"),
+            Row("ros", "experiment 1's episode.bag", bag_mb, "MB")]
+    same = 0
+    for (experiment, seed, kind), (summary, _) in sorted(runs.items()):
+        if kind != "ros":
+            continue
+        sim = runs[experiment, seed, "sim"][0]
+        alike = _kinds(summary) == _kinds(sim)
+        same += alike
+        reached = [e["decision"] for e in summary["events"] if e["kind"] == "reached"]
+        sensed = (summary["sensed_reached"] or {}).get("decision")
+        rows.append(Row(
+            "ros", f"{experiment} seed {seed}: {summary['status']} in {summary['decisions']} "
+                   f"decisions (sim {sim['status']} in {sim['decisions']}); events "
+                   f"{'as' if alike else 'NOT as'} sim; sensed end at decision {sensed} "
+                   f"(truth {reached[0] if reached else None}); robot time ros / sim",
+            summary["sim_time_s"] / sim["sim_time_s"], "x", "reached", None,
+            summary["reached"]))
+    rows.append(Row("ros", "runs over ROS with the event sequence of --robot sim", same,
+                    f"of {len(timings)}", "all", None, same == len(timings)))
+    return rows
+
+
+def _kinds(summary: dict) -> list[str]:
+    return [event["kind"] for event in summary["events"]]
 
 
 class LineClient:
@@ -449,6 +530,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "eye": bench_eye,
     "experiment": bench_experiment,
     "mcap": bench_mcap,
+    "ros": bench_ros,
     "eval": bench_evaluation,
     "scaling": bench_scaling,
     "suite": bench_suite,

@@ -1,9 +1,11 @@
 """`qbo`: the command line of the project.
 
     qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--episodes N] [--gui]
-             [--no-mcap] [--live [--live-port P] [--live-speed FACTOR]]
+             [--no-mcap] [--live [--live-port P] [--live-speed FACTOR]] [ROBOT]
     qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
-             [--program FILE.pl] [--gui] [--no-mcap]
+             [--program FILE.pl] [--gui] [--no-mcap] [ROBOT]
+    ROBOT: --robot sim|ros [--ros-sim | --no-ros-sim] [--ros-interface FILE.toml]
+           [--real-time-factor X]
     qbo train [--method svm|opencv-svm ...] [--out report.json]
     qbo eval [--suite static|dynamic|all] [--n N] [--seed S] [--jobs J] [--noise SCALE ...]
              [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
@@ -57,10 +59,44 @@ def _scenario(args: argparse.Namespace):
     return scenario if args.seed is None else replace(scenario, seed=args.seed)
 
 
+def _ros_options(args: argparse.Namespace):
+    """The RosOptions of --robot ros, None for --robot sim; ValueError names a bad one."""
+    import os
+
+    if args.robot == "sim":
+        given = [flag for flag, value in (("--ros-sim/--no-ros-sim", args.ros_sim),
+                                          ("--ros-interface", args.ros_interface),
+                                          ("--real-time-factor", args.real_time_factor))
+                 if value is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)}: only with --robot ros")
+        return None
+    from server.ros.missions import RosOptions
+
+    simulate = args.ros_sim if args.ros_sim is not None else "ROS_MASTER_URI" not in os.environ
+    if args.real_time_factor is not None and args.real_time_factor <= 0:
+        raise ValueError(f"--real-time-factor must be positive, got {args.real_time_factor:g}")
+    if args.real_time_factor is not None and not simulate:
+        raise ValueError("--real-time-factor: a real robot runs in real time (--no-ros-sim)")
+    if args.ros_interface is not None:
+        from sim.ros_interface import load_interface
+
+        load_interface(args.ros_interface)  # InterfaceError (a ValueError) names what is wrong
+    if args.gui:
+        raise ValueError("--gui: with --robot ros the world is the ROS node's (no window)")
+    return RosOptions(simulate, args.ros_interface, args.real_time_factor)
+
+
 def _serve(args: argparse.Namespace) -> int:
+    from server.ros.errors import RosError
     from server.run import LiveOptions, serve
     from server.wire.listener import ServerError
 
+    try:
+        ros = _ros_options(args)
+    except ValueError as error:
+        print(f"qbo serve: {error}", file=sys.stderr)
+        return USAGE_ERROR
     if args.live_speed <= 0:
         print(f"qbo serve: --live-speed must be positive, got {args.live_speed:g}",
               file=sys.stderr)
@@ -69,10 +105,13 @@ def _serve(args: argparse.Namespace) -> int:
     try:
         serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
               gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
-              mcap=not args.no_mcap, live=live)
+              mcap=not args.no_mcap, live=live, ros=ros)
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
+    except RosError as error:  # no ROS, no master, or the robot stopped answering
+        print(f"qbo serve: {error}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("qbo serve: stopped", file=sys.stderr)
         return 130
@@ -89,9 +128,42 @@ def _run(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"qbo run: --program: {error}", file=sys.stderr)
         return USAGE_ERROR
+    try:
+        _ros_options(args)
+    except ValueError as error:
+        print(f"qbo run: {error}", file=sys.stderr)
+        return USAGE_ERROR
     client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
     return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
-               client=client, gui=args.gui, program=program, mcap=not args.no_mcap)
+               client=client, gui=args.gui, program=program, mcap=not args.no_mcap,
+               robot_options=_robot_flags(args))
+
+
+def _robot_flags(args: argparse.Namespace) -> list[str]:
+    """The robot's options again, for the `qbo serve` that `qbo run` starts."""
+    flags = ["--robot", args.robot]
+    if args.ros_sim is not None:
+        flags.append("--ros-sim" if args.ros_sim else "--no-ros-sim")
+    if args.ros_interface is not None:
+        flags += ["--ros-interface", str(args.ros_interface)]
+    if args.real_time_factor is not None:
+        flags += ["--real-time-factor", repr(args.real_time_factor)]
+    return flags
+
+
+def _add_robot_options(parser: argparse.ArgumentParser) -> None:
+    robot = parser.add_argument_group("the robot")
+    robot.add_argument("--robot", choices=("sim", "ros"), default="sim",
+                       help="sim: PyBullet in this process (default); ros: over ROS 1 topics")
+    robot.add_argument("--ros-sim", action=argparse.BooleanOptionalAction, default=None,
+                       help="start a ROS master on 127.0.0.1 and a simulated Q.bo node "
+                            "(default unless ROS_MASTER_URI is set); --no-ros-sim: drive "
+                            "the robot of ROS_MASTER_URI (README: On a real Q.bo)")
+    robot.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
+                       help="topic names, frames and rates ([ros] table); default Q.bo's")
+    robot.add_argument("--real-time-factor", type=float, default=None, metavar="X",
+                       help="with --ros-sim, hold the simulation to X times real time "
+                            "(default: as fast as it runs)")
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -164,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the live view's port on --host (default 8765, 0: a free one)")
     serve.add_argument("--live-speed", type=float, default=1.0, metavar="FACTOR",
                        help="with --live, hold episodes to robot time x FACTOR (default 1)")
+    _add_robot_options(serve)
     serve.set_defaults(handler=_serve)
 
     run = commands.add_parser("run", help="one episode: server and decide.pl; exit 0 if reached")
@@ -178,6 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true")
     run.add_argument("--no-mcap", action="store_true", help="do not write episode.mcap")
+    _add_robot_options(run)
     run.set_defaults(handler=_run)
 
     train = commands.add_parser("train", help="train the recognisers, report them side by side")

@@ -30,8 +30,9 @@ from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript, transcript_name
 from sim.scenario import Scenario
 
-if TYPE_CHECKING:  # the simulation loads only where it runs
+if TYPE_CHECKING:  # the simulation (and ROS) load only where they run
     from server.actions.sim_executor import SimExecutor
+    from server.ros.missions import RosOptions
 
 LISTENING = "qbo serve: listening on"
 LIVE = "qbo serve: live view on"
@@ -39,23 +40,50 @@ LIVE = "qbo serve: live view on"
 
 def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
           episodes: int | None = None, gui: bool = False, idle_timeout_s: float = 300.0,
-          allow_remote: bool = False, mcap: bool = True, live: LiveOptions | None = None) \
-        -> None:
+          allow_remote: bool = False, mcap: bool = True, live: LiveOptions | None = None,
+          ros: RosOptions | None = None) -> None:
     """With `out`, each episode's record, episode.mcap included unless not `mcap`; with
-    `live`, a Foxglove WebSocket server streams every episode while it runs."""
+    `live`, a Foxglove WebSocket server streams every episode while it runs; with `ros`,
+    the robot is driven over ROS 1 (server/ros): a simulated Q.bo node started for each
+    mission, or the real robot of ROS_MASTER_URI."""
     from classifier.recognizer import load_or_train
-    from server.actions.pictures import PictureQueue
-    from server.actions.sim_executor import SimExecutor
-    from server.foxglove.recorder import mcap_recorder
 
     recognizer = load_or_train("svm")
-    server = ActionServer(host, port, allow_remote=allow_remote)
-    print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
-          f"(scenario {scenario.name}, seed {scenario.seed})", flush=True)
     # both end the episode as `interrupted`; SIGINT explicitly, because a process started
     # in the background by a shell inherits SIGINT ignored and Python then leaves it so
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    with contextlib.ExitStack() as stack:
+        session = None if ros is None else stack.enter_context(ros_session(ros))
+        _serve(scenario, recognizer, host, port, out, episodes=episodes, gui=gui,
+               idle_timeout_s=idle_timeout_s, allow_remote=allow_remote, mcap=mcap, live=live,
+               ros=ros, session=session)
+
+
+def ros_session(ros: RosOptions):
+    """This process's node on a master: its own (with --ros-sim), else ROS_MASTER_URI's."""
+    from server.ros.errors import RosError
+    from server.ros.session import RosSession, ros_available
+
+    missing = ros_available()
+    if missing is not None:
+        raise RosError(missing)
+    return RosSession(own_master=ros.simulate)
+
+
+def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | None, *,
+           episodes: int | None, gui: bool, idle_timeout_s: float, allow_remote: bool,
+           mcap: bool, live: LiveOptions | None, ros: RosOptions | None, session) -> None:
+    from server.actions.pictures import PictureQueue
+    from server.actions.sim_executor import SimExecutor
+    from server.foxglove.recorder import mcap_recorder
+
+    if ros is not None:
+        from server.ros.missions import mission_body
+    server = ActionServer(host, port, allow_remote=allow_remote)
+    print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
+          f"(scenario {scenario.name}, seed {scenario.seed}"
+          f"{'' if ros is None else ', robot over ROS at ' + session.master_uri})", flush=True)
     missions = 0
     pictures = PictureQueue()
     view = None if live is None else start_live_view(live, allow_remote)
@@ -72,8 +100,11 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
                 recorder = view.recorder(mcap_path)
             else:
                 recorder = None if mcap_path is None else mcap_recorder(mcap_path)
-            executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=pictures,
-                                   observer=recorder)
+            body = None if ros is None else mission_body(session, scenario, ros, folder)
+            # a real robot's record has no truth to draw
+            drawn = pictures if ros is None or ros.simulate else None
+            executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=drawn,
+                                   observer=recorder, body=body)
         else:  # the mission's next goal, from where the robot stands
             executor = current.next_goal()
         folder = executor.mission.out_dir
@@ -158,7 +189,9 @@ def tee_stdout(path: Path) -> Iterator[None]:
 
 def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         seed: int | None = None, client: str = "pyswip", gui: bool = False,
-        program: Path = DECIDE_PL, mcap: bool = True) -> int:
+        program: Path = DECIDE_PL, mcap: bool = True,
+        robot_options: list[str] | None = None) -> int:
+    """`robot_options`: `qbo serve`'s robot flags (--robot ros ...), passed on."""
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
@@ -170,6 +203,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         command.append("--gui")
     if not mcap:
         command.append("--no-mcap")
+    command += robot_options or []
     server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
     try:
         address = _await_listening(server)
@@ -199,9 +233,16 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
                                        for row in summary["per_goal"]) + ")"
     print(f"qbo run: {summary['scenario']} seed {summary['seed']}: {summary['status']}{goals} "
           f"after {summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot time, "
-          f"{summary['wall_time_s']:.1f} s wall, path {summary['path_length_m']:.2f} m, "
-          f"{summary['collisions']} collisions; events: {kinds}; record in {out}")
+          f"{summary['wall_time_s']:.1f} s wall, {_truth_said(summary)}; events: {kinds}; "
+          f"record in {out}")
     return 0 if summary["reached"] else 1
+
+
+def _truth_said(summary: dict) -> str:
+    """The path and collisions, which only a simulation knows."""
+    if summary["path_length_m"] is None:
+        return "no ground truth (a real robot)"
+    return f"path {summary['path_length_m']:.2f} m, {summary['collisions']} collisions"
 
 
 def _mission_ended_early(summary_path: Path) -> bool:

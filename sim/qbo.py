@@ -43,7 +43,6 @@ from sim.world import FLOOR_GROUP, PHYSICS_STEP_S, WHEEL_GROUP, World, p
 
 URDF = Path(__file__).parent / "urdf" / "qbo.urdf"
 CONTROL_PERIOD_S = 0.05  # 20 Hz control tick (the real /odom is 15 Hz, sonars 5-10 Hz)
-STEPS_PER_TICK = round(CONTROL_PERIOD_S / PHYSICS_STEP_S)
 HEAD_TORQUE_NM = 10.0  # a servo that holds its position (the sim head has no backlash)
 WHEEL_TORQUE_NM = 4.0  # enough for 1 m/s^2 on 8 kg with 0.102 m wheels, with margin
 # the SRF10 beam, a cone some 30 deg wide, as five rays
@@ -61,9 +60,17 @@ def vertical_fov_deg(hfov_deg: float, width: int, height: int) -> float:
 class SimQbo:
     """A Q.bo in `world`, starting at `start`, disturbed by `disturbances`."""
 
-    control_period_s = CONTROL_PERIOD_S
-
-    def __init__(self, world: World, start: Pose, disturbances: Disturbances):
+    def __init__(self, world: World, start: Pose, disturbances: Disturbances, *,
+                 tick_s: float = CONTROL_PERIOD_S):
+        """`tick_s`: the robot time one tick() lets pass, a whole number of physics
+        steps (the ROS node, sim/ros_node.py, ticks finer than the control period to
+        publish at the real robot's rates)."""
+        steps = round(tick_s / PHYSICS_STEP_S)
+        if steps < 1 or abs(steps * PHYSICS_STEP_S - tick_s) > 1e-9:
+            raise ValueError(f"tick_s {tick_s} s is not a whole number of physics steps "
+                             f"({PHYSICS_STEP_S:.6f} s)")
+        self.control_period_s = tick_s
+        self.steps_per_tick = steps
         self.world = world
         self.disturbances = disturbances
         b = self.bullet = world.bullet
@@ -145,9 +152,9 @@ class SimQbo:
     def tick(self) -> None:
         started = time.perf_counter()
         self._drive()
-        for _ in range(STEPS_PER_TICK):
+        for _ in range(self.steps_per_tick):
             self.bullet.stepSimulation()
-        self._steps += STEPS_PER_TICK
+        self._steps += self.steps_per_tick
         self._integrate_odometry()
         self._track_truth()
         self.wall_s["physics"] += time.perf_counter() - started
@@ -160,7 +167,7 @@ class SimQbo:
         half_track = WHEEL_SEPARATION_M / 2
         wanted = ((linear - angular * half_track) / WHEEL_RADIUS_M,
                   (linear + angular * half_track) / WHEEL_RADIUS_M)
-        max_change = MAX_ACCEL_MPS2 * CONTROL_PERIOD_S / WHEEL_RADIUS_M
+        max_change = MAX_ACCEL_MPS2 * self.control_period_s / WHEEL_RADIUS_M
         for i in range(2):
             change = min(max(wanted[i] - self._wheel_speed[i], -max_change), max_change)
             self._wheel_speed[i] += change
@@ -188,7 +195,7 @@ class SimQbo:
         mid_heading = self._heading_rad + turn / 2
         odo = self._odometry
         self._heading_rad += turn + math.radians(
-            self.disturbances.heading_drift_deg(CONTROL_PERIOD_S))
+            self.disturbances.heading_drift_deg(self.control_period_s))
         self._odometry = Odometry(odo.x_m + distance * math.cos(mid_heading),
                                   odo.y_m + distance * math.sin(mid_heading),
                                   normalize_degrees(math.degrees(self._heading_rad)))

@@ -10,7 +10,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("server", "sim", "classifier")
 # which layer may import which: evaluation -> baselines -> actions <- wire; the server's
-# top level (cli, run, bench) over all of them; everything over sim; classifier over sim
+# top level (cli, run, bench) over all of them, ros (a body) among them; everything over
+# sim; classifier over sim
 ALLOWED = {
     "server.actions": {"server.actions", "sim", "classifier"},
     "server.wire": {"server.wire", "server.actions", "sim"},
@@ -18,6 +19,8 @@ ALLOWED = {
     "server.evaluation": {"server.evaluation", "server.baselines", "server.actions",
                           "server.wire", "server.foxglove", "sim", "classifier"},
     "server.foxglove": {"server.foxglove", "server.actions", "sim", "classifier"},
+    # the robot over ROS: a body for the actions' missions, made from the top level
+    "server.ros": {"server.ros", "sim"},
     "classifier": {"classifier", "sim"},
     "sim": {"sim"},
 }

@@ -42,16 +42,22 @@ class SimMission:
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: EpisodeObserver | None = None):
+                 observer: EpisodeObserver | None = None, body: MissionBody | None = None):
+        """`body`: the world and the robot when they are not this process's PyBullet
+        (server/ros: a simulated Q.bo node over ROS, or a real robot); the robot must
+        have SimQbo's record keeping, its truth None where there is none."""
         self.scenario = scenario
         # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
         # snapshots taken for them)
         self.pictures = pictures
         self.recognizer = recognizer
         self.out_dir = out_dir
-        self.world = World(scenario, gui=gui)
-        self.robot = SimQbo(self.world, scenario.robot,
-                            Disturbances(scenario.seed, scenario.noise_scale))
+        if body is None:
+            self.world = World(scenario, gui=gui)
+            self.robot = SimQbo(self.world, scenario.robot,
+                                Disturbances(scenario.seed, scenario.noise_scale))
+        else:
+            self.world, self.robot = body
         for _ in range(5):  # settle on the floor before the first sensor block
             self.robot.tick()
         self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of a mission
@@ -80,6 +86,11 @@ class SimMission:
             out_dir.mkdir(parents=True, exist_ok=True)
             self.trace = (out_dir / "trace.jsonl").open("w", encoding="utf-8", buffering=1)
             self.snapshot("start")
+
+    @property
+    def has_truth(self) -> bool:
+        """The body knows where it truly is (a simulation); a real robot does not."""
+        return self.robot.true_pose() is not None
 
     @property
     def over(self) -> bool:
@@ -134,9 +145,9 @@ class SimMission:
             "goals_reached": len(reached),
             "decisions": sum(row["decisions"] for row in rows),
             "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
-            "path_length_m": round(self.robot.path_length_m, 4),
-            "odometry_heading_error_deg": round(odometry_heading_error_deg(self), 2),
-            "collisions": len(self.robot.collisions),
+            "path_length_m": rounded(self.robot.path_length_m, 4),
+            "odometry_heading_error_deg": rounded(odometry_heading_error_deg(self), 2),
+            "collisions": len(self.robot.collisions) if self.has_truth else None,
             "contacts": contact_counts(self),
             "noise_scale": self.scenario.noise_scale,
             "per_goal": [{key: row[key] for key in GOAL_ROW} for row in rows],
@@ -147,23 +158,42 @@ class SimMission:
         """A third-person picture for figure.png, once per kind of moment."""
         if self.out_dir is not None and self.pictures is not None \
                 and key not in {k for k, _ in self.snapshots}:
-            self.snapshots.append((key, self.world.snapshot()))
+            picture = self.world.snapshot()
+            if picture is not None:  # None: the world renders elsewhere (a ROS node)
+                self.snapshots.append((key, picture))
 
+
+# A mission's world and robot given from outside (SimMission's `body`): an object with
+# World's obstacles, body_name, add_obstacle, snapshot and close, and a robot with SimQbo's
+# record keeping (true_pose, path, path_length_m, collisions, contacts, wall_s,
+# begin_action, reset_odometry) beside the Robot interface.
+MissionBody = tuple[object, object]
 
 # a goal's row in a mission's summary.json
 GOAL_ROW = ("goal", "status", "reached", "decisions", "sim_time_s", "path_length_m",
             "start_distance_m", "final_distance_m", "odometry_heading_error_deg")
 
 
-def odometry_heading_error_deg(mission: SimMission) -> float:
+def rounded(value: float | None, digits: int) -> float | None:
+    """A record's number, or None where it is not known (a real robot's truth)."""
+    return None if value is None else round(value, digits)
+
+
+def odometry_heading_error_deg(mission: SimMission) -> float | None:
     """How far the odometry heading is from the truth (slip, scrapes, drift)."""
-    _, _, yaw = mission.robot.true_pose()
+    truth = mission.robot.true_pose()
+    if truth is None:
+        return None
+    yaw = truth[2]
     believed = mission.robot.odometry().heading_deg + mission.scenario.robot.yaw_deg
     return normalize_degrees(yaw - believed)
 
 
-def contact_counts(mission: SimMission) -> dict:
-    """How many contacts began, per part of the body and per thing touched."""
+def contact_counts(mission: SimMission) -> dict | None:
+    """How many contacts began, per part of the body and per thing touched (None: no
+    simulator tells)."""
+    if not mission.has_truth:
+        return None
     parts: dict[str, int] = {}
     things: dict[str, int] = {}
     for _, part, body in mission.robot.contacts:

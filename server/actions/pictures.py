@@ -9,7 +9,6 @@ figures.  Both use ground truth: they are for people, never for the decision pro
 
 from __future__ import annotations
 
-import ctypes
 import io
 import math
 import multiprocessing
@@ -26,6 +25,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
 from sim.files import write_atomically
+from sim.lifetime import end_with_parent
 from sim.looks import HOME, TARGET_COLOURS
 from sim.scenario import Box, Scenario
 
@@ -160,10 +160,8 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
                 status: str) -> None:
     """trajectory.png and figure.png of one episode, into its record folder."""
     draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
-    draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
-
-
-PR_SET_PDEATHSIG = 1  # linux/prctl.h: a signal for this process when its parent dies
+    if snapshots:  # none when the world renders in another process (a ROS node)
+        draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
 
 
 def _drawing_process_setup(parent_pid: int) -> None:
@@ -171,10 +169,7 @@ def _drawing_process_setup(parent_pid: int) -> None:
     dies (even by SIGKILL) the kernel ends this process too: a pool worker blocked on
     its task queue would otherwise wait forever."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    if os.getppid() != parent_pid:  # the server died before the line above
-        os._exit(1)
+    end_with_parent(parent_pid)
 
 
 class PictureQueue:

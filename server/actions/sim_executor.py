@@ -34,14 +34,33 @@ from server.actions.executor import (
     SensorBlock,
     Sighting,
 )
-from server.actions.mission import SimMission, contact_counts, odometry_heading_error_deg
+from server.actions.mission import (
+    MissionBody,
+    SimMission,
+    contact_counts,
+    odometry_heading_error_deg,
+    rounded,
+)
 from server.actions.watch import EpisodeObserver
+from sim.geometry import normalize_degrees
 from sim.looks import HOME
-from sim.robot import Robot
+from sim.robot import SONAR_HALF_CONE_DEG, SONAR_MOUNTS, Robot
 from sim.scenario import Box, Scenario
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
     from server.actions.pictures import PictureQueue
+
+
+# How far a sonar's echo may be from where the camera put the target, for the echo to be
+# taken as the target's (m): the eye's range estimates near the target are off by up to
+# some 0.2 m (experiment 1's last looks over ROS, seed 1: 0.52-0.56 m at 0.68-0.71 m).
+SENSED_RANGE_AGREEMENT_M = 0.25
+
+
+def _robot_timing(robot) -> dict:
+    """A robot over ROS tells how its time went (server/ros/robot.py's timing)."""
+    timing = getattr(robot, "timing", None)
+    return {} if timing is None else {"ros_timing": timing()}
 
 
 class SimExecutor:
@@ -50,9 +69,10 @@ class SimExecutor:
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: EpisodeObserver | None = None):
+                 observer: EpisodeObserver | None = None, body: MissionBody | None = None):
+        """`body`: SimMission's (a world and robot over ROS); None, this process's PyBullet."""
         self._begin(SimMission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
-                               observer=observer), 0)
+                               observer=observer, body=body), 0)
 
     @property
     def mission_over(self) -> bool:
@@ -83,6 +103,9 @@ class SimExecutor:
         # world's (its settling included), as a single-target episode always counted
         self._started_s = 0.0 if goal_index == 0 else self.robot.time_s()
         self._started_path_m = 0.0 if goal_index == 0 else self.robot.path_length_m
+        self._sighting: Sighting | None = None  # the last look's, while driving toward it
+        self._sighted_at = (0.0, 0.0)  # where the robot was (odometry) when it looked
+        self._sensed_end: dict | None = None  # when the sensed criterion first said so
         self._start_distance_m = self.distance_to_target()
         # the wall-time split counts from the goal's start too (the first goal's from the
         # world's building): physics, camera, recognition, recording so far
@@ -120,7 +143,8 @@ class SimExecutor:
         if self.goal == HOME:  # PROTOCOL.md, Missions: there is nothing to see of home
             self._last_look = {"found": False, "direction_deg": 0.0, "range_m": None,
                                "images": 0, "duration_s": 0.0}
-            return Sighting(False, 0.0)
+            self._sighting = Sighting(False, 0.0)
+            return self._sighting
         sighting, outcome = looking_qbo(self.body, self._recognise)
         found = sighting.found
         self._last_look = {"found": found, "direction_deg": sighting.direction_deg,
@@ -134,6 +158,9 @@ class SimExecutor:
         elif not found and self._saw_target:
             self._event("target_lost")
         self._saw_target = found
+        self._sighting = sighting
+        odo = self.robot.odometry()
+        self._sighted_at = (odo.x_m, odo.y_m)
         return sighting
 
     def forward_qbo(self, direction_deg: float) -> SensorBlock:
@@ -161,7 +188,14 @@ class SimExecutor:
         return self._after(move(self.body), name)
 
     def end_status(self) -> EndStatus | None:
-        if self.distance_to_target() <= self.scenario.limits.reach_distance_m:
+        sensed = self._sensed_reached()
+        distance = self.distance_to_target()
+        if sensed and self._sensed_end is None:  # compared with the truth, where known
+            self._sensed_end = {"decision": self.decisions,
+                                "true_distance_m": rounded(distance, 4)}
+        reached = sensed if distance is None \
+            else distance <= self.scenario.limits.reach_distance_m
+        if reached:
             return EndStatus.REACHED
         if self.robot.time_s() - self._started_s >= self.scenario.limits.max_sim_time_s:
             return EndStatus.BUDGET_EXHAUSTED
@@ -175,14 +209,39 @@ class SimExecutor:
         self.final_summary = self.summary(result)
         self.mission.goal_ended(self.final_summary)
 
+    def _sensed_reached(self) -> bool:
+        """A real robot's criterion, with no ground truth (README, "On a real Q.bo"): home
+        is reached when the odometry is within the reach distance of the start; a target,
+        when a front sonar's echo is within the reach distance from the axle, the last
+        look having seen the target in that sonar's cone (the robot has since only driven
+        toward it, with forward_Qbo) at the range the camera estimated, less the way
+        driven since: the echo is the target's, not an obstacle's before it.  The camera's
+        range alone is not enough: near the target it is off by up to some 0.2 m."""
+        reach = self.scenario.limits.reach_distance_m
+        odo = self.robot.odometry()
+        if self.goal == HOME:
+            return math.hypot(odo.x_m, odo.y_m) <= reach
+        if self._sighting is None or not self._sighting.found \
+                or self._sighting.range_m is None:
+            return False
+        bearing = normalize_degrees(self._sighting.direction_deg - odo.heading_deg)
+        expected = self._sighting.range_m - math.dist((odo.x_m, odo.y_m), self._sighted_at)
+        # the last sensor block's reading (the robot stands still while it looks)
+        echo = min(self._sonar) + SONAR_MOUNTS[0][0]  # from the axle
+        return abs(bearing) <= SONAR_HALF_CONE_DEG and echo <= reach \
+            and abs(echo - expected) <= SENSED_RANGE_AGREEMENT_M
+
     # ----------------------------------------------------------- record
 
-    def distance_to_target(self) -> float:
-        """From the robot's true centre to the goal's place (a target's centre, or home)."""
-        x, y, _ = self.robot.true_pose()
-        return math.dist((x, y), self.goal_position)
+    def distance_to_target(self) -> float | None:
+        """From the robot's true centre to the goal's place (a target's centre, or home);
+        None on a real robot, which has no ground truth."""
+        truth = self.robot.true_pose()
+        if truth is None:
+            return None
+        return math.dist(truth[:2], self.goal_position)
 
-    def odometry_heading_error_deg(self) -> float:
+    def odometry_heading_error_deg(self) -> float | None:
         """How far the odometry heading is from the truth (slip, scrapes, drift)."""
         return odometry_heading_error_deg(self.mission)
 
@@ -200,24 +259,31 @@ class SimExecutor:
             "sim_time_s": round(self.robot.time_s() - self._started_s, 3),
             "wall_time_s": round(wall, 3),
             "wall_time_split_s": {k: round(v, 3) for k, v in spent.items()},
-            "path_length_m": round(self.robot.path_length_m - self._started_path_m, 4),
-            "start_distance_m": round(self._start_distance_m, 4),
-            "final_distance_m": round(self.distance_to_target(), 4),
-            "odometry_heading_error_deg": round(self.odometry_heading_error_deg(), 2),
-            "collisions": len(self.robot.collisions),
+            "path_length_m": None if self.robot.path_length_m is None
+            else round(self.robot.path_length_m - self._started_path_m, 4),
+            "start_distance_m": rounded(self._start_distance_m, 4),
+            "final_distance_m": rounded(self.distance_to_target(), 4),
+            "odometry_heading_error_deg": rounded(self.odometry_heading_error_deg(), 2),
+            "collisions": len(self.robot.collisions) if mission.has_truth else None,
             "contacts": contact_counts(mission),
             "noise_scale": self.scenario.noise_scale,
+            # when a real robot's criterion would have ended the goal, and how far from
+            # the goal the robot truly was then (None: not known)
+            "sensed_reached": self._sensed_end,
             "events": mission.events[self._events_before:],
+            **_robot_timing(self.robot),
         }
 
     def _spent_so_far(self) -> dict[str, float]:
         """Wall seconds the mission has spent so far, per part (its clocks run on)."""
-        return {"physics": self.robot.wall_s["physics"], "camera": self.robot.wall_s["camera"],
+        return {**self.robot.wall_s,  # the body's: physics and camera, or waiting on ROS
                 "recognition": self.mission.recognition_s,
                 "recording": 0.0 if self.observer is None else self.observer.busy_s}
 
     def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
         self.decisions += 1
+        if outcome.action != "forward_Qbo":  # a look's sighting holds while driving to it
+            self._sighting = None
         self.operators.append(operator)
         block = self.sense()
         if outcome.found_obstacle:
@@ -229,12 +295,13 @@ class SimExecutor:
         self._obstacle = block.obstacle
         trace = self.mission.trace
         if trace is not None or self.observer is not None:
-            x, y, yaw = self.robot.true_pose()
+            truth = self.robot.true_pose()
             left, right = self._sonar
             record = {
                 "goal": self.goal, "decision": self.decisions,
                 "sim_time_s": round(self.robot.time_s(), 3),
-                "truth": {"x_m": x, "y_m": y, "yaw_deg": yaw},
+                "truth": None if truth is None
+                else {"x_m": truth[0], "y_m": truth[1], "yaw_deg": truth[2]},
                 "odometry": {"x_m": block.x_m, "y_m": block.y_m,
                              "heading_deg": block.direction_deg},
                 "sonar_m": [left, right], "obstacle": block.obstacle, "look": self._last_look,
@@ -267,12 +334,14 @@ class SimExecutor:
         return detection
 
     def _event(self, kind: str, picture: str | None = None) -> None:
-        """Record an event (where the robot truly was), with a snapshot the first time."""
-        x, y, _ = self.robot.true_pose()
+        """Record an event (where the robot truly was, if known), with a snapshot the
+        first time."""
+        truth = self.robot.true_pose()
         events = self.mission.events
         events.append({"goal": self.goal, "decision": self.decisions,
                        "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
-                       "x_m": round(x, 4), "y_m": round(y, 4)})
+                       "x_m": None if truth is None else round(truth[0], 4),
+                       "y_m": None if truth is None else round(truth[1], 4)})
         if self.observer is not None:
             self.observer.event(self.robot.time_s(), events[-1])
         self.mission.snapshot(picture or kind)
@@ -282,6 +351,12 @@ class SimExecutor:
         pending = self.mission.pending_events
         for event in [e for e in pending if e.when == when]:
             pending.remove(event)
+            if not self.mission.has_truth:  # a real world: the operator places it
+                print(f"qbo serve: {when}: place the scenario's obstacle now, "
+                      f"{event.ahead:g} m ahead of the robot toward the target and "
+                      f"{event.lateral:g} m to its left", flush=True)
+                self._event("obstacle_to_place")
+                continue
             x, y, _ = self.robot.true_pose()
             tx, ty = self.goal_position
             heading = math.atan2(ty - y, tx - x)

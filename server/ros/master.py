@@ -1,0 +1,29 @@
+"""A ROS master for one run: `python -m server.ros.master --parent PID --port N`.
+
+rosmaster itself (Debian's python3-rosmaster), in a process that ends with the run that
+started it (sim/lifetime.py): a bare rosmaster ignores SIGINT and outlives a killed
+parent.  It listens where ROS_IP says (server/ros/session.py sets 127.0.0.1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sim.lifetime import end_with_parent
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m server.ros.master")
+    parser.add_argument("--parent", type=int, required=True)
+    parser.add_argument("--port", type=int, required=True)
+    args = parser.parse_args(argv)
+    end_with_parent(args.parent)
+    import rosmaster
+
+    rosmaster.rosmaster_main(["rosmaster", "--core", "-p", str(args.port)])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""A mission's body over ROS, made for `qbo serve --robot ros` (server/run.py).
+
+`RosOptions` is what the command line says; `mission_body` makes, for one mission, the
+world and robot that actions/mission.py's SimMission takes as its `body`: with `simulate`,
+a simulated Q.bo node of the scenario started for the mission (its world is new, as
+`--robot sim` builds a new one), else the real robot on the session's master.  With a
+record folder, the mission's rosbag goes beside the rest of the record.  Closing the world
+(the mission's end) stops the base, closes the bag and stops the node.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from server.ros.bag import BagRecorder
+from server.ros.bodies import RealQbo, RealWorld, SimNodeWorld, SimTruthQbo
+from server.ros.session import RosSession
+from sim.ros_interface import RosInterface, load_interface
+from sim.scenario import Scenario
+
+BAG_NAME = "episode.bag"
+
+
+@dataclass(frozen=True)
+class RosOptions:
+    """`--ros-sim`, `--ros-interface`, `--real-time-factor`."""
+
+    simulate: bool = True  # start a simulated Q.bo node; False: the master's real robot
+    interface_file: Path | None = None  # topic names, frames, rates; None: Q.bo's
+    real_time_factor: float | None = None  # the simulation's ceiling; None: as fast as it can
+
+    def interface(self) -> RosInterface:
+        return RosInterface() if self.interface_file is None \
+            else load_interface(self.interface_file)
+
+
+def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
+                 out_dir: Path | None) -> tuple[object, object]:
+    """(world, robot) for one mission; the world's close() releases both."""
+    interface = options.interface()
+    releases = []  # what the mission holds, released newest first
+
+    def release() -> None:
+        while releases:
+            releases.pop()()
+
+    try:
+        if out_dir is not None:
+            bag = BagRecorder(_bag_path(out_dir))
+            releases.append(bag.close)
+        record = None if out_dir is None else bag.write
+        if options.simulate:
+            node = session.start_sim(scenario, options.interface_file,
+                                     options.real_time_factor)
+            releases.append(node.stop)
+            robot = SimTruthQbo(interface, record=record)
+            releases.append(robot.close)
+            world = SimNodeWorld(scenario, release)
+        else:
+            robot = RealQbo(interface, record=record)
+            releases.append(robot.close)
+            world = RealWorld(release)
+    except BaseException:
+        release()
+        raise
+    return world, robot
+
+
+def _bag_path(out_dir: Path) -> Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return out_dir / BAG_NAME

@@ -1,0 +1,223 @@
+"""The ROS processes of a run, started for it and stopped by their pid.
+
+`RosSession` is this process's place on a ROS master: with `own_master` it starts one
+(server/ros/master.py) on a free 127.0.0.1 port with /use_sim_time set, else it attaches
+to the master of ROS_MASTER_URI (a real robot's).  Either way it makes this process's one
+node (`rospy.init_node`, which would retry for ever without a master, so the master is
+asked first).  `SimNode` is the simulated Q.bo (sim/ros_node.py) in a process of its own.
+
+Every process started here runs in a session of its own (a terminal's Ctrl-C reaches the
+run only, which stops them in order), ends with its parent if the parent is killed
+outright (sim/lifetime.py), and is stopped by its pid: SIGTERM, then SIGKILL.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import xmlrpc.client
+from pathlib import Path
+
+from server.ros.errors import RosError
+from sim.scenario import Scenario, dump_scenario
+
+MASTER_START_S = 15.0  # wall seconds a master or node may take to come up
+STOP_S = 5.0  # wall seconds between SIGTERM and SIGKILL
+NODE_NAME = "qbo_server"
+_node_master: str | None = None  # the master this process's node is on, once made
+
+
+def ros_available() -> str | None:
+    """Why ROS 1 cannot be used from this Python, or None when it can."""
+    try:
+        import rospy  # noqa: F401
+    except ImportError as exc:
+        return (f"rospy does not import ({exc}): ROS 1 comes from Debian's packages for "
+                f"/usr/bin/python3 (make setup installs them and makes .venv from it); "
+                f"this is {sys.executable}")
+    return None
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class Process:
+    """A child process stopped by its pid: SIGTERM, then SIGKILL after STOP_S."""
+
+    def __init__(self, name: str, command: list[str], env: dict[str, str], **popen):
+        self.name = name
+        self.popen = subprocess.Popen(command, env=env, start_new_session=True, **popen)
+        self.pid = self.popen.pid
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def stop(self) -> None:
+        if not self.alive():
+            return
+        self.popen.terminate()
+        try:
+            self.popen.wait(STOP_S)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            self.popen.wait()
+
+
+def _master_answers(uri: str, timeout_s: float = 1.0) -> bool:
+    class Transport(xmlrpc.client.Transport):
+        def make_connection(self, host):
+            connection = super().make_connection(host)
+            connection.timeout = timeout_s
+            return connection
+
+    try:
+        code, _, _ = xmlrpc.client.ServerProxy(uri, transport=Transport()).getPid("/qbo")
+    except (OSError, xmlrpc.client.Error):
+        return False
+    return code == 1
+
+
+class RosSession:
+    """This process's node on a ROS master, and the master too when it is ours.
+
+    Use it as a context manager; on exit the processes it started are stopped."""
+
+    def __init__(self, *, own_master: bool):
+        self.own_master = own_master
+        self.processes: list[Process] = []
+        self._home = Path(tempfile.mkdtemp(prefix="qbo-ros-")) if own_master else None
+        if own_master:
+            port = free_port()
+            self.master_uri = f"http://127.0.0.1:{port}/"
+            self.env = {**os.environ, "ROS_MASTER_URI": self.master_uri,
+                        "ROS_IP": "127.0.0.1", "ROS_HOME": str(self._home)}
+            self.env.pop("ROS_HOSTNAME", None)  # ROS_IP says where to listen: loopback
+        else:
+            self.master_uri = os.environ.get("ROS_MASTER_URI", "")
+            if not self.master_uri:
+                raise RosError("no ROS master to attach to: set ROS_MASTER_URI (a robot's "
+                               "master), or let qbo start its own with --ros-sim")
+            self.env = dict(os.environ)
+
+    def __enter__(self) -> RosSession:
+        try:
+            if self.own_master:
+                self._start_master()
+            elif not _master_answers(self.master_uri, 3.0):
+                raise RosError(f"no ROS master answers at ROS_MASTER_URI={self.master_uri}")
+            self._init_node()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def _start_master(self) -> None:
+        import rosgraph
+
+        command = [sys.executable, "-m", "server.ros.master", "--parent", str(os.getpid()),
+                   "--port", self.master_uri.rsplit(":", 1)[1].strip("/")]
+        master = Process("rosmaster", command, self.env, stdout=subprocess.DEVNULL)
+        self.processes.append(master)
+        give_up = time.monotonic() + MASTER_START_S
+        while not _master_answers(self.master_uri, 0.5):
+            if not master.alive():
+                raise RosError(f"the ROS master exited (code {master.popen.returncode})")
+            if time.monotonic() > give_up:
+                raise RosError(f"the ROS master did not answer within {MASTER_START_S:g} s")
+            time.sleep(0.05)
+        # before any node starts: nodes read it once, at init_node
+        rosgraph.Master("/qbo", master_uri=self.master_uri).setParam("/use_sim_time", True)
+
+    def _init_node(self) -> None:
+        import rospy
+
+        for key in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOME"):
+            if key in self.env:
+                os.environ[key] = self.env[key]
+        if self.own_master:
+            os.environ.pop("ROS_HOSTNAME", None)
+        global _node_master
+        if _node_master is not None:  # one node per process: a later session reuses it
+            if _node_master != self.master_uri:
+                raise RosError(f"this process's ROS node is on {_node_master}, not on "
+                               f"{self.master_uri}: one node per process")
+            return
+        rospy.init_node(NODE_NAME, anonymous=True, disable_signals=True)
+        _node_master = self.master_uri
+
+    def start_sim(self, scenario: Scenario, interface_file: Path | None = None,
+                  real_time_factor: float | None = None) -> SimNode:
+        """The simulated Q.bo of `scenario`, its clock going on from this process's."""
+        import rospy
+
+        self.processes = [process for process in self.processes if process.alive()]
+        node = SimNode(scenario, self.env, interface_file,
+                       start_time_s=max(1.0, rospy.get_time()),
+                       real_time_factor=real_time_factor)
+        self.processes.append(node.process)
+        return node
+
+    def close(self) -> None:
+        """Stop every process started here, the newest first (the master last)."""
+        for process in reversed(self.processes):
+            process.stop()
+        self.processes.clear()
+        if self._home is not None:
+            shutil.rmtree(self._home, ignore_errors=True)
+
+
+class SimNode:
+    """sim/ros_node.py in a process of its own; ready once it publishes."""
+
+    def __init__(self, scenario: Scenario, env: dict[str, str], interface_file: Path | None,
+                 *, start_time_s: float, real_time_factor: float | None):
+        command = [sys.executable, "-m", "sim.ros_node", "--parent", str(os.getpid()),
+                   "--start-time", repr(start_time_s)]
+        if interface_file is not None:
+            command += ["--interface", str(interface_file)]
+        if real_time_factor is not None:
+            command += ["--real-time-factor", repr(real_time_factor)]
+        self.process = Process("qbo_sim", command, env, stdin=subprocess.PIPE,
+                               stdout=subprocess.PIPE, text=True)
+        self.process.popen.stdin.write(dump_scenario(scenario))
+        self.process.popen.stdin.close()
+        self._await_ready()
+
+    def _await_ready(self) -> None:
+        from sim.ros_node import READY
+
+        ready = threading.Event()
+
+        def read() -> None:
+            for line in self.process.popen.stdout:
+                if line.startswith(READY):
+                    ready.set()
+            with contextlib.suppress(OSError):
+                self.process.popen.stdout.close()
+
+        threading.Thread(target=read, daemon=True, name="qbo-sim-stdout").start()
+        give_up = time.monotonic() + MASTER_START_S
+        while not ready.wait(0.05):
+            if not self.process.alive():
+                raise RosError(f"the simulated Q.bo node exited (code "
+                               f"{self.process.popen.returncode}); its errors are above")
+            if time.monotonic() > give_up:
+                self.process.stop()
+                raise RosError(f"the simulated Q.bo node was not ready within "
+                               f"{MASTER_START_S:g} s")
+
+    def stop(self) -> None:
+        self.process.stop()

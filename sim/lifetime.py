@@ -1,0 +1,25 @@
+"""A child process that ends with its parent, even when the parent is killed outright.
+
+The ROS processes a run starts (the master, the simulated Q.bo) are stopped by their pid
+when the run ends, on SIGINT and SIGTERM (server/ros/session.py); when the run itself is
+killed with SIGKILL nothing of it runs to stop them, so each asks the kernel at its start
+for SIGTERM when its parent dies (Linux's PR_SET_PDEATHSIG).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+
+
+def end_with_parent(parent_pid: int) -> None:
+    """SIGTERM this process when its parent dies; at once if `parent_pid` is gone already
+    (the parent may have died before the request was made)."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() != parent_pid:
+        os.kill(os.getpid(), signal.SIGTERM)

@@ -1,0 +1,229 @@
+"""The Q.bo's ROS 1 interface as data: topic names, frames and rates, and the messages.
+
+Both ends import it: the simulated Q.bo node (sim/ros_node.py) publishes what a real Q.bo
+publishes, and the ROS robot (server/ros/robot.py) reads it as it reads a real one.  The
+defaults are Q.bo's own (../shared/QBO_FACTS.md, from the OpenQbo stack); a robot with other
+names gives a TOML file of `[ros]` keys (`load_interface`).
+
+Beside the robot's topics, a simulator publishes its ground truth and takes the scenario's
+obstacles on `SIM_*` topics, as Gazebo's plugins do; a real robot has none of them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+from geometry_msgs.msg import Point32, Quaternion, Twist
+from nav_msgs.msg import Odometry as OdometryMsg
+from sensor_msgs.msg import Image, JointState, PointCloud
+
+from sim.robot import CAMERA_HEIGHT, CAMERA_WIDTH, SONAR_MAX_M
+from sim.scenario import Box
+
+# The simulator's own topics (sim/ros_node.py), for scoring and the scenario's events.
+SIM_GROUND_TRUTH = "/qbo_sim/ground_truth"  # nav_msgs/Odometry: the axle's true pose, "world"
+SIM_CONTACTS = "/qbo_sim/contacts"  # std_msgs/String, JSON: a contact that began
+SIM_WORLD = "/qbo_sim/world"  # std_msgs/String, JSON, latched: the obstacles standing
+SIM_PLACE_OBSTACLE = "/qbo_sim/place_obstacle"  # std_msgs/String, JSON: a box to add
+SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
+# The server's log of what the robot does (std_msgs/String, the action's operator): in the
+# bag for whoever reads it; the simulator draws the next action's motor gains on it.
+ACTION_TOPIC = "/qbo/action"
+WORLD_FRAME = "world"
+
+
+class InterfaceError(ValueError):
+    """A ROS interface file that cannot be used, or a message that does not fit it."""
+
+
+@dataclass(frozen=True)
+class RosInterface:
+    """Where a Q.bo's topics are, their frames, and how often the robot publishes them."""
+
+    cmd_vel: str = "/cmd_vel"  # geometry_msgs/Twist
+    odom: str = "/odom"  # nav_msgs/Odometry
+    cmd_joints: str = "/cmd_joints"  # sensor_msgs/JointState, radians
+    joint_states: str = "/joint_states"  # sensor_msgs/JointState, radians
+    sonar_left: str = "/distance_sensors_state/front_left_srf10"  # sensor_msgs/PointCloud
+    sonar_right: str = "/distance_sensors_state/front_right_srf10"  # one point, x = range
+    image: str = "/stereo/left/image_raw"  # sensor_msgs/Image, rgb8 or bgr8
+    pan_joint: str = "head_pan_joint"
+    tilt_joint: str = "head_tilt_joint"
+    odom_frame: str = "odom"
+    base_frame: str = "base_footprint"
+    sonar_left_frame: str = "front_left_srf10"
+    sonar_right_frame: str = "front_right_srf10"
+    camera_frame: str = "stereo_left"  # estimate: qbo_camera's frame name is not documented
+    odom_hz: float = 15.0  # QBO_FACTS.md: /odom at 15 Hz
+    sonar_hz: float = 5.0  # QBO_FACTS.md: the SRF10s at 5 Hz
+    joint_states_hz: float = 15.0  # estimate: the head's Dynamixel driver
+    camera_hz: float = 30.0  # QBO_FACTS.md: 320x240 at 30 fps
+
+    @property
+    def sonars(self) -> tuple[str, str]:
+        return self.sonar_left, self.sonar_right
+
+
+def load_interface(path: Path) -> RosInterface:
+    """A RosInterface from the `[ros]` table of a TOML file; keys left out keep Q.bo's."""
+    try:
+        table = tomllib.loads(path.read_text(encoding="utf-8")).get("ros")
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise InterfaceError(f"{path}: {exc}") from exc
+    if not isinstance(table, dict):
+        raise InterfaceError(f"{path}: no [ros] table")
+    known = {field.name: field for field in fields(RosInterface)}
+    values = {}
+    for key, value in table.items():
+        if key not in known:
+            raise InterfaceError(f"{path}: [ros] has no key {key!r} (known: {', '.join(known)})")
+        wanted = float if known[key].type == "float" else str
+        if wanted is float and isinstance(value, int | float) and not isinstance(value, bool) \
+                and value > 0:
+            values[key] = float(value)
+        elif wanted is str and isinstance(value, str) and value:
+            values[key] = value
+        else:
+            kind = "a positive number (Hz)" if wanted is float else "a non-empty string"
+            raise InterfaceError(f"{path}: [ros] {key} = {value!r} is not {kind}")
+    return RosInterface(**values)
+
+
+# ---------------------------------------------------------------- connections
+
+def subscribe(topic: str, message_type, callback, *, queue_size: int = 10, **options):
+    """rospy.Subscriber without Nagle's algorithm: a small message must not wait for the
+    next (measured: odom held some 40 ms of wall time, 0.6 s of robot time at 16x)."""
+    import rospy
+
+    return rospy.Subscriber(topic, message_type, callback, queue_size=queue_size,
+                            tcp_nodelay=True, **options)
+
+
+def advertise(topic: str, message_type, *, queue_size: int = 10, **options):
+    """rospy.Publisher without Nagle's algorithm (see `subscribe`)."""
+    import rospy
+
+    return rospy.Publisher(topic, message_type, queue_size=queue_size, tcp_nodelay=True,
+                           **options)
+
+
+# ---------------------------------------------------------------- poses
+
+def yaw_of(q: Quaternion) -> float:
+    """The heading (radians, CCW about z) of a quaternion of a robot on a floor."""
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def quaternion_of(yaw_rad: float) -> Quaternion:
+    return Quaternion(0.0, 0.0, math.sin(yaw_rad / 2), math.cos(yaw_rad / 2))
+
+
+def odometry_message(x_m: float, y_m: float, yaw_rad: float, stamp, frame: str,
+                     child_frame: str, linear_mps: float = 0.0,
+                     angular_radps: float = 0.0) -> OdometryMsg:
+    message = OdometryMsg()
+    message.header.stamp = stamp
+    message.header.frame_id = frame
+    message.child_frame_id = child_frame
+    message.pose.pose.position.x = x_m
+    message.pose.pose.position.y = y_m
+    message.pose.pose.orientation = quaternion_of(yaw_rad)
+    message.twist.twist.linear.x = linear_mps
+    message.twist.twist.angular.z = angular_radps
+    return message
+
+
+def pose_of(message: OdometryMsg) -> tuple[float, float, float]:
+    """(x m, y m, yaw rad) of an Odometry message."""
+    pose = message.pose.pose
+    return pose.position.x, pose.position.y, yaw_of(pose.orientation)
+
+
+def twist_message(linear_mps: float, angular_radps: float) -> Twist:
+    message = Twist()
+    message.linear.x = linear_mps
+    message.angular.z = angular_radps
+    return message
+
+
+# ---------------------------------------------------------------- sonars
+
+def sonar_message(range_m: float, stamp, frame: str) -> PointCloud:
+    """One SRF10 reading as Q.bo's driver sends it: one point, x = the range (metres)."""
+    message = PointCloud()
+    message.header.stamp = stamp
+    message.header.frame_id = frame
+    message.points = [Point32(range_m, 0.0, 0.0)]
+    return message
+
+
+def sonar_range_of(message: PointCloud) -> float:
+    """The range in metres; no point, or x outside (0, SONAR_MAX_M]: no echo, SONAR_MAX_M."""
+    if not message.points:
+        return SONAR_MAX_M
+    x = message.points[0].x
+    return x if 0.0 < x <= SONAR_MAX_M else SONAR_MAX_M
+
+
+# ---------------------------------------------------------------- head
+
+def joint_message(names: tuple[str, str], positions_rad: tuple[float, float], stamp,
+                  velocities_radps: tuple[float, float] = ()) -> JointState:
+    message = JointState()
+    message.header.stamp = stamp
+    message.name = list(names)
+    message.position = list(positions_rad)
+    message.velocity = list(velocities_radps)
+    return message
+
+
+def joint_positions_of(message: JointState, names: tuple[str, str]) -> tuple[float, float] | None:
+    """The positions (radians) of the two named joints, None if the message lacks one."""
+    try:
+        return tuple(message.position[message.name.index(name)] for name in names)
+    except (ValueError, IndexError):
+        return None
+
+
+# ---------------------------------------------------------------- camera
+
+def image_message(rgb: np.ndarray, stamp, frame: str) -> Image:
+    height, width, _ = rgb.shape
+    message = Image()
+    message.header.stamp = stamp
+    message.header.frame_id = frame
+    message.height, message.width = height, width
+    message.encoding = "rgb8"
+    message.step = 3 * width
+    message.data = np.ascontiguousarray(rgb, dtype=np.uint8).tobytes()
+    return message
+
+
+def image_of(message: Image) -> np.ndarray:
+    """An RGB uint8 array of CAMERA_HEIGHT x CAMERA_WIDTH x 3 from an rgb8 or bgr8 image."""
+    if message.encoding not in ("rgb8", "bgr8"):
+        raise InterfaceError(f"camera image encoding {message.encoding!r}: rgb8 or bgr8 wanted")
+    if (message.width, message.height) != (CAMERA_WIDTH, CAMERA_HEIGHT):
+        raise InterfaceError(f"camera image {message.width}x{message.height}: the eye is "
+                             f"trained on {CAMERA_WIDTH}x{CAMERA_HEIGHT}")
+    rows = np.frombuffer(message.data, dtype=np.uint8).reshape(message.height, message.step)
+    image = rows[:, :3 * message.width].reshape(message.height, message.width, 3)
+    return np.ascontiguousarray(image if message.encoding == "rgb8" else image[:, :, ::-1])
+
+
+# ---------------------------------------------------------------- the simulator's world
+
+def box_json(box: Box) -> str:
+    return json.dumps({"x": box.x, "y": box.y, "size": box.size, "yaw_deg": box.yaw_deg})
+
+
+def box_of(text: str) -> Box:
+    fields_ = json.loads(text)
+    return Box(float(fields_["x"]), float(fields_["y"]),
+               tuple(float(v) for v in fields_["size"]), float(fields_["yaw_deg"]))

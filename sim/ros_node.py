@@ -1,0 +1,289 @@
+"""The simulated Q.bo as a ROS 1 node: sim/qbo.py's body behind the real robot's topics.
+
+    python -m sim.ros_node --parent PID [--interface FILE] [--start-time S]
+                           [--real-time-factor X]  < scenario.toml
+
+server/ros/session.py starts it for a `--robot ros` run, with the scenario on standard
+input.  It obeys /cmd_vel and /cmd_joints and publishes what a Q.bo publishes, at its rates
+(sim/ros_interface.py: /odom and /joint_states 15 Hz, the sonars 5 Hz, the left eye 30 Hz),
+stamped in robot time, and /clock, which every node started with /use_sim_time follows.
+
+Time: the world starts paused (as Gazebo's `-u`), publishing its sensors every few wall
+milliseconds at a standing clock so that a controller can connect, and runs from the first
+message on /qbo_sim/unpause.  Then it steps physics in ticks of 1/60 s robot time, as fast
+as it can (or at most `--real-time-factor` times real time): a controller that is slow
+sees the robot move on, as on a real one.  The camera is rendered only while someone
+subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of wall time.
+
+Also, for scoring only (a real robot has none of these): the true pose on
+/qbo_sim/ground_truth, the contacts that begin on /qbo_sim/contacts, the obstacles on the
+latched /qbo_sim/world, and the scenario's events' obstacles taken on
+/qbo_sim/place_obstacle.  A message on /qbo/action draws the next action's motor gains and
+floor friction, as `--robot sim` draws them per action.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import rospy
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, JointState, PointCloud
+from std_msgs.msg import Empty, String
+
+from sim.disturbances import Disturbances
+from sim.lifetime import end_with_parent
+from sim.qbo import CONTROL_PERIOD_S, SimQbo
+from sim.ros_interface import (
+    ACTION_TOPIC,
+    SIM_CONTACTS,
+    SIM_GROUND_TRUTH,
+    SIM_PLACE_OBSTACLE,
+    SIM_UNPAUSE,
+    SIM_WORLD,
+    WORLD_FRAME,
+    RosInterface,
+    advertise,
+    box_json,
+    box_of,
+    image_message,
+    joint_message,
+    joint_positions_of,
+    load_interface,
+    odometry_message,
+    sonar_message,
+    subscribe,
+)
+from sim.scenario import parse_scenario
+from sim.world import World
+
+NODE_TICK_S = 1.0 / 60.0  # robot time a tick: 4 physics steps; 15, 5 and 30 Hz divide it
+SETTLE_S = 5 * CONTROL_PERIOD_S  # on the floor before the odometry starts, as --robot sim
+PAUSED_PERIOD_S = 0.02  # wall seconds between the sensors' messages while paused
+READY = "qbo_sim: ready"  # the line on stdout once the node publishes
+
+
+@dataclass
+class Commands:
+    """What the callbacks received, taken by the physics loop once a tick."""
+
+    velocity: tuple[float, float] = (0.0, 0.0)
+    head_deg: tuple[float, float] | None = None
+    new_action: bool = False
+    placements: list = field(default_factory=list)  # boxes to add to the world
+    unpaused: bool = False
+
+
+class SimQboNode:
+    """Owns the world, the body and the node's topics; `spin()` runs it until shutdown."""
+
+    def __init__(self, scenario, interface: RosInterface, start_time_s: float,
+                 real_time_factor: float | None):
+        self.interface = interface
+        self.start_time_s = start_time_s
+        self.real_time_factor = real_time_factor
+        self.world = World(scenario)
+        self.robot = SimQbo(self.world, scenario.robot,
+                            Disturbances(scenario.seed, scenario.noise_scale), tick_s=NODE_TICK_S)
+        for _ in range(round(SETTLE_S / NODE_TICK_S)):
+            self.robot.tick()
+        self.robot.reset_odometry()  # a Q.bo's /odom starts at 0 where its driver starts
+        self.settled_s = self.robot.time_s()
+        self._lock = threading.Lock()
+        self._commands = Commands()
+        self._every = {name: max(1, round(1.0 / (hz * NODE_TICK_S))) for name, hz in (
+            ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
+            ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
+        self._contacts_sent = 0
+        self._collisions_sent = 0
+        self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
+        topic = interface
+        self.clock = advertise("/clock", Clock)
+        self.odom = advertise(topic.odom, Odometry)
+        self.joints = advertise(topic.joint_states, JointState)
+        self.sonars = [advertise(name, PointCloud)
+                       for name in topic.sonars]
+        self.camera = advertise(topic.image, Image, queue_size=1)
+        self.truth = advertise(SIM_GROUND_TRUTH, Odometry)
+        self.contacts = advertise(SIM_CONTACTS, String, queue_size=100)
+        self.world_topic = advertise(SIM_WORLD, String, queue_size=1, latch=True)
+        subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
+        subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
+        subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
+        subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
+        subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)
+        self._publish_world()
+
+    # ---------------------------------------------------------------- callbacks
+
+    def _on_cmd_vel(self, message) -> None:
+        with self._lock:
+            self._commands.velocity = (message.linear.x, message.angular.z)
+
+    def _on_cmd_joints(self, message) -> None:
+        positions = joint_positions_of(message, (self.interface.pan_joint,
+                                                 self.interface.tilt_joint))
+        if positions is not None:
+            with self._lock:
+                self._commands.head_deg = tuple(math.degrees(a) for a in positions)
+
+    def _on_action(self, _message) -> None:
+        with self._lock:
+            self._commands.new_action = True
+
+    def _on_place(self, message) -> None:
+        with self._lock:
+            self._commands.placements.append(box_of(message.data))
+
+    def _on_unpause(self, _message) -> None:
+        self.unpause()
+
+    def unpause(self) -> None:
+        with self._lock:
+            self._commands.unpaused = True
+
+    def _unpaused(self) -> bool:
+        with self._lock:
+            return self._commands.unpaused
+
+    def _take_commands(self) -> Commands:
+        with self._lock:
+            taken, self._commands = self._commands, Commands(
+                velocity=self._commands.velocity, unpaused=self._commands.unpaused)
+        return taken
+
+    # ---------------------------------------------------------------- time
+
+    def now_s(self) -> float:
+        """ROS time: the start time plus the robot time since the odometry started."""
+        return self._ros_time(self.robot.time_s())
+
+    def _ros_time(self, robot_time_s: float) -> float:
+        return self.start_time_s + robot_time_s - self.settled_s
+
+    def spin(self) -> None:
+        while not rospy.is_shutdown() and not self._unpaused():
+            self._publish_clock()
+            self._publish_sensors(everything=True)
+            time.sleep(PAUSED_PERIOD_S)
+        started_wall, started_s = time.perf_counter(), self.now_s()
+        tick = 0
+        while not rospy.is_shutdown():
+            self._step(self._take_commands())
+            tick += 1
+            self._publish_clock()
+            self._publish_sensors(tick=tick)
+            self._publish_contacts()
+            if self.real_time_factor is not None:
+                ahead = (self.now_s() - started_s) / self.real_time_factor \
+                    - (time.perf_counter() - started_wall)
+                if ahead > 0:
+                    time.sleep(ahead)
+
+    def _step(self, commands: Commands) -> None:
+        if commands.new_action:
+            self.robot.begin_action()
+        for box in commands.placements:
+            self.world.add_obstacle(box, placed=True)
+            self._publish_world()
+        self.robot.set_base_velocity(*commands.velocity)
+        if commands.head_deg is not None:
+            self.robot.set_head(*commands.head_deg)
+        self.robot.tick()
+
+    # ---------------------------------------------------------------- publishing
+
+    def _stamp(self):
+        return rospy.Time.from_sec(self.now_s())
+
+    def _publish_clock(self) -> None:
+        self.clock.publish(Clock(clock=self._stamp()))
+
+    def _publish_sensors(self, tick: int = 0, everything: bool = False) -> None:
+        def due(name: str) -> bool:
+            return everything or tick % self._every[name] == 0
+
+        stamp = self._stamp()
+        topic = self.interface
+        if due("odom"):
+            odo = self.robot.odometry()
+            x0, y0, yaw0, t0 = self._last_odometry
+            yaw = math.radians(odo.heading_deg)
+            dt = self.now_s() - t0
+            linear = math.dist((odo.x_m, odo.y_m), (x0, y0)) / dt if dt > 0 else 0.0
+            angular = math.remainder(yaw - yaw0, 2 * math.pi) / dt if dt > 0 else 0.0
+            self._last_odometry = (odo.x_m, odo.y_m, yaw, self.now_s())
+            self.odom.publish(odometry_message(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
+                                               topic.base_frame, linear, angular))
+            x, y, true_yaw = self.robot.true_pose()
+            self.truth.publish(odometry_message(x, y, math.radians(true_yaw), stamp,
+                                                WORLD_FRAME, topic.base_frame))
+        if due("joints"):
+            pan, tilt = self.robot.head_position()
+            self.joints.publish(joint_message((topic.pan_joint, topic.tilt_joint),
+                                              (math.radians(pan), math.radians(tilt)), stamp))
+        if due("sonar"):
+            frames = (topic.sonar_left_frame, topic.sonar_right_frame)
+            for publisher, reading, frame in zip(self.sonars, self.robot.sonar_ranges(), frames,
+                                                 strict=True):
+                publisher.publish(sonar_message(reading, stamp, frame))
+        if not everything and due("camera") and self.camera.get_num_connections() > 0:
+            self.camera.publish(image_message(self.robot.camera_image(), stamp,
+                                              topic.camera_frame))
+
+    def _publish_contacts(self) -> None:
+        robot = self.robot
+        if len(robot.contacts) == self._contacts_sent \
+                and len(robot.collisions) == self._collisions_sent:
+            return
+        record = {
+            "collisions": [{"ros_time_s": self._ros_time(t), "with": self.world.body_name(body)}
+                           for t, body in robot.collisions[self._collisions_sent:]],
+            "contacts": [{"ros_time_s": self._ros_time(t), "part": part,
+                          "with": self.world.body_name(body)}
+                         for t, part, body in robot.contacts[self._contacts_sent:]]}
+        self._contacts_sent, self._collisions_sent = len(robot.contacts), len(robot.collisions)
+        self.contacts.publish(String(json.dumps(record)))
+
+    def _publish_world(self) -> None:
+        obstacles = [{"name": self.world.body_name(body), "box": json.loads(box_json(box)),
+                      "placed": placed} for body, box, placed in self.world.obstacles]
+        self.world_topic.publish(String(json.dumps({"obstacles": obstacles})))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sim.ros_node", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--parent", type=int, required=True,
+                        help="the pid of the process that started it: it ends with it")
+    parser.add_argument("--interface", type=Path, default=None, metavar="FILE.toml")
+    parser.add_argument("--start-time", type=float, default=1.0, metavar="S",
+                        help="ROS time (s) at the start; 0 means 'no clock yet' to rospy")
+    parser.add_argument("--real-time-factor", type=float, default=None, metavar="X")
+    parser.add_argument("--running", action="store_true",
+                        help="start unpaused: a stand-in for a real robot, whose time runs")
+    args = parser.parse_args(argv)
+    end_with_parent(args.parent)
+    interface = RosInterface() if args.interface is None else load_interface(args.interface)
+    scenario = parse_scenario(sys.stdin.read(), "<standard input>")
+    rospy.init_node("qbo_sim", anonymous=False, disable_signals=False)
+    node = SimQboNode(scenario, interface, args.start_time, args.real_time_factor)
+    if args.running:
+        node.unpause()
+    print(READY, flush=True)
+    node.spin()
+    node.world.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,361 @@
+"""The ROS 1 backend for real: a master, the simulated Q.bo node, the server and decide.pl,
+each in its own process on 127.0.0.1 (server/ros, sim/ros_node.py).  Nothing is mocked.
+
+Every test that starts processes also checks that none is left behind, and what they
+listen on: loopback only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from sim.robot import SONAR_MAX_M
+from sim.ros_interface import (
+    InterfaceError,
+    image_message,
+    image_of,
+    joint_message,
+    joint_positions_of,
+    load_interface,
+    odometry_message,
+    pose_of,
+    sonar_message,
+    sonar_range_of,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+QBO = [sys.executable, "-m", "server.cli"]
+ROS_TOPICS = {"/cmd_vel", "/odom", "/cmd_joints", "/joint_states",
+              "/distance_sensors_state/front_left_srf10",
+              "/distance_sensors_state/front_right_srf10", "/stereo/left/image_raw"}
+ROS_PROCESS_MARKS = ("server.ros.master", "sim.ros_node")
+
+
+def _env(**extra: str) -> dict[str, str]:
+    env = {key: value for key, value in os.environ.items() if not key.startswith("ROS_")}
+    return {**env, **extra}
+
+
+class ProcessWatch:
+    """Watches a process tree while it runs: every descendant seen and what it listens on."""
+
+    def __init__(self, root: subprocess.Popen):
+        self.root = root
+        self.seen: dict[int, str] = {}  # pid -> command line
+        self.listening: set[tuple[str, int, str]] = set()  # (ip, port, command line)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+        self._thread.start()
+
+    def _watch(self) -> None:
+        while not self._stop.is_set():
+            try:
+                tree = [psutil.Process(self.root.pid),
+                        *psutil.Process(self.root.pid).children(recursive=True)]
+            except psutil.NoSuchProcess:
+                return
+            for process in tree:
+                try:
+                    command = " ".join(process.cmdline())
+                    self.seen.setdefault(process.pid, command)
+                    for connection in process.net_connections(kind="inet"):
+                        if connection.status == psutil.CONN_LISTEN:
+                            self.listening.add((connection.laddr.ip, connection.laddr.port,
+                                                command))
+                except psutil.Error:
+                    continue
+            time.sleep(0.05)
+
+    def ros_processes(self) -> dict[int, str]:
+        return {pid: command for pid, command in self.seen.items()
+                if any(mark in command for mark in ROS_PROCESS_MARKS)}
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+
+    def assert_all_gone(self, within_s: float = 10.0) -> None:
+        give_up = time.monotonic() + within_s
+        left = {}
+        while time.monotonic() < give_up:
+            left = {pid: command for pid, command in self.seen.items()
+                    if _alive(pid) and pid != os.getpid()}
+            if not left:
+                return
+            time.sleep(0.1)
+        raise AssertionError(f"processes left behind: {left}")
+
+    def assert_loopback_only(self) -> None:
+        elsewhere = [entry for entry in self.listening if not entry[0].startswith("127.")]
+        assert not elsewhere, f"listening beyond loopback: {elsewhere}"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def _qbo_run(args: list[str], out: Path, env: dict[str, str] | None = None,
+             timeout_s: float = 240) -> tuple[subprocess.CompletedProcess, ProcessWatch]:
+    process = subprocess.Popen([*QBO, "run", *args, "--out", str(out)], cwd=REPO,
+                               env=env or _env(), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    watch = ProcessWatch(process)
+    try:
+        stdout, stderr = process.communicate(timeout=timeout_s)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        watch.stop()
+    return subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr), watch
+
+
+def _events(out: Path) -> list[str]:
+    return [event["kind"] for event in json.loads((out / "summary.json").read_text())["events"]]
+
+
+# ---------------------------------------------------------------- the interface as data
+
+def test_interface_file_overrides_names_and_rates(tmp_path):
+    path = tmp_path / "robot.toml"
+    path.write_text('[ros]\nodom = "/base/odom"\nsonar_hz = 10\n')
+    interface = load_interface(path)
+    assert (interface.odom, interface.sonar_hz, interface.cmd_vel) == \
+        ("/base/odom", 10.0, "/cmd_vel")
+
+
+@pytest.mark.parametrize(("text", "named"), [
+    ('[ros]\nodometry = "/odom"\n', "no key 'odometry'"),
+    ("[ros]\nodom_hz = 0\n", "odom_hz = 0 is not a positive number"),
+    ('[ros]\nimage = ""\n', "image = '' is not a non-empty string"),
+    ('[robot]\nodom = "/odom"\n', "no [ros] table"),
+])
+def test_interface_file_errors_name_the_key(tmp_path, text, named):
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    with pytest.raises(InterfaceError, match=named.replace("[", r"\[").replace("]", r"\]")):
+        load_interface(path)
+
+
+def test_messages_carry_what_the_robot_interface_reads():
+    import numpy as np
+    import rospy
+
+    stamp = rospy.Time.from_sec(12.5)
+    assert pose_of(odometry_message(1.0, -2.0, 0.75, stamp, "odom", "base_footprint")) == \
+        pytest.approx((1.0, -2.0, 0.75))
+    assert sonar_range_of(sonar_message(0.42, stamp, "front_left_srf10")) == \
+        pytest.approx(0.42)
+    empty = sonar_message(0.42, stamp, "front_left_srf10")
+    empty.points = []
+    assert sonar_range_of(empty) == SONAR_MAX_M  # no echo
+    joints = joint_message(("head_tilt_joint", "head_pan_joint"), (0.1, -0.5), stamp)
+    assert joint_positions_of(joints, ("head_pan_joint", "head_tilt_joint")) == (-0.5, 0.1)
+    assert joint_positions_of(joints, ("head_pan_joint", "left_wheel_joint")) is None
+    rgb = np.random.default_rng(1).integers(0, 256, (240, 320, 3), dtype=np.uint8)
+    assert (image_of(image_message(rgb, stamp, "eye")) == rgb).all()
+    bgr = image_message(rgb[:, :, ::-1], stamp, "eye")
+    bgr.encoding = "bgr8"
+    assert (image_of(bgr) == rgb).all()
+    bgr.encoding = "mono8"
+    with pytest.raises(InterfaceError, match="encoding 'mono8'"):
+        image_of(bgr)
+
+
+# ---------------------------------------------------------------- whole runs over ROS
+
+def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path):
+    """ROS timing is not bit-identical (the node runs free of the controller): how many
+    obstacles the detour meets may differ (`make bench`'s ros part counts it over seeds);
+    what happens, and in which order, is the simulation's."""
+    sim, _ = _qbo_run(["experiment1", "--no-mcap"], tmp_path / "sim")
+    assert sim.returncode == 0, sim.stderr
+    ros, watch = _qbo_run(["experiment1", "--robot", "ros"], tmp_path / "ros")
+    assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
+    events, sim_events = _events(tmp_path / "ros"), _events(tmp_path / "sim")
+    assert events[:2] == sim_events[:2] == ["target_found", "obstacle_found"], events
+    assert events[-1] == sim_events[-1] == "reached", events
+    assert set(events) == set(sim_events), (events, sim_events)
+    summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
+    assert summary["reached"] and summary["collisions"] == 0
+    timing = summary["ros_timing"]
+    assert timing["ticks"] > 1000 and timing["cmd_vel_to_odom_s"]["n"] > 1000, timing
+    # the rosbag, read back by rosbag's own `rosbag info`
+    bag = tmp_path / "ros" / "episode.bag"
+    assert bag.exists() and not bag.with_name("episode.bag.active").exists()
+    info = subprocess.run(["rosbag", "info", "--yaml", str(bag)], capture_output=True,
+                          text=True, timeout=60, env=_env())
+    assert info.returncode == 0, info.stderr
+    assert {line.split(":", 1)[1].strip() for line in info.stdout.splitlines()
+                          if line.strip().startswith("- topic:")} >= ROS_TOPICS, info.stdout
+    # a master and a node were started, listened on loopback only, and are gone
+    commands = list(watch.ros_processes().values())
+    assert any("server.ros.master" in c for c in commands), watch.seen
+    assert any("sim.ros_node" in c for c in commands), watch.seen
+    assert watch.listening, "nothing was seen listening"
+    watch.assert_loopback_only()
+    watch.assert_all_gone()
+
+
+def test_experiment2_over_ros_reaches_after_the_placed_obstacle(tmp_path):
+    ros, watch = _qbo_run(["experiment2", "--robot", "ros", "--no-mcap"], tmp_path)
+    assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
+    events = _events(tmp_path)
+    assert events[:2] == ["target_found", "obstacle_placed"], events
+    assert events[-1] == "reached" and "obstacle_avoided" in events, events
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["collisions"] == 0, summary["contacts"]
+    watch.assert_all_gone()
+
+
+# ---------------------------------------------------------------- stopping, by pid
+
+def _serve(tmp_path: Path) -> tuple[subprocess.Popen, ProcessWatch, tuple[str, int]]:
+    server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
+                               "--out", str(tmp_path), "--episodes", "1", "--no-mcap"],
+                              cwd=REPO, env=_env(), stdout=subprocess.PIPE, text=True)
+    watch = ProcessWatch(server)
+    line = server.stdout.readline()
+    assert line.startswith("qbo serve: listening on"), line
+    threading.Thread(target=server.stdout.read, daemon=True).start()
+    host, port = line.split()[4].rsplit(":", 1)
+    return server, watch, (host, int(port))
+
+
+def _connect_and_wait_for_node(address, watch: ProcessWatch) -> socket.socket:
+    client = socket.create_connection(address, timeout=30)
+    client.recv(64)  # the first sensor block: the mission's node is up
+    give_up = time.monotonic() + 30
+    while not any("sim.ros_node" in c for c in watch.ros_processes().values()):
+        assert time.monotonic() < give_up, f"no node was seen: {watch.seen}"
+        time.sleep(0.05)
+    return client
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_master_and_the_node_and_keeps_the_record(tmp_path, stop):
+    server, watch, address = _serve(tmp_path)
+    try:
+        client = _connect_and_wait_for_node(address, watch)
+        client.sendall(b"looking_Qbo\n")
+        client.recv(64)
+        server.send_signal(stop)
+        server.wait(60)
+        client.close()
+    finally:
+        if server.poll() is None:
+            server.kill()
+        watch.stop()
+    assert len(watch.ros_processes()) == 2, watch.seen  # the master and the node
+    watch.assert_all_gone()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted", summary
+    assert (tmp_path / "episode.bag").exists()
+
+
+def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
+    server, watch, address = _serve(tmp_path)
+    try:
+        client = _connect_and_wait_for_node(address, watch)
+        server.kill()  # SIGKILL: nothing of the server runs to stop them
+        server.wait(30)
+        client.close()
+    finally:
+        watch.stop()
+    assert len(watch.ros_processes()) == 2, watch.seen
+    watch.assert_all_gone()
+    assert (tmp_path / "episode.bag.active").exists()  # as `rosbag record` leaves it
+
+
+# ---------------------------------------------------------------- a robot of its own master
+
+def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
+    """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets.  The robot here is a
+    simulated node that the test starts on its own master, running (not paused)."""
+    port = _free_port()
+    env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
+               ROS_HOME=str(tmp_path / "ros-home"))
+    master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
+                               str(os.getpid()), "--port", str(port)], cwd=REPO, env=env,
+                              stdout=subprocess.DEVNULL)
+    node = None
+    try:
+        _await_master(port)
+        import rosgraph
+
+        rosgraph.Master("/test", master_uri=env["ROS_MASTER_URI"]).setParam(
+            "/use_sim_time", True)
+        node = subprocess.Popen([sys.executable, "-m", "sim.ros_node", "--parent",
+                                 str(os.getpid()), "--running", "--real-time-factor", "20"],
+                                cwd=REPO, env=env, stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, text=True)
+        node.stdin.write((REPO / "data/scenarios/experiment1.toml").read_text())
+        node.stdin.close()
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        run, watch = _qbo_run(["experiment1", "--robot", "ros", "--no-ros-sim", "--no-mcap"],
+                              tmp_path / "run", env=env)
+    finally:
+        for process in (node, master):
+            if process is not None:
+                process.terminate()
+                process.wait(10)
+    assert run.returncode == 0, f"{run.stdout[-3000:]}\n{run.stderr[-3000:]}"
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    # no ground truth on a real robot: the record says so rather than guess
+    assert summary["final_distance_m"] is None and summary["collisions"] is None, summary
+    assert summary["events"][-1]["kind"] == "reached"
+    assert not watch.ros_processes(), "attached, the server starts no ROS process"
+    watch.assert_all_gone()
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _await_master(port: int) -> None:
+    give_up = time.monotonic() + 15
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            return
+        except OSError:
+            assert time.monotonic() < give_up, "the master did not come up"
+            time.sleep(0.05)
+
+
+# ---------------------------------------------------------------- bad input
+
+@pytest.mark.parametrize(("args", "said"), [
+    (["--ros-sim"], "--ros-sim/--no-ros-sim: only with --robot ros"),
+    (["--robot", "ros", "--real-time-factor", "0"], "--real-time-factor must be positive"),
+    (["--robot", "ros", "--gui"], "--gui: with --robot ros"),
+])
+def test_robot_options_that_do_not_fit_are_usage_errors(tmp_path, args, said):
+    run = subprocess.run([*QBO, "run", "experiment1", *args, "--out", str(tmp_path)],
+                         cwd=REPO, env=_env(), capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and said in run.stderr, run.stderr
+
+
+def test_attaching_without_a_master_says_so(tmp_path):
+    port = _free_port()  # nobody listens there
+    serve = subprocess.run([*QBO, "serve", "experiment1", "--robot", "ros", "--no-ros-sim",
+                            "--port", "0"], cwd=REPO,
+                           env=_env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/"),
+                           capture_output=True, text=True, timeout=60)
+    assert serve.returncode == 1, serve.stderr
+    assert f"no ROS master answers at ROS_MASTER_URI=http://127.0.0.1:{port}/" in serve.stderr
