@@ -3,7 +3,7 @@
 The ROS processes a run starts (the master, the simulated Q.bo) are stopped by their pid
 when the run ends, on SIGINT and SIGTERM (server/ros/session.py); when the run itself is
 killed with SIGKILL nothing of it runs to stop them, so each asks the kernel at its start
-for SIGTERM when its parent dies (Linux's PR_SET_PDEATHSIG).
+for a signal when its parent dies (Linux's PR_SET_PDEATHSIG).
 """
 
 from __future__ import annotations
@@ -15,11 +15,14 @@ import signal
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def end_with_parent(parent_pid: int) -> None:
-    """SIGTERM this process when its parent dies; at once if `parent_pid` is gone already
-    (the parent may have died before the request was made)."""
+def end_with_parent(parent_pid: int, death_signal: int = signal.SIGTERM) -> None:
+    """`death_signal` to this process when its parent dies; at once if `parent_pid` is
+    gone already (the parent may have died before the request was made).  SIGKILL for a
+    process with nothing to save: a ROS node's SIGTERM runs rospy's shutdown, which
+    joins its connection threads with a timeout each and, its peers dying at the same
+    moment, was seen to outlive the parent by more than 10 s."""
     libc = ctypes.CDLL(None, use_errno=True)
-    if libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
+    if libc.prctl(PR_SET_PDEATHSIG, death_signal, 0, 0, 0) != 0:
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
     if os.getppid() != parent_pid:
-        os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), death_signal)

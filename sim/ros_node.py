@@ -27,6 +27,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
 import sys
 import threading
 import time
@@ -110,8 +112,7 @@ class SimQboNode:
         self.clock = advertise("/clock", Clock)
         self.odom = advertise(topic.odom, Odometry)
         self.joints = advertise(topic.joint_states, JointState)
-        self.sonars = [advertise(name, PointCloud)
-                       for name in topic.sonars]
+        self.sonars = [advertise(name, PointCloud) for name in topic.sonars]
         self.camera = advertise(topic.image, Image, queue_size=1)
         self.truth = advertise(SIM_GROUND_TRUTH, Odometry)
         self.contacts = advertise(SIM_CONTACTS, String, queue_size=100)
@@ -170,14 +171,15 @@ class SimQboNode:
     def _ros_time(self, robot_time_s: float) -> float:
         return self.start_time_s + robot_time_s - self.settled_s
 
-    def spin(self) -> None:
-        while not rospy.is_shutdown() and not self._unpaused():
+    def spin(self, stop: threading.Event) -> None:
+        """Publish while paused, then step and publish, until `stop` is set."""
+        while not stop.is_set() and not rospy.is_shutdown() and not self._unpaused():
             self._publish_clock()
             self._publish_sensors(everything=True)
             time.sleep(PAUSED_PERIOD_S)
         started_wall, started_s = time.perf_counter(), self.now_s()
         tick = 0
-        while not rospy.is_shutdown():
+        while not stop.is_set() and not rospy.is_shutdown():
             self._step(self._take_commands())
             tick += 1
             self._publish_clock()
@@ -260,7 +262,8 @@ class SimQboNode:
         self.world_topic.publish(String(json.dumps({"obstacles": obstacles})))
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None) -> None:
+    """Runs the node until SIGTERM or SIGINT, then ends the process (os._exit)."""
     parser = argparse.ArgumentParser(prog="python -m sim.ros_node", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--parent", type=int, required=True,
@@ -272,18 +275,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--running", action="store_true",
                         help="start unpaused: a stand-in for a real robot, whose time runs")
     args = parser.parse_args(argv)
-    end_with_parent(args.parent)
+    end_with_parent(args.parent, signal.SIGKILL)  # the world is in memory: nothing to save
     interface = RosInterface() if args.interface is None else load_interface(args.interface)
     scenario = parse_scenario(sys.stdin.read(), "<standard input>")
-    rospy.init_node("qbo_sim", anonymous=False, disable_signals=False)
+    rospy.init_node("qbo_sim", anonymous=False, disable_signals=True)
+    stop = threading.Event()  # SIGTERM (a stop by pid) and SIGINT end the loop
+    for stopping in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(stopping, lambda *_: stop.set())
     node = SimQboNode(scenario, interface, args.start_time, args.real_time_factor)
     if args.running:
         node.unpause()
     print(READY, flush=True)
-    node.spin()
+    node.spin(stop)
     node.world.close()
-    return 0
+    # rospy's shutdown unregisters from the master, then joins its connection threads
+    # with a timeout each, which was seen to take over 10 s: it gets half a second
+    leaving = threading.Thread(target=rospy.signal_shutdown, args=("stopped",), daemon=True)
+    leaving.start()
+    leaving.join(0.5)
+    sys.stdout.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

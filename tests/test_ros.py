@@ -192,7 +192,10 @@ def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path):
     summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
     assert summary["reached"] and summary["collisions"] == 0
     timing = summary["ros_timing"]
-    assert timing["ticks"] > 1000 and timing["cmd_vel_to_odom_s"]["n"] > 1000, timing
+    # every tick re-sends the base command, and each command (but the last few) met a
+    # later odom
+    assert 0.9 * timing["ticks"] <= timing["cmd_vel_to_odom_s"]["n"], timing
+    assert timing["late_ticks"] < timing["ticks"], timing
     # the rosbag, read back by rosbag's own `rosbag info`
     bag = tmp_path / "ros" / "episode.bag"
     assert bag.exists() and not bag.with_name("episode.bag.active").exists()

@@ -8,6 +8,7 @@ parent.  It listens where ROS_IP says (server/ros/session.py sets 127.0.0.1).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from sim.lifetime import end_with_parent
@@ -18,7 +19,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--parent", type=int, required=True)
     parser.add_argument("--port", type=int, required=True)
     args = parser.parse_args(argv)
-    end_with_parent(args.parent)
+    end_with_parent(args.parent, signal.SIGKILL)  # a master keeps nothing on disk
     import rosmaster
 
     rosmaster.rosmaster_main(["rosmaster", "--core", "-p", str(args.port)])

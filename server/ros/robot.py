@@ -90,8 +90,7 @@ class RosQbo:
         self._subscribers = [
             subscribe(interface.odom, OdometryMsg, self._on_odom),
             subscribe(interface.joint_states, JointState, self._on_joints),
-            *(subscribe(name, PointCloud, self._on_sonar, callback_args=index,
-                               )
+            *(subscribe(name, PointCloud, self._on_sonar, callback_args=index)
               for index, name in enumerate(interface.sonars))]
         self._camera: rospy.Subscriber | None = None  # only while an image is awaited
         self._await_robot()
@@ -258,7 +257,7 @@ class RosQbo:
         asked = rospy.get_rostime()
         if self._camera is None:
             self._camera = subscribe(self.interface.image, Image, self._on_image,
-                                            queue_size=1, buff_size=IMAGE_BUFF_BYTES)
+                                     queue_size=1, buff_size=IMAGE_BUFF_BYTES)
         give_up = time.monotonic() + self.silence_s
         with self._lock:
             while self._image is None or self._image.header.stamp < asked:
