@@ -170,14 +170,10 @@ def bench_eye() -> list[Row]:
 
 def bench_experiment() -> list[Row]:
     """`qbo run experiment1` from the command to exit: wall time, real-time factor, split."""
-    import sys
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        started = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", tmp],
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
-        wall = time.perf_counter() - started
+        wall, _ = _run_scenario("experiment1", tmp)
         summary = json.loads((Path(tmp) / "summary.json").read_text())
     rtf = summary["sim_time_s"] / wall
     rows = [Row("experiment", "make run-experiment1, command to exit", wall, "s wall", "<= 15",
@@ -192,9 +188,11 @@ def bench_experiment() -> list[Row]:
     return rows
 
 
-def _run_experiment1(out: str, *options: str) -> tuple[float, float]:
-    """`qbo run experiment1 --out OUT OPTIONS`, command to exit: (wall seconds, CPU
-    seconds of it and its children, user and system)."""
+def _run_scenario(scenario: str, out: str, *options: str, check: bool = True) \
+        -> tuple[float, float]:
+    """`qbo run SCENARIO --out OUT OPTIONS`, command to exit: (wall seconds, CPU seconds
+    of it and its children, user and system).  `check`: a run that does not reach its
+    goal (exit 1) raises; off where such a run is a result to report."""
     import resource
     import sys
 
@@ -203,8 +201,8 @@ def _run_experiment1(out: str, *options: str) -> tuple[float, float]:
         return usage.ru_utime + usage.ru_stime
 
     started, cpu_before = time.perf_counter(), cpu()
-    subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", out,
-                    *options], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    subprocess.run([sys.executable, "-m", "server.cli", "run", scenario, "--out", out,
+                    *options], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=check)
     return time.perf_counter() - started, cpu() - cpu_before
 
 
@@ -224,7 +222,7 @@ def bench_mcap(pairs: int = 6) -> list[Row]:
         for i in range(pairs):
             for kind in list(kinds) if i % 2 == 0 else reversed(kinds):
                 out = f"{tmp}/{kind}{i}"
-                seconds, cpu_seconds = _run_experiment1(out, *kinds[kind])
+                seconds, cpu_seconds = _run_scenario("experiment1", out, *kinds[kind])
                 wall[kind].append(seconds)
                 cpu[kind].append(cpu_seconds)
                 if kind == "with":
@@ -247,16 +245,6 @@ def bench_mcap(pairs: int = 6) -> list[Row]:
                 size_mb <= 2)]
 
 
-def _run(scenario: str, out: str, *options: str) -> float:
-    """`qbo run SCENARIO --out OUT OPTIONS`, command to exit, in wall seconds."""
-    import sys
-
-    started = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "server.cli", "run", scenario, "--out", out,
-                    *options], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - started
-
-
 def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
     """Experiments 1 and 2 over ROS (a master, the simulated Q.bo node, the server,
     decide.pl) against the same runs with --robot sim, alternated, seeds 1-5: reached, the
@@ -274,7 +262,8 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
             for i, seed in enumerate(seeds):
                 for kind in list(kinds) if i % 2 == 0 else reversed(kinds):
                     out = f"{tmp}/{experiment}-{seed}-{kind}"
-                    wall = _run(experiment, out, "--seed", str(seed), *kinds[kind])
+                    wall, _ = _run_scenario(experiment, out, "--seed", str(seed),
+                                            *kinds[kind], check=False)
                     summary = json.loads((Path(out) / "summary.json").read_text())
                     runs[experiment, seed, kind] = (summary, wall)
         bag_mb = (Path(tmp) / f"experiment1-{seeds[0]}-ros" / "episode.bag").stat().st_size / 1e6

@@ -11,7 +11,6 @@ obstacles on `SIM_*` topics, as Gazebo's plugins do; a real robot has none of th
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from dataclasses import dataclass, fields
@@ -219,11 +218,11 @@ def image_of(message: Image) -> np.ndarray:
 
 # ---------------------------------------------------------------- the simulator's world
 
-def box_json(box: Box) -> str:
-    return json.dumps({"x": box.x, "y": box.y, "size": box.size, "yaw_deg": box.yaw_deg})
+def box_fields(box: Box) -> dict:
+    """A box as the JSON of /qbo_sim/world and /qbo_sim/place_obstacle carries it."""
+    return {"x": box.x, "y": box.y, "size": box.size, "yaw_deg": box.yaw_deg}
 
 
-def box_of(text: str) -> Box:
-    fields_ = json.loads(text)
+def box_from(fields_: dict) -> Box:
     return Box(float(fields_["x"]), float(fields_["y"]),
                tuple(float(v) for v in fields_["size"]), float(fields_["yaw_deg"]))

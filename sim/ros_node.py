@@ -55,8 +55,8 @@ from sim.ros_interface import (
     WORLD_FRAME,
     RosInterface,
     advertise,
-    box_json,
-    box_of,
+    box_fields,
+    box_from,
     image_message,
     joint_message,
     joint_positions_of,
@@ -143,7 +143,7 @@ class SimQboNode:
 
     def _on_place(self, message) -> None:
         with self._lock:
-            self._commands.placements.append(box_of(message.data))
+            self._commands.placements.append(box_from(json.loads(message.data)))
 
     def _on_unpause(self, _message) -> None:
         self.unpause()
@@ -257,7 +257,7 @@ class SimQboNode:
         self.contacts.publish(String(json.dumps(record)))
 
     def _publish_world(self) -> None:
-        obstacles = [{"name": self.world.body_name(body), "box": json.loads(box_json(box)),
+        obstacles = [{"name": self.world.body_name(body), "box": box_fields(box),
                       "placed": placed} for body, box, placed in self.world.obstacles]
         self.world_topic.publish(String(json.dumps({"obstacles": obstacles})))
 

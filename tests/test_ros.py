@@ -20,6 +20,7 @@ from pathlib import Path
 import psutil
 import pytest
 
+from server.ros.session import free_port
 from sim.robot import SONAR_MAX_M
 from sim.ros_interface import (
     InterfaceError,
@@ -288,7 +289,7 @@ def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
 def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets.  The robot here is a
     simulated node that the test starts on its own master, running (not paused)."""
-    port = _free_port()
+    port = free_port()
     env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
                ROS_HOME=str(tmp_path / "ros-home"))
     master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
@@ -324,12 +325,6 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     watch.assert_all_gone()
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 def _await_master(port: int) -> None:
     give_up = time.monotonic() + 15
     while True:
@@ -355,7 +350,7 @@ def test_robot_options_that_do_not_fit_are_usage_errors(tmp_path, args, said):
 
 
 def test_attaching_without_a_master_says_so(tmp_path):
-    port = _free_port()  # nobody listens there
+    port = free_port()  # nobody listens there
     serve = subprocess.run([*QBO, "serve", "experiment1", "--robot", "ros", "--no-ros-sim",
                             "--port", "0"], cwd=REPO,
                            env=_env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/"),

@@ -31,8 +31,8 @@ from sim.ros_interface import (
     SIM_WORLD,
     RosInterface,
     advertise,
-    box_json,
-    box_of,
+    box_fields,
+    box_from,
     pose_of,
     subscribe,
 )
@@ -154,7 +154,7 @@ class SimNodeWorld:
                f"the simulator publishes nothing on {SIM_WORLD}")
 
     def _on_world(self, message: String) -> None:
-        obstacles = [(o["name"], box_of(json.dumps(o["box"])), o["placed"])
+        obstacles = [(o["name"], box_from(o["box"]), o["placed"])
                      for o in json.loads(message.data)["obstacles"]]
         with self._lock:
             self.obstacles = obstacles
@@ -167,7 +167,7 @@ class SimNodeWorld:
     def add_obstacle(self, box: Box, *, placed: bool = False) -> str:
         """An event's obstacle: placed by the node; returns once the node reports it."""
         before = len(self.obstacles)
-        self._place.publish(String(box_json(box)))
+        self._place.publish(String(json.dumps(box_fields(box))))
         _await(lambda: len(self.obstacles) > before, self.silence_s,
                f"the simulator did not place the obstacle sent on {SIM_PLACE_OBSTACLE}")
         return self.obstacles[-1][0]
