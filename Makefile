@@ -13,7 +13,7 @@ QBO    := $(VENV)/bin/qbo
 STAMP  := $(VENV)/.setup-done
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup test lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
+.PHONY: setup test check test-loaded lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
 
 setup: $(STAMP)
 
@@ -32,9 +32,29 @@ $(STAMP): pyproject.toml Makefile
 	$(PY) -m pip install --quiet -e '.[dev,dask]'
 	@touch $@
 
+# the whole suite on three xdist workers for two cores (the ROS runs, paced to robot
+# time, and the subprocess waits leave a core idle that a third worker fills: 381 s
+# against 462 s with two, 2026-12-17); tests that share a resource are grouped
+# (tests/conftest.py).  OPENCV_CPU_DISABLE is the machine's, never set here: the golden
+# tests run a second time with it themselves (tests/test_golden.py).
+# WORLDS: how many random worlds the actions' property test draws (1.3 s of CPU each;
+# `make test WORLDS=500` for the wide sweep)
+WORLDS ?= 100
+PYTEST := $(PY) -m pytest -q -n 3 --dist loadgroup --worlds $(WORLDS)
+
 test: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q
+	$(PYTEST)
+
+# the inner loop: ruff, the unit tests and plunit (no whole episode, ROS or Dask)
+check: setup
+	$(VENV)/bin/ruff check .
+	$(PYTEST) -m 'not slow and not ros and not dask'
+
+# the whole suite with two CPU-burning processes beside it (stopped by their pids)
+test-loaded: setup
+	$(VENV)/bin/ruff check .
+	$(PY) -m tests.busy --burners 2 -- $(PYTEST)
 
 lint: setup
 	$(VENV)/bin/ruff check .

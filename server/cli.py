@@ -20,6 +20,7 @@ Exit codes: 0 success, 1 the run did not reach its goal, 2 a usage or input erro
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import signal
 import sys
 from pathlib import Path
@@ -301,6 +302,8 @@ def main(argv: list[str] | None = None) -> int:
     from sim.cores import limit_to_one_core
 
     limit_to_one_core()  # before numpy loads (sim/cores.py: why)
+    # `kill -USR1 PID`: every thread's stack on stderr, for a run that seems stuck
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     from sim.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)  # a usage error exits 2

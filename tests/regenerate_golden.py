@@ -13,12 +13,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from server.run import run
-from server.wire.decision_client import BELIEFS_PL, DECIDE_PL
-from sim.scenario import load_scenario
+from tests.records import record_run
 
 GOLDEN = Path(__file__).parent / "golden"
-PROGRAMS = {"decide": DECIDE_PL, "beliefs": BELIEFS_PL}
 # (scenario, seed, program): decide.pl's files keep their first names
 RUNS = (("experiment1", 1, "decide"), ("experiment2", 1, "decide"),
         ("experiment1", 1, "beliefs"), ("experiment2", 1, "beliefs"))
@@ -35,9 +32,7 @@ def deterministic_lines(transcript: Path) -> list[str]:
 
 
 def fresh_transcript(scenario: str, seed: int, out: Path, program: str = "decide") -> list[str]:
-    client = "pyswip" if program == "decide" else "swipl"
-    run(scenario, load_scenario(scenario), out, seed=seed, client=client,
-        program=PROGRAMS[program])
+    record_run(scenario, seed, program, out)
     return deterministic_lines(out / "transcript.txt")
 
 

@@ -93,3 +93,18 @@ def test_imports_run_one_way():
 def test_server_top_level_stays_small():
     top = sorted(p.name for p in (REPO / "server").glob("*.py"))
     assert len(top) <= 6, f"{len(top)} modules directly in server/: {top}"
+
+
+def test_no_test_module_imports_another():
+    """Shared helpers live in modules that are not tests (tests/bodies.py, scripted.py,
+    workloads.py ...) or in conftest.py's fixtures: importing a test module runs its
+    collection-time code twice and ties one concern's tests to another's."""
+    tests = REPO / "tests"
+    wrong = []
+    for path in sorted(tests.glob("test_*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [alias.name for alias in node.names] if isinstance(node, ast.Import) \
+                else [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            wrong += [f"{path.name} imports {name}" for name in names
+                      if name.split(".")[-1].startswith("test_")]
+    assert not wrong, "\n".join(wrong)

@@ -7,7 +7,6 @@ from dataclasses import replace
 
 import pytest
 
-from classifier.recognizer import load_or_train
 from server.actions.executor import EndStatus
 from server.actions.sim_executor import SimExecutor
 from server.baselines import bug2, paper_python, planner
@@ -18,11 +17,6 @@ from server.baselines.planner import MAX_MOVE_M, Planner, _cut
 from sim.scenario import Box, load_scenario
 
 
-@pytest.fixture(scope="module")
-def recognizer():
-    return load_or_train("svm")
-
-
 def _run(decide, scenario, recognizer) -> tuple[dict, list[str]]:
     executor = SimExecutor(scenario, recognizer, None)
     run_decider(executor, scenario.limits.max_decisions, decide)
@@ -31,6 +25,7 @@ def _run(decide, scenario, recognizer) -> tuple[dict, list[str]]:
 
 @pytest.mark.parametrize("module", [paper_python, planner, bug2],
                          ids=["paper_python", "planner", "bug2"])
+@pytest.mark.slow
 def test_each_baseline_demo_reaches_the_target_of_experiment1(module, capsys):
     summary = module.main()
     printed = capsys.readouterr().out
@@ -45,6 +40,7 @@ def test_long_legs_are_cut_into_checked_moves():
     assert max(steps) <= MAX_MOVE_M + 1e-9, steps
 
 
+@pytest.mark.slow
 def test_the_replanning_planner_reaches_the_target_behind_the_placed_obstacle(recognizer):
     summary, operators = _run(lambda e: Planner(e, replan=True).run(),
                               load_scenario("experiment2"), recognizer)
@@ -52,6 +48,7 @@ def test_the_replanning_planner_reaches_the_target_behind_the_placed_obstacle(re
     assert operators.count("sweep") >= 2, operators  # it perceived again
 
 
+@pytest.mark.slow
 def test_the_strict_planner_fails_when_the_world_changes_after_it_looked(recognizer):
     summary, operators = _run(lambda e: Planner(e, replan=False).run(),
                               load_scenario("experiment2"), recognizer)
@@ -64,6 +61,7 @@ def test_bug2_leaves_the_boundary_on_the_m_line():
     assert distance_to_segment((3.0, 0.0), (0.0, 0.0), (2.0, 0.0)) == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 def test_bug2_round_a_wall_across_the_way(recognizer):
     """A low wall (the target seen over it) 0.9 m wide across the m-line."""
     scenario = load_scenario("experiment1")

@@ -8,6 +8,8 @@ from classifier.recognizer import load_or_train
 from server.evaluation.methods import run_method
 from sim.scenario import load_scenario
 
+pytestmark = pytest.mark.slow  # whole episodes, read back
+
 HARD_CASES = {
     # scenario: the line of beliefs.pl's log that decide.pl has no counterpart for
     "hidden_after_one_look": "lost sight, in the direction it was last seen",

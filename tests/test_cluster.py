@@ -15,15 +15,19 @@ import time
 
 import dask
 import psutil
+import pytest
 from distributed import LocalCluster
 
 from server.actions.executor import EndStatus
 from server.evaluation.cluster import DASK_CONFIG, run_on_dask
 from server.evaluation.harness import evaluate, plan_jobs
-from tests.test_eval import fake_episode, flaky_work
+from tests.workloads import fake_episode, flaky_work
 
 # multiprocessing's own helper process: started once by the first spawn in this process
 # (by Dask's nanny here), it lives as long as the test process, as the stdlib means it to.
+# a real cluster each (its scheduler, workers and nanny processes): one at a time
+pytestmark = [pytest.mark.dask, pytest.mark.slow, pytest.mark.xdist_group("dask")]
+
 STDLIB_HELPER = "multiprocessing.resource_tracker"
 
 

@@ -2,30 +2,19 @@
 
 import csv
 import json
-import os
 import subprocess
 import sys
-import time
 
 import pytest
 
 from server.actions.executor import EndStatus
-from server.evaluation.harness import Job, evaluate, format_table, plan_jobs
+from server.evaluation.harness import evaluate, format_table, plan_jobs
 from server.evaluation.stats import wilson_interval
 from server.evaluation.workers import run_supervised
+from tests.workloads import fake_episode, flaky_work
 
 
-def flaky_work(task: int) -> int:
-    """A worker's task that crashes, fails, hangs or succeeds, by its number."""
-    if task == 2:
-        os._exit(3)  # the process dies without a word
-    if task == 3:
-        raise RuntimeError("task 3 failed")
-    if task == 4:
-        time.sleep(60)  # never answers in time
-    return task * 10
-
-
+@pytest.mark.slow
 def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
     ends = {}
     # the timeout counts a fresh worker's imports (seconds on a loaded machine): keep it wide
@@ -37,19 +26,6 @@ def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
     assert "exit code 3" in ends[2].error
     assert "task 3 failed" in ends[3].error
     assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]
-
-
-def fake_episode(task: tuple[Job, str]) -> dict:
-    """An evaluation worker that dies on seed 2 and answers a fixed row otherwise."""
-    job, _ = task
-    if job.seed == 2:
-        os._exit(9)
-    row = {"suite": job.suite, "seed": job.seed, "method": job.method, "noise": job.noise,
-           "status": "reached", "reached": True, "decisions": 5, "sim_time_s": 40.0,
-           "wall_time_s": 1.0, "path_length_m": 2.0, "collisions": 0, "start_distance_m": 2.0,
-           "final_distance_m": 0.4, "odometry_heading_error_deg": 1.5, "operators_sha1": "x",
-           "error": ""}
-    return {"row": row, "path": [(0.0, 0.0), (1.0, 0.5)], "goals": [[2.0, 0.0]]}
 
 
 def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):
@@ -83,20 +59,24 @@ def test_wilson_interval():
     assert wilson_interval(10, 10)[1] == 1.0
 
 
+@pytest.mark.dask
+@pytest.mark.slow
+@pytest.mark.xdist_group("dask")
 def test_a_short_real_evaluation_agrees_and_repeats_on_dask(tmp_path):
-    """paper and paper-python on two worlds agree operator for operator; the baselines run;
-    the same seed gives the same results, also when Dask schedules the episodes."""
-    jobs = plan_jobs(["static"], 2, 3, ["paper", "paper-python"], [1.0]) \
-        + plan_jobs(["dynamic"], 1, 5, ["planner-replan", "bug2"], [1.0])
+    """paper and paper-python on a world agree operator for operator (on more worlds in
+    test_paper_python); a baseline runs (each on its own in test_baselines); the same seed
+    gives the same results, also when Dask schedules the episodes."""
+    jobs = plan_jobs(["static"], 1, 3, ["paper", "paper-python"], [1.0]) \
+        + plan_jobs(["dynamic"], 1, 5, ["bug2"], [1.0])
     first = evaluate(jobs, tmp_path / "a", jobs=2, pictures=False, progress=None)
-    again = evaluate([jobs[0], *jobs[-2:]], tmp_path / "b", jobs=2, pictures=False,
+    again = evaluate([jobs[0], jobs[-1]], tmp_path / "b", jobs=2, pictures=False,
                      progress=None, engine="dask")
     assert again["engine"] == "dask"
     table = format_table(first)
-    assert first["paper_vs_paper_python"] == {"compared": 2, "equal": 2, "different": []}, table
+    assert first["paper_vs_paper_python"] == {"compared": 1, "equal": 1, "different": []}, table
     rows = {(r["seed"], r["method"]): r for r in csv.DictReader((tmp_path / "a" /
                                                                  "results.csv").open())}
-    assert len(rows) == 6 and all(r["status"] for r in rows.values()), table
+    assert len(rows) == 3 and all(r["status"] for r in rows.values()), table
     repeated = list(csv.DictReader((tmp_path / "b" / "results.csv").open()))
     for row in repeated:
         before = rows[(row["seed"], row["method"])]

@@ -1,21 +1,12 @@
 """The paper, running: experiments 1 and 2 end to end, and the atomic actions' edges."""
 
-import json
 import math
 
+import pytest
+
 from server.actions.atomic import FORWARD_STEP_M, OBSTACLE_THRESHOLD_M, forward_qbo, search_qbo
-from server.run import run
-from sim.scenario import Box, load_scenario
-from tests.test_sim import BOXED_IN_WALLS, make_robot
-
-
-def _run(name, tmp_path, client="pyswip"):
-    out = tmp_path / name
-    code = run(name, load_scenario(name), out, client=client)
-    summary = json.loads((out / "summary.json").read_text())
-    trace = (out / "trace.jsonl").read_text()
-    kinds = [event["kind"] for event in summary["events"]]
-    return code, summary, kinds, trace
+from sim.scenario import Box
+from tests.bodies import BOXED_IN_WALLS, make_robot
 
 
 def _in_order(kinds, expected):
@@ -27,25 +18,30 @@ def _in_order(kinds, expected):
     return position == len(expected)
 
 
-def test_experiment1_reaches_the_target_around_the_obstacle(tmp_path):
-    code, summary, kinds, trace = _run("experiment1", tmp_path)
-    assert code == 0, trace
+@pytest.mark.slow
+def test_experiment1_reaches_the_target_around_the_obstacle(shared_runs):
+    """`qbo run experiment1` (seed 1, decide.pl through pyswip: the golden run)."""
+    record = shared_runs("experiment1")
+    summary, kinds = record.summary, record.event_kinds
+    assert record.exit_code == 0, (record.folder / "transcript.txt").read_text()
     assert summary["status"] == "reached" and summary["reached"], summary
     assert summary["final_distance_m"] <= 0.5
     assert _in_order(kinds, ["target_found", "obstacle_found", "obstacle_avoided", "reached"]), \
         kinds
-    log = (tmp_path / "experiment1" / "log.txt").read_text().splitlines()
+    log = (record.folder / "log.txt").read_text().splitlines()
     assert log[:5] == ["Current_Direction 0.0", "Current_Xcoodination 0.0",
                        "Current_Ycoodination 0.0", "Object_exists:0none,1exist 0", "none"], log
 
 
-def test_experiment2_keeps_the_initial_direction_when_the_target_is_hidden(tmp_path):
-    code, summary, kinds, trace = _run("experiment2", tmp_path, client="swipl")
-    assert code == 0 and summary["status"] == "reached", trace
+@pytest.mark.slow
+def test_experiment2_keeps_the_initial_direction_when_the_target_is_hidden(shared_runs):
+    record = shared_runs("experiment2")
+    summary, kinds = record.summary, record.event_kinds
+    assert record.exit_code == 0 and summary["status"] == "reached", \
+        (record.folder / "transcript.txt").read_text()
     assert _in_order(kinds, ["target_found", "obstacle_placed", "target_lost",
                              "obstacle_avoided", "target_found", "reached"]), kinds
-    decisions = [json.loads(line) for line in trace.splitlines()]
-    lost = [d for d in decisions if d["look"] and not d["look"]["found"]]
+    lost = [d for d in record.trace if d["look"] and not d["look"]["found"]]
     assert lost and all(d["operator"].endswith("(0.0)") for d in lost), \
         "with the target hidden, the program goes in the initial direction (0.0)"
 

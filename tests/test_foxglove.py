@@ -19,10 +19,12 @@ from websockets.sync.client import connect
 
 from server.foxglove.live import LiveView
 from server.foxglove.topics import TOPIC_NAMES
-from server.run import LISTENING, LIVE, run
+from server.run import LISTENING, LIVE
 from server.wire.decision_client import run_pyswip
 from sim.scenario import load_scenario
 from tests.mcap_files import read_mcap
+
+pytestmark = pytest.mark.slow  # whole episodes, read back
 
 SCHEMAS = {"/world": "foxglove.SceneUpdate", "/robot": "foxglove.SceneUpdate",
            "/tf": "foxglove.FrameTransforms", "/joint_states": "foxglove.JointStates",
@@ -34,15 +36,13 @@ SCHEMAS = {"/world": "foxglove.SceneUpdate", "/robot": "foxglove.SceneUpdate",
 
 
 @pytest.fixture(scope="module")
-def experiment2(tmp_path_factory):
-    """`qbo run experiment2` once: its record folder, read back."""
-    out = tmp_path_factory.mktemp("mcap") / "experiment2"
-    assert run("experiment2", load_scenario("experiment2"), out, client="swipl") == 0, \
-        (out / "transcript.txt").read_text()
-    schemas, messages = read_mcap(out / "episode.mcap")
-    trace = [json.loads(line) for line in (out / "trace.jsonl").read_text().splitlines()]
-    summary = json.loads((out / "summary.json").read_text())
-    return out, schemas, messages, trace, summary
+def experiment2(shared_runs):
+    """`qbo run experiment2` (the golden run, made once a session): its record folder,
+    episode.mcap read back."""
+    record = shared_runs("experiment2")
+    assert record.exit_code == 0, (record.folder / "transcript.txt").read_text()
+    schemas, messages = read_mcap(record.folder / "episode.mcap")
+    return record.folder, schemas, messages, record.trace, record.summary
 
 
 def _yaw_deg(q) -> float:

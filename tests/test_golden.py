@@ -1,6 +1,13 @@
 """Golden transcripts: a fixed seed's run is deterministic, and decide.pl replays it.
 
 Regenerate with `make golden` (tests/regenerate_golden.py) after a deliberate change.
+
+OpenCV chooses its vector kernels by the CPU at run time (AVX-512 on the Intel Xeon that
+made the goldens, AVX2 on an AMD EPYC, SSE4.2 on a CPU without AVX), and the recogniser's
+HOG features differ between them in their last bits.  The runs are repeated with the
+wider kernels switched off (OPENCV_CPU_DISABLE, read by OpenCV when it loads, so in the
+action server's own process), so that a CPU without them is shown to give the same
+transcripts: those bits must not move the closed loop.
 """
 
 import difflib
@@ -10,7 +17,13 @@ import pytest
 from server.actions.executor import SensorBlock, Sighting
 from server.wire.decision_client import run_pyswip, run_swipl
 from server.wire.replay import ReplayExecutor
-from tests.regenerate_golden import PROGRAMS, RUNS, fresh_transcript, golden_path
+from tests.records import PROGRAMS
+from tests.regenerate_golden import (
+    RUNS,
+    deterministic_lines,
+    fresh_transcript,
+    golden_path,
+)
 from tests.scripted import server_thread
 
 
@@ -19,11 +32,34 @@ def _golden(scenario, seed, program="decide"):
 
 
 @pytest.mark.parametrize("scenario, seed, program", RUNS)
-def test_run_matches_its_golden_transcript(tmp_path, scenario, seed, program):
+@pytest.mark.slow
+def test_run_matches_its_golden_transcript(shared_runs, scenario, seed, program):
     expected = _golden(scenario, seed, program)
-    actual = fresh_transcript(scenario, seed, tmp_path / scenario, program)
+    actual = deterministic_lines(shared_runs(scenario, program, seed).folder / "transcript.txt")
     diff = "\n".join(difflib.unified_diff(expected, actual, "golden", "this run", lineterm=""))
     assert actual == expected, f"the run differs from its golden transcript:\n{diff}"
+
+
+# the kernels OpenCV may not use: a CPU without AVX (SSE4.2 at most).  AVX and AVX2 alone
+# would leave AVX-512 on where the CPU has it, as the Xeon here does.  (With AVX-512 alone
+# off, an AMD EPYC's AVX2 path, the transcripts were the same too: 2026-12-17.)
+FEWER_KERNELS = {"no-avx": "AVX,AVX2,AVX512-SKX"}
+# decide.pl's two runs: beliefs.pl's see the same worlds through the same eye (all four
+# were the same with fewer kernels on 2026-12-17; `make test` pays for two)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kernels", sorted(FEWER_KERNELS))
+@pytest.mark.parametrize("scenario, seed, program", [r for r in RUNS if r[2] == "decide"])
+def test_run_matches_its_golden_transcript_with_fewer_vector_kernels(
+        tmp_path, monkeypatch, scenario, seed, program, kernels):
+    monkeypatch.setenv("OPENCV_CPU_DISABLE", FEWER_KERNELS[kernels])
+    expected = _golden(scenario, seed, program)
+    actual = fresh_transcript(scenario, seed, tmp_path / scenario, program)
+    diff = "\n".join(difflib.unified_diff(expected, actual, "golden", f"{kernels} run",
+                                          lineterm=""))
+    assert actual == expected, f"with OPENCV_CPU_DISABLE={FEWER_KERNELS[kernels]} the run " \
+                               f"differs from its golden transcript:\n{diff}"
 
 
 def script_from(entries):

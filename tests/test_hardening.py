@@ -15,7 +15,7 @@ import sys
 import time
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
 from server.actions.atomic import (
@@ -46,9 +46,9 @@ from sim.disturbances import Disturbances
 from sim.qbo import SimQbo
 from sim.scenario import Box, Pose, Scenario, Target
 from sim.world import World
+from tests.bodies import BOXED_IN_WALLS
 from tests.mcap_files import read_mcap
 from tests.scripted import server_thread
-from tests.test_sim import BOXED_IN_WALLS
 
 BLOCK = SensorBlock(12.5, 0.25, -0.5, False)
 
@@ -56,9 +56,11 @@ BLOCK = SensorBlock(12.5, 0.25, -0.5, False)
 LOOK = Sighting(True, 33.25)
 
 
-def moves(executor: ReplayExecutor) -> int:
-    """forward_Qbo and search_Qbo answered: the times the robot would have moved."""
-    return sum(1 for operator in executor.operators if operator.name in DIRECTED_OPERATORS)
+def moves_since(executor: ReplayExecutor, answered: int) -> int:
+    """forward_Qbo and search_Qbo answered after the first `answered` operators: the times
+    the robot would have moved (counted from there, not from the start: 10,000 lines)."""
+    return sum(1 for operator in executor.operators[answered:]
+               if operator.name in DIRECTED_OPERATORS)
 
 
 @pytest.fixture(scope="module")
@@ -89,6 +91,7 @@ LINES = st.one_of(
 ).map(lambda line: line.replace(b"\n", b""))
 
 
+@pytest.mark.slow
 @settings(max_examples=10_000, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(line=LINES)
@@ -96,7 +99,7 @@ def test_fuzzed_operator_lines(fuzz_server, line):
     """10,000 generated lines: the server answers each as PROTOCOL.md says, a bad one
     never moves the robot and is logged with the line and the reason."""
     conn, reader, executor, transcript = fuzz_server
-    moves_before, errors_before = moves(executor), len(transcript.entries)
+    answered, errors_before = len(executor.operators), len(transcript.entries)
     conn.sendall(line + b"\n")
     try:
         operator = parse_operator(line)
@@ -109,13 +112,13 @@ def test_fuzzed_operator_lines(fuzz_server, line):
     reply = [reader.readline() for _ in range(4)]
     assert reply == format_sensor_block(BLOCK).splitlines(True), (line, reply)
     if operator is None:
-        assert moves(executor) == moves_before, f"a bad line moved the robot: {line!r}"
+        assert moves_since(executor, answered) == 0, f"a bad line moved the robot: {line!r}"
         errors = [text for side, text in transcript.entries[errors_before:] if side == "error"]
         assert len(errors) == 1 and reason in errors[0], (line, errors)
         conn.sendall(b"none\n")  # a good line, so that bad ones never come 3 in a row
         assert len([reader.readline() for _ in range(4)]) == 4
     elif operator.name not in BARE_OPERATORS:
-        assert moves(executor) == moves_before + 1
+        assert moves_since(executor, answered) == 1
         assert math.isfinite(operator.direction_deg)
 
 
@@ -132,10 +135,12 @@ def _serve(tmp_path, *extra):
     return server, (host, int(port))
 
 
+@pytest.mark.slow
 def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
     """A client that leaves during forward_Qbo leaves a complete record, pictures too;
-    the next client is served as soon as the episode has ended, not after its pictures
-    (drawn in the background).  The wait itself is measured in `qbo bench`."""
+    the next client is served once the episode has ended, and its pictures are drawn in
+    the background.  How soon it is served is measured in `qbo bench --part listener`;
+    the 30 s bound here is what must never happen, far above a loaded machine's time."""
     server, address = _serve(tmp_path, "--episodes", "2")
     try:
         client = LineClient(address)
@@ -152,12 +157,12 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
             client = LineClient(address)
             first = client.lines(1)
             client.close()
-            if first != [b"busy\n"] or time.monotonic() - ended > 1.0:
+            if first != [b"busy\n"] or time.monotonic() - ended > 30.0:
                 break
             busy += 1
             time.sleep(0.01)
         assert first == [b"0.0\n"], f"the next client was answered busy {busy} times for " \
-                                     f"a second after the episode ended"
+                                     f"30 s after the episode ended"
         server.wait(60)
     finally:
         server.kill()
@@ -177,6 +182,7 @@ def _children(pid: int) -> list[int]:
         return [int(child) for child in listing.read().split()]
 
 
+@pytest.mark.slow
 def test_a_killed_server_leaves_no_process_behind(tmp_path):
     """The server's drawing process ends with the server, even on SIGKILL."""
     server, address = _serve(tmp_path)
@@ -205,6 +211,7 @@ def test_a_killed_server_leaves_no_process_behind(tmp_path):
                 os.kill(child, signal.SIGKILL)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGTERM])
 def test_interrupted_server_records_interrupted(tmp_path, how):
     """SIGINT or SIGTERM during an action: summary.json says `interrupted`, the transcript
@@ -319,13 +326,21 @@ class _Never:
     present, bearing_deg = False, 0.0
 
 
-@settings(max_examples=500, deadline=None, derandomize=True)  # the same 500 worlds every run
-@given(spec=WORLDS)
-def test_every_action_ends_within_its_bound(spec):
-    """500 random worlds (some boxed in, touching an obstacle, or with the target in an
-    obstacle's shadow): each action ends within its bound and senses only finite numbers;
-    search_Qbo boxed in ends without moving and reports the obstacle.  forward_Qbo runs
-    as the executor runs it: with the echoes of a scan just before in its memory."""
+@pytest.mark.slow
+def test_every_action_ends_within_its_bound(world_shard):
+    """Random worlds (some boxed in, touching an obstacle, or with the target in an
+    obstacle's shadow), --worlds of them (100 in `make test`, `make test WORLDS=500` for
+    the wide sweep) in shards that the xdist workers share, each shard with its own fixed
+    seed, so the same worlds every run: each action ends within its bound and senses only
+    finite numbers; search_Qbo boxed in ends without moving and reports the obstacle.
+    forward_Qbo runs as the executor runs it: with the echoes of a scan just before in
+    its memory."""
+    shard, worlds = world_shard
+    check = given(spec=WORLDS)(_action_ends_within_its_bound)
+    seed(shard)(settings(max_examples=worlds, deadline=None, database=None)(check))()
+
+
+def _action_ends_within_its_bound(spec):
     world, robot = _world(spec)
     try:
         memory = EchoMemory()

@@ -12,6 +12,7 @@ import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -20,6 +21,8 @@ from server.evaluation.harness import evaluate, plan_jobs
 from sim.generator import random_scenario
 from sim.scenario import ScenarioError, dump_scenario, load_scenario, parse_scenario
 from tests.mcap_files import read_mcap
+
+REPO = Path(__file__).resolve().parents[1]
 
 MISSION = """
 name = "m"
@@ -83,6 +86,7 @@ def beliefs_mission(tmp_path_factory):
     return out, done
 
 
+@pytest.mark.slow
 def test_beliefs_completes_mission1_with_a_row_per_goal(beliefs_mission):
     out, done = beliefs_mission
     summary = json.loads((out / "summary.json").read_text())
@@ -118,6 +122,7 @@ def _blocks(path) -> list[tuple[float, float, float]]:
     return blocks
 
 
+@pytest.mark.slow
 def test_odometry_runs_on_from_goal_to_goal(beliefs_mission):
     """A later goal's first sensor block is where the robot stood when the goal before it
     ended (the trace's last odometry of that goal): not zeroed."""
@@ -131,6 +136,7 @@ def test_odometry_runs_on_from_goal_to_goal(beliefs_mission):
         assert abs(first[1]) + abs(first[2]) > 0.5
 
 
+@pytest.mark.slow
 def test_home_is_not_looked_at(beliefs_mission):
     """beliefs.pl does not ask; and the decision log says it heads home by odometry."""
     out, _ = beliefs_mission
@@ -140,6 +146,7 @@ def test_home_is_not_looked_at(beliefs_mission):
     assert "belief: odometry drift" in log and "toward home" in log
 
 
+@pytest.mark.slow
 def test_the_mission_file_holds_every_goal(beliefs_mission):
     out, _ = beliefs_mission
     summary = json.loads((out / "summary.json").read_text())
@@ -152,11 +159,17 @@ def test_the_mission_file_holds_every_goal(beliefs_mission):
     assert messages["/tf"][-1][0] == round(summary["sim_time_s"] * 1e9)
 
 
+@pytest.mark.slow
 def test_decide_pl_runs_a_mission_unchanged_and_home_is_answered_false(tmp_path):
     """The paper's program, top/2 once per goal: it reaches the targets; toward home every
     look is answered `false`, `0.0` (there is no visual home) and it has nothing else to
-    go by: whatever happens is recorded, a row per goal."""
-    done = _run(tmp_path, "mission1")
+    go by: whatever happens is recorded, a row per goal.  mission1 with 30 decisions a goal
+    (its own 150 are there for beliefs.pl): red and blue take about 10 each, and what the
+    program does toward home does not change with the budget, only how long it wanders."""
+    mission = (REPO / "data" / "scenarios" / "mission1.toml").read_text()
+    short = tmp_path / "mission1.toml"
+    short.write_text(mission.replace("max_decisions = 150", "max_decisions = 30"))
+    done = _run(tmp_path, str(short))
     summary = json.loads((tmp_path / "summary.json").read_text())
     rows = summary["per_goal"]
     assert [r["goal"] for r in rows][:2] == ["red", "blue"], done.stdout[-2000:]
@@ -192,6 +205,7 @@ def _connect(host: str, port: int):
     raise AssertionError(f"the server at {host}:{port} stayed busy")
 
 
+@pytest.mark.slow
 def test_a_goal_not_reached_ends_the_mission_and_the_next_connection_starts_afresh(tmp_path):
     scenario = parse_scenario(MISSION + "\n[limits]\nmax_decisions = 2\n", "short.toml")
     path = tmp_path / "short.toml"
@@ -249,6 +263,7 @@ def test_goal_success_counts_reached_tried_and_planned():
     assert table["targets"]["reached"] == 2 and table["targets"]["planned"] == 4
 
 
+@pytest.mark.slow
 def test_a_short_mission_evaluation_records_per_goal_success(tmp_path):
     jobs = plan_jobs(["mission"], 1, 2, ["beliefs"], [1.0])
     summary = evaluate(jobs, tmp_path, jobs=1, progress=None)
@@ -262,6 +277,7 @@ def test_a_short_mission_evaluation_records_per_goal_success(tmp_path):
     assert (tmp_path / "trajectories_mission.png").is_file()
 
 
+@pytest.mark.slow
 def test_qbo_run_reports_a_mission_cut_short_without_blaming_the_program(tmp_path):
     """A goal out of budget ends the mission; mission/3's next connection is refused,
     which is the mission's end, not the program's failure."""

@@ -39,6 +39,7 @@ def _write(tmp_path, name, text):
     return path
 
 
+@pytest.mark.slow
 def test_qbo_run_runs_the_example_program(tmp_path):
     done = subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1",
                            "--program", str(EXAMPLE), "--out", str(tmp_path)],
@@ -58,6 +59,7 @@ def test_a_missing_program_is_a_usage_error(tmp_path):
     assert done.returncode == 2 and "a Prolog .pl file" in done.stderr, done.stderr
 
 
+@pytest.mark.slow
 def test_an_evaluation_records_bad_programs_and_goes_on(tmp_path):
     programs = [_write(tmp_path, name, text) for name, (text, _, _) in BAD_PROGRAMS.items()]
     jobs = plan_jobs(["static"], 1, 3, [], [1.0], programs=[*map(str, programs), str(EXAMPLE)])
@@ -71,6 +73,7 @@ def test_an_evaluation_records_bad_programs_and_goes_on(tmp_path):
     assert summary["plan"]["methods"] == [*BAD_PROGRAMS, "last_seen"]
 
 
+@pytest.mark.slow
 def test_a_silent_program_is_stopped_and_named(tmp_path):
     silent = _write(tmp_path, "silent", ":- use_module('{wire}').\n"
                     "top(H, P) :- qbo_episode(H, P, [_, _]>>sleep(600)).\n")

@@ -61,6 +61,7 @@ def test_sensor_line_not_a_number_is_a_one_line_error():
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr
 
 
+@pytest.mark.slow
 def test_connection_refused_retries_then_fails():
     started = time.monotonic()
     done = _swipl(free_port())
@@ -68,7 +69,9 @@ def test_connection_refused_retries_then_fails():
     assert done.returncode != 0
     assert "cannot connect to the action server" in done.stderr, done.stderr
     assert "Connection refused" in done.stderr, done.stderr
-    assert 3.5 < waited < 15, f"retried for {waited:.1f} s, expected about 5 s"
+    # it retries for about 5 s; the upper bound is what must never happen (retrying on
+    # and on), far above what a loaded machine adds to swipl's start
+    assert 3.5 < waited < 60, f"retried for {waited:.1f} s, expected about 5 s"
 
 
 def _hold_the_server(address, seconds):
@@ -97,6 +100,7 @@ def test_busy_server_is_retried_until_free():
     assert [r.status for r in server.results] == ["client_disconnected", "reached"]
 
 
+@pytest.mark.slow
 def test_busy_for_every_try_is_a_clear_error():
     with server_thread([ReplayExecutor([SensorBlock(0.0, 0.0, 0.0, False)])]) as server:
         holder = threading.Thread(target=_hold_the_server, args=(server.address, 8.0))

@@ -7,12 +7,7 @@ import pytest
 from classifier.dataset import load_image, load_manifest
 from classifier.evaluate import evaluate
 from classifier.features import proposals
-from classifier.recognizer import CLASSES, Recognizer, _fit, load_or_train, train, training_set
-
-
-@pytest.fixture(scope="module")
-def recognizer():
-    return load_or_train("svm")
+from classifier.recognizer import CLASSES, Recognizer, _fit, train, training_set
 
 
 @pytest.fixture(scope="module")

@@ -41,6 +41,12 @@ ROS_TOPICS = {"/cmd_vel", "/odom", "/cmd_joints", "/joint_states",
               "/distance_sensors_state/front_left_srf10",
               "/distance_sensors_state/front_right_srf10", "/stereo/left/image_raw"}
 ROS_PROCESS_MARKS = ("server.ros.master", "sim.ros_node")
+# Whole runs over ROS are capped at twice real time.  Free-running, the node's physics
+# outran a server that shared a busy machine with other work: its sonar readings came
+# late, and experiment 2 drove into the placed obstacle (3 contacts, with two other test
+# workers beside it).  A real Q.bo runs at 1x; at 2x the server keeps up with a node that
+# gets a third of a core.  (Lockstep, where it cannot fall behind at all, is issue 25.)
+PACE = ["--real-time-factor", "2"]
 
 
 def _env(**extra: str) -> dict[str, str]:
@@ -178,18 +184,23 @@ def test_messages_carry_what_the_robot_interface_reads():
 
 # ---------------------------------------------------------------- whole runs over ROS
 
-def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path):
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path, shared_runs):
     """ROS timing is not bit-identical (the node runs free of the controller): how many
-    obstacles the detour meets may differ (`make bench`'s ros part counts it over seeds);
-    what happens, and in which order, is the simulation's."""
-    sim, _ = _qbo_run(["experiment1", "--no-mcap"], tmp_path / "sim")
-    assert sim.returncode == 0, sim.stderr
-    ros, watch = _qbo_run(["experiment1", "--robot", "ros"], tmp_path / "ros")
+    obstacles the detour meets, and whether the target slips out of view on the way,
+    may differ (`make bench`'s ros part counts it over seeds; on a machine busy with two
+    other processes a run lost sight of the target once where --robot sim did not); how
+    it begins and ends is the simulation's."""
+    sim = shared_runs("experiment1")  # --robot sim, seed 1, decide.pl
+    assert sim.exit_code == 0, (sim.folder / "transcript.txt").read_text()
+    ros, watch = _qbo_run(["experiment1", "--robot", "ros", *PACE], tmp_path / "ros")
     assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
-    events, sim_events = _events(tmp_path / "ros"), _events(tmp_path / "sim")
+    events, sim_events = _events(tmp_path / "ros"), sim.event_kinds
     assert events[:2] == sim_events[:2] == ["target_found", "obstacle_found"], events
     assert events[-1] == sim_events[-1] == "reached", events
-    assert set(events) == set(sim_events), (events, sim_events)
+    assert set(events) <= set(sim_events) | {"target_lost"}, (events, sim_events)
     summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
     assert summary["reached"] and summary["collisions"] == 0
     timing = summary["ros_timing"]
@@ -214,8 +225,11 @@ def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path):
     watch.assert_all_gone()
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 def test_experiment2_over_ros_reaches_after_the_placed_obstacle(tmp_path):
-    ros, watch = _qbo_run(["experiment2", "--robot", "ros", "--no-mcap"], tmp_path)
+    ros, watch = _qbo_run(["experiment2", "--robot", "ros", "--no-mcap", *PACE], tmp_path)
     assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
     events = _events(tmp_path)
     assert events[:2] == ["target_found", "obstacle_placed"], events
@@ -228,15 +242,30 @@ def test_experiment2_over_ros_reaches_after_the_placed_obstacle(tmp_path):
 # ---------------------------------------------------------------- stopping, by pid
 
 def _serve(tmp_path: Path) -> tuple[subprocess.Popen, ProcessWatch, tuple[str, int]]:
+    errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")  # never a full pipe
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
                                "--out", str(tmp_path), "--episodes", "1", "--no-mcap"],
-                              cwd=REPO, env=_env(), stdout=subprocess.PIPE, text=True)
+                              cwd=REPO, env=_env(), stdout=subprocess.PIPE, stderr=errors,
+                              text=True)
     watch = ProcessWatch(server)
     line = server.stdout.readline()
     assert line.startswith("qbo serve: listening on"), line
     threading.Thread(target=server.stdout.read, daemon=True).start()
     host, port = line.split()[4].rsplit(":", 1)
     return server, watch, (host, int(port))
+
+
+def _wait_or_show_stacks(server: subprocess.Popen, seconds: float, tmp_path: Path) -> None:
+    """The server's exit, or a failure that shows where each of its threads was stuck
+    (`qbo` prints its stacks on SIGUSR1) and what it said on stderr."""
+    try:
+        server.wait(seconds)
+    except subprocess.TimeoutExpired:
+        server.send_signal(signal.SIGUSR1)
+        time.sleep(2)
+        said = (tmp_path.parent / f"{tmp_path.name}-serve.err").read_text()
+        raise AssertionError(f"the server did not exit within {seconds:g} s of the signal; "
+                             f"its stacks and stderr:\n{said[-8000:]}") from None
 
 
 def _connect_and_wait_for_node(address, watch: ProcessWatch) -> socket.socket:
@@ -249,6 +278,9 @@ def _connect_and_wait_for_node(address, watch: ProcessWatch) -> socket.socket:
     return client
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_stops_the_master_and_the_node_and_keeps_the_record(tmp_path, stop):
     server, watch, address = _serve(tmp_path)
@@ -257,7 +289,7 @@ def test_a_signal_stops_the_master_and_the_node_and_keeps_the_record(tmp_path, s
         client.sendall(b"looking_Qbo\n")
         client.recv(64)
         server.send_signal(stop)
-        server.wait(60)
+        _wait_or_show_stacks(server, 60, tmp_path)
         client.close()
     finally:
         if server.poll() is None:
@@ -270,6 +302,9 @@ def test_a_signal_stops_the_master_and_the_node_and_keeps_the_record(tmp_path, s
     assert (tmp_path / "episode.bag").exists()
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
     server, watch, address = _serve(tmp_path)
     try:
@@ -286,6 +321,9 @@ def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
 
 # ---------------------------------------------------------------- a robot of its own master
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets.  The robot here is a
     simulated node that the test starts on its own master, running (not paused)."""
@@ -303,7 +341,7 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
         rosgraph.Master("/test", master_uri=env["ROS_MASTER_URI"]).setParam(
             "/use_sim_time", True)
         node = subprocess.Popen([sys.executable, "-m", "sim.ros_node", "--parent",
-                                 str(os.getpid()), "--running", "--real-time-factor", "20"],
+                                 str(os.getpid()), "--running", *PACE],
                                 cwd=REPO, env=env, stdin=subprocess.PIPE,
                                 stdout=subprocess.PIPE, text=True)
         node.stdin.write((REPO / "data/scenarios/experiment1.toml").read_text())
@@ -349,6 +387,7 @@ def test_robot_options_that_do_not_fit_are_usage_errors(tmp_path, args, said):
     assert run.returncode == 2 and said in run.stderr, run.stderr
 
 
+@pytest.mark.ros
 def test_attaching_without_a_master_says_so(tmp_path):
     port = free_port()  # nobody listens there
     serve = subprocess.run([*QBO, "serve", "experiment1", "--robot", "ros", "--no-ros-sim",

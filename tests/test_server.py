@@ -135,8 +135,10 @@ def test_next_client_is_served_after_one_leaves(tmp_path):
     executors = [ReplayExecutor(BLOCKS, []), ReplayExecutor(BLOCKS, [])]
     with server_thread(executors, tmp_path) as server:
         Client(server.address).close()
-        deadline = time.monotonic() + 1.0
-        while True:  # the first episode may still be closing: retry within a second
+        # the first episode may still be closing: retry; how soon it is answered is
+        # measured in `qbo bench --part listener`, here only that it is, at all
+        deadline = time.monotonic() + 30.0
+        while True:
             client = Client(server.address)
             first = client.lines(1)
             if first != [b"busy\n"] or time.monotonic() > deadline:

@@ -6,45 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from sim.disturbances import Disturbances
-from sim.qbo import SimQbo
 from sim.robot import HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG, HEAD_TILT_MIN_DEG
-from sim.scenario import Box, Pose, Scenario, Target
-from sim.world import World
-
-# Walls on all four sides, their faces 0.37 m from the centre: no step of the body (its
-# nose 0.16 m ahead of the axle, 0.3 m and a 0.1 m margin) fits in any direction, even
-# after backing off 0.15 m, whatever the sonar noise.  (At 0.40 m a 0.3 m step straight
-# ahead just fits after the back-off, and at 3x noise search_Qbo found it.)
-BOXED_IN_WALLS = (Box(0.42, 0.0, (0.1, 1.0, 0.5)), Box(-0.42, 0.0, (0.1, 1.0, 0.5)),
-                  Box(0.0, 0.42, (1.0, 0.1, 0.5)), Box(0.0, -0.42, (1.0, 0.1, 0.5)))
-
-
-def make_robot(noise_scale=0.0, obstacles=(), target=(2.0, 0.0), yaw_deg=0.0, seed=1):
-    scenario = Scenario(name="test", seed=seed, robot=Pose(0.0, 0.0, yaw_deg),
-                        targets=(Target("red", *target),),
-                        obstacles=tuple(obstacles), noise_scale=noise_scale)
-    world = World(scenario)
-    robot = SimQbo(world, scenario.robot, Disturbances(seed, noise_scale))
-    for _ in range(5):  # settle on the floor
-        robot.tick()
-    return world, robot
-
-
-def drive(robot, linear, angular, seconds):
-    robot.set_base_velocity(linear, angular)
-    for _ in range(round(seconds / robot.control_period_s)):
-        robot.tick()
-    robot.set_base_velocity(0.0, 0.0)
-    for _ in range(10):
-        robot.tick()
-
-
-def odometry_error(robot):
-    x, y, yaw = robot.true_pose()
-    odo = robot.odometry()
-    heading_error = math.remainder(odo.heading_deg - yaw, 360.0)
-    return math.dist((x, y), (odo.x_m, odo.y_m)), abs(heading_error)
+from sim.scenario import Box
+from tests.bodies import drive, make_robot, odometry_error
 
 
 def test_ideal_robot_moves_as_commanded():

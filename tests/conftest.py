@@ -1,0 +1,72 @@
+"""What every test module shares: the session's trained eye, and the test tiers.
+
+`make test` runs the suite on three pytest-xdist workers (`--dist loadgroup`); tests
+that share a resource carry `pytest.mark.xdist_group(name)` and so run on one worker,
+one after another.  `make check` runs the quick tier: everything not marked `slow`, `ros`
+or `dask` (the markers are declared in pyproject.toml).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from classifier.recognizer import Recognizer, load_or_train
+from tests.records import shared_run
+
+# the property test of tests/test_hardening.py: its random worlds come in shards this size
+WORLDS_PER_SHARD = 25
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--worlds", type=int, default=100, metavar="N",
+                     help="how many random worlds the actions' property test draws "
+                          f"(in shards of {WORLDS_PER_SHARD}, each with its own fixed seed)")
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    """`world_shard`: (seed, worlds) pairs that add up to --worlds."""
+    if "world_shard" in metafunc.fixturenames:
+        worlds = metafunc.config.getoption("worlds")
+        if worlds < 1:
+            raise pytest.UsageError(f"--worlds {worlds}: must be at least 1")
+        shards = [(shard, min(WORLDS_PER_SHARD, worlds - start))
+                  for shard, start in enumerate(range(0, worlds, WORLDS_PER_SHARD))]
+        metafunc.parametrize("world_shard", shards,
+                             ids=[f"shard{shard}-{count}worlds" for shard, count in shards])
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Train the eye once, before any worker starts: in the controller (or the only
+    process without xdist).  Workers then load the saved model; without this, two
+    workers of a fresh clone would each train it for a quarter of a minute."""
+    if not hasattr(session.config, "workerinput"):
+        load_or_train("svm")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Tests that share a module-scoped fixture (a whole run read back by several tests)
+    go to one xdist worker together: else each worker would make it again."""
+    for item in items:
+        definitions = getattr(item, "_fixtureinfo", None)
+        if definitions is None:
+            continue
+        for name in definitions.names_closure:
+            for fixture in definitions.name2fixturedefs.get(name, ()):
+                if fixture.scope == "module" and not item.get_closest_marker("xdist_group"):
+                    item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}.{name}"))
+
+
+@pytest.fixture(scope="session")
+def shared_runs(tmp_path_factory, worker_id):
+    """`shared_runs(scenario, program="decide", seed=1)`: that run's Record, made once in
+    this session whichever worker asks first (tests/records.py)."""
+    base = tmp_path_factory.getbasetemp()
+    shared = base if worker_id == "master" else base.parent  # this session's, either way
+    return lambda scenario, program="decide", seed=1: shared_run(shared, scenario, seed,
+                                                                 program)
+
+
+@pytest.fixture(scope="session")
+def recognizer() -> Recognizer:
+    """The trained `svm` recogniser, loaded once per worker."""
+    return load_or_train("svm")
