@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import json
+import logging
 import math
 import struct
 import subprocess
@@ -155,6 +156,10 @@ class LiveClient:
             for i, topic in enumerate(topics)]}))
         self._subscribed = list(topics)
 
+    def unsubscribe(self) -> None:
+        self.socket.send(json.dumps({"op": "unsubscribe",
+                                     "subscriptionIds": list(range(len(self._subscribed)))}))
+
     def receive(self, count: int, timeout_s: float = 20.0) -> list[tuple[str, int, object]]:
         """The next `count` messages as (topic, log time, decoded)."""
         got = []
@@ -205,6 +210,34 @@ def test_a_late_viewer_gets_the_scene_and_then_the_run():
             and time.monotonic() < deadline:
         time.sleep(0.05)
     assert ("127.0.0.1", view.address[1]) not in _listening(psutil.Process())
+
+
+def test_viewers_that_subscribe_unsubscribe_and_leave_cause_no_error(caplog, recognizer):
+    """Two viewers of one episode subscribe, unsubscribe, subscribe again and close (the
+    SDK unsubscribes a closing viewer itself): the SDK logs no warning and no error (it
+    logs through Python's logging: on stderr outside pytest)."""
+    caplog.set_level(logging.WARNING)
+    from server.actions.executor import EndStatus, EpisodeResult
+    from server.actions.sim_executor import SimExecutor
+
+    view = LiveView("127.0.0.1", 0, pace=20.0)
+    try:
+        executor = SimExecutor(load_scenario("experiment1"), recognizer, None,
+                               observer=view.recorder(None))
+        with LiveClient(view.address[1]) as first, LiveClient(view.address[1]) as second:
+            for client in (first, second):
+                client.await_channels(["/world", "/tf"])
+                client.subscribe(["/world", "/tf"])
+                client.receive(1)  # the scene
+                client.unsubscribe()
+                client.subscribe(["/world", "/tf"])
+                client.receive(1)
+            executor.forward_qbo(0.0)
+        executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 1, 0, 0.0))
+    finally:
+        view.close()
+    said = [f"{r.name}: {r.getMessage()}" for r in caplog.records if r.levelno >= logging.WARNING]
+    assert not said, "\n".join(said)
 
 
 def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import foxglove
+from foxglove.websocket import ServerListener
 
 from server.foxglove.recorder import FoxgloveRecorder
 from server.foxglove.topics import Channels
@@ -20,8 +21,14 @@ SCENE_TOPICS = ("/world", "/robot")
 DEFAULT_PORT = 8765  # Foxglove's default for a WebSocket connection
 
 
-class LiveView:
-    """A Foxglove WebSocket server on host:port (port 0: a free one); stop with close()."""
+class LiveView(ServerListener):
+    """A Foxglove WebSocket server on host:port (port 0: a free one); stop with close().
+
+    It is the server's listener: the SDK calls every callback of ServerListener on it,
+    from the server's thread; those it does not override (unsubscribe, parameters,
+    client channels) do nothing, as the SDK's own defaults.  A listener without them
+    made the SDK print "Callback failed" for each unsubscribe, a viewer's closing too.
+    """
 
     def __init__(self, host: str, port: int, *, pace: float = 1.0):
         if not pace > 0:
@@ -40,7 +47,7 @@ class LiveView:
         return self._current
 
     def on_subscribe(self, client, channel) -> None:
-        """Called by the server's thread when a viewer subscribes to a channel."""
+        """When a viewer subscribes to a channel: a scene topic gets the scene at once."""
         if channel.topic in SCENE_TOPICS and self._current is not None:
             self._current.send_scene()
 
