@@ -23,11 +23,11 @@ from server.evaluation.cluster import DASK_CONFIG, run_on_dask
 from server.evaluation.harness import evaluate, plan_jobs
 from tests.workloads import fake_episode, flaky_work
 
-# multiprocessing's own helper process: started once by the first spawn in this process
-# (by Dask's nanny here), it lives as long as the test process, as the stdlib means it to.
 # a real cluster each (its scheduler, workers and nanny processes): one at a time
 pytestmark = [pytest.mark.dask, pytest.mark.slow, pytest.mark.xdist_group("dask")]
 
+# multiprocessing's own helper process: started once by the first spawn in this process
+# (by Dask's nanny here), it lives as long as the test process, as the stdlib means it to.
 STDLIB_HELPER = "multiprocessing.resource_tracker"
 
 
