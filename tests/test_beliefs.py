@@ -4,7 +4,6 @@ reached, and its log shows the belief that made the difference where decide.pl's
 
 import pytest
 
-from classifier.recognizer import load_or_train
 from server.evaluation.methods import run_method
 from sim.scenario import load_scenario
 
@@ -19,8 +18,8 @@ HARD_CASES = {
 
 
 @pytest.mark.parametrize("name", HARD_CASES)
-def test_beliefs_reaches_the_hard_case(tmp_path, name):
-    run = run_method("beliefs", load_scenario(name), load_or_train("svm"), tmp_path)
+def test_beliefs_reaches_the_hard_case(tmp_path, recognizer, name):
+    run = run_method("beliefs", load_scenario(name), recognizer, tmp_path)
     log = (tmp_path / "log.txt").read_text()
     assert run.summary["status"] == "reached", log[-3000:]
     assert HARD_CASES[name] in log, log[-3000:]

@@ -5,7 +5,6 @@ import json
 
 import pytest
 
-from classifier.recognizer import load_or_train
 from server.evaluation.methods import run_method
 from sim.scenario import parse_scenario
 from sim.world import World
@@ -30,9 +29,9 @@ size = [0.06, 0.06, 0.4]
 """
 
 
-def test_each_contact_is_recorded_with_the_decision_it_began_in(tmp_path):
+def test_each_contact_is_recorded_with_the_decision_it_began_in(tmp_path, recognizer):
     run = run_method("paper-python", parse_scenario(POST_BESIDE_THE_PATH),
-                     load_or_train("svm"), tmp_path)
+                     recognizer, tmp_path)
     records = [json.loads(line) for line in (tmp_path / "trace.jsonl").open()]
     contacts = [c for r in records for c in r["contacts"]]
     summary = run.summary["contacts"]

@@ -182,8 +182,7 @@ def _listening(process: psutil.Process) -> list[tuple[str, int]]:
             if c.status == psutil.CONN_LISTEN]
 
 
-def test_a_late_viewer_gets_the_scene_and_then_the_run():
-    from classifier.recognizer import load_or_train
+def test_a_late_viewer_gets_the_scene_and_then_the_run(recognizer):
     from server.actions.executor import EndStatus, EpisodeResult
     from server.actions.sim_executor import SimExecutor
 
@@ -191,7 +190,7 @@ def test_a_late_viewer_gets_the_scene_and_then_the_run():
     try:
         assert ("127.0.0.1", view.address[1]) in _listening(psutil.Process())
         assert all(host == "127.0.0.1" for host, _ in _listening(psutil.Process()))
-        executor = SimExecutor(load_scenario("experiment1"), load_or_train("svm"), None,
+        executor = SimExecutor(load_scenario("experiment1"), recognizer, None,
                                observer=view.recorder(None))
         with LiveClient(view.address[1]) as client:  # joins after the scene was logged
             client.await_channels(["/world", "/tf"])
@@ -278,17 +277,16 @@ def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):
     assert len(messages["/decision"]) == summary["decisions"], "the file is recorded too"
 
 
-def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path):
-    from classifier.recognizer import load_or_train
+def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):
     from server.evaluation.methods import run_method
 
     scenario = load_scenario("experiment1")
-    run = run_method("paper", scenario, load_or_train("svm"), tmp_path / "on", mcap=True)
+    run = run_method("paper", scenario, recognizer, tmp_path / "on", mcap=True)
     _, messages = read_mcap(tmp_path / "on" / "episode.mcap")
     assert len(messages["/decision"]) == run.summary["decisions"]
     said = [log.message for _, log in messages["/log"] if log.name == "decision program"]
     assert said[:1] == ["client: none"], "the wire lines come through the episode thread"
-    run_method("paper", scenario, load_or_train("svm"), tmp_path / "off")
+    run_method("paper", scenario, recognizer, tmp_path / "off")
     assert not (tmp_path / "off" / "episode.mcap").exists(), "off by default"
 
 

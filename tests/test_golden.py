@@ -31,13 +31,17 @@ def _golden(scenario, seed, program="decide"):
     return golden_path(scenario, seed, program).read_text().splitlines()
 
 
+def _assert_same_as_golden(scenario, seed, program, actual, what="this run"):
+    expected = _golden(scenario, seed, program)
+    diff = "\n".join(difflib.unified_diff(expected, actual, "golden", what, lineterm=""))
+    assert actual == expected, f"{what} differs from its golden transcript:\n{diff}"
+
+
 @pytest.mark.parametrize("scenario, seed, program", RUNS)
 @pytest.mark.slow
 def test_run_matches_its_golden_transcript(shared_runs, scenario, seed, program):
-    expected = _golden(scenario, seed, program)
     actual = deterministic_lines(shared_runs(scenario, program, seed).folder / "transcript.txt")
-    diff = "\n".join(difflib.unified_diff(expected, actual, "golden", "this run", lineterm=""))
-    assert actual == expected, f"the run differs from its golden transcript:\n{diff}"
+    _assert_same_as_golden(scenario, seed, program, actual)
 
 
 # the kernels OpenCV may not use: a CPU without AVX (SSE4.2 at most).  AVX and AVX2 alone
@@ -54,12 +58,9 @@ FEWER_KERNELS = {"no-avx": "AVX,AVX2,AVX512-SKX"}
 def test_run_matches_its_golden_transcript_with_fewer_vector_kernels(
         tmp_path, monkeypatch, scenario, seed, program, kernels):
     monkeypatch.setenv("OPENCV_CPU_DISABLE", FEWER_KERNELS[kernels])
-    expected = _golden(scenario, seed, program)
     actual = fresh_transcript(scenario, seed, tmp_path / scenario, program)
-    diff = "\n".join(difflib.unified_diff(expected, actual, "golden", f"{kernels} run",
-                                          lineterm=""))
-    assert actual == expected, f"with OPENCV_CPU_DISABLE={FEWER_KERNELS[kernels]} the run " \
-                               f"differs from its golden transcript:\n{diff}"
+    _assert_same_as_golden(scenario, seed, program, actual,
+                           f"the run with OPENCV_CPU_DISABLE={FEWER_KERNELS[kernels]}")
 
 
 def script_from(entries):

@@ -11,7 +11,6 @@ import sys
 
 import pytest
 
-from classifier.recognizer import load_or_train
 from server.actions.sim_executor import SimExecutor
 from server.evaluation.harness import evaluate, plan_jobs
 from server.evaluation.methods import run_program
@@ -74,10 +73,10 @@ def test_an_evaluation_records_bad_programs_and_goes_on(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_silent_program_is_stopped_and_named(tmp_path):
+def test_a_silent_program_is_stopped_and_named(tmp_path, recognizer):
     silent = _write(tmp_path, "silent", ":- use_module('{wire}').\n"
                     "top(H, P) :- qbo_episode(H, P, [_, _]>>sleep(600)).\n")
-    executor = SimExecutor(load_scenario("experiment1"), load_or_train("svm"), None)
+    executor = SimExecutor(load_scenario("experiment1"), recognizer, None)
     decided = run_program(silent, executor, 200, None, idle_timeout_s=1.0)
     assert executor.final_summary["status"] == "client_disconnected"
     assert "still running" in decided.error and "killed" in decided.error, decided.error
