@@ -14,7 +14,8 @@
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
 
-Exit codes: 0 success, 1 the run did not reach its goal, 2 a usage or input error.
+Exit codes: 0 success, 1 the run did not reach its goal, 2 a usage or input error,
+130 stopped by SIGINT (Ctrl-C), 143 by SIGTERM; a stopped command leaves a whole record.
 """
 
 from __future__ import annotations
@@ -24,15 +25,20 @@ import faulthandler
 import signal
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sim.stopping import Stopping
 
 USAGE_ERROR = 2
 
 
-def _stop_on_signals() -> None:
-    """SIGTERM as Ctrl-C (KeyboardInterrupt), and SIGINT explicitly: a shell's background
-    process inherits it ignored."""
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+def _stop_on_signals() -> Stopping:
+    """SIGINT and SIGTERM stop the command once, never while it writes its record
+    (sim/stopping.py); the command then exits with the Stopping's exit_code."""
+    from sim.stopping import install
+
+    return install()
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -43,12 +49,12 @@ def _bench(args: argparse.Namespace) -> int:
         print(f"qbo bench: unknown part(s) {', '.join(unknown)}; "
               f"known: {', '.join(PARTS)}", file=sys.stderr)
         return USAGE_ERROR
-    _stop_on_signals()
+    stopping = _stop_on_signals()
     try:
         return run_benchmarks(args.out, args.part)
     except KeyboardInterrupt:
         print("qbo bench: stopped; nothing written", file=sys.stderr)
-        return 130
+        return stopping.exit_code
 
 
 def _scenario(args: argparse.Namespace):
@@ -103,6 +109,7 @@ def _serve(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return USAGE_ERROR
     live = LiveOptions(args.host, args.live_port, args.live_speed) if args.live else None
+    stopping = _stop_on_signals()  # the episode under way ends `interrupted`
     try:
         serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
               gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
@@ -115,7 +122,7 @@ def _serve(args: argparse.Namespace) -> int:
         return 1
     except KeyboardInterrupt:
         print("qbo serve: stopped", file=sys.stderr)
-        return 130
+        return stopping.exit_code
     return 0
 
 
@@ -135,9 +142,13 @@ def _run(args: argparse.Namespace) -> int:
         print(f"qbo run: {error}", file=sys.stderr)
         return USAGE_ERROR
     client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
-    return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
-               client=client, gui=args.gui, program=program, mcap=not args.no_mcap,
-               robot_options=_robot_flags(args))
+    stopping = _stop_on_signals()  # run() passes it on to the server, which ends the record
+    try:
+        return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
+                   client=client, gui=args.gui, program=program, mcap=not args.no_mcap,
+                   robot_options=_robot_flags(args))
+    except KeyboardInterrupt:
+        return stopping.exit_code
 
 
 def _robot_flags(args: argparse.Namespace) -> list[str]:
@@ -191,7 +202,7 @@ def _eval(args: argparse.Namespace) -> int:
         f"{args.jobs} {args.executor} workers"
     print(f"qbo eval: {len(jobs_list)} episodes on {where}; record in {args.out}",
           file=sys.stderr)
-    _stop_on_signals()  # the evaluation stops its workers and keeps a consistent record
+    stopping = _stop_on_signals()  # the evaluation stops its workers, keeps a consistent record
     summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout,
                        engine=args.executor, address=args.address)
     print(format_table(summary))
@@ -203,7 +214,7 @@ def _eval(args: argparse.Namespace) -> int:
               f"{agreement['compared']} worlds")
     print(f"{summary['episodes']} episodes in {summary['wall_time_s']:.0f} s wall; "
           f"record in {args.out}")
-    return 130 if summary["interrupted"] else 0
+    return stopping.exit_code if summary["interrupted"] else 0
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -301,17 +312,22 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from sim.cores import limit_to_one_core
 
+    stopping = _stop_on_signals()  # first: a Ctrl-C while the modules load is a clean stop
     limit_to_one_core()  # before numpy loads (sim/cores.py: why)
     # `kill -USR1 PID`: every thread's stack on stderr, for a run that seems stuck
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    from sim.scenario import ScenarioError
-
     args = build_parser().parse_args(argv)  # a usage error exits 2
     try:
-        return args.handler(args)
-    except ScenarioError as error:
-        print(f"qbo {args.command}: {error}", file=sys.stderr)
-        return USAGE_ERROR
+        from sim.scenario import ScenarioError
+
+        try:
+            return args.handler(args)
+        except ScenarioError as error:
+            print(f"qbo {args.command}: {error}", file=sys.stderr)
+            return USAGE_ERROR
+    except KeyboardInterrupt:  # a command with a record to keep has caught it itself
+        print(f"qbo {args.command}: stopped", file=sys.stderr)
+        return stopping.exit_code
 
 
 if __name__ == "__main__":

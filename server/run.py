@@ -23,12 +23,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from server.actions.executor import EndStatus
+from server.actions.executor import EndStatus, EpisodeResult
 from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
 from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript, transcript_name
 from sim.scenario import Scenario
+from sim.stopping import deferred
 
 if TYPE_CHECKING:  # the simulation (and ROS) load only where they run
     from server.actions.sim_executor import SimExecutor
@@ -49,10 +50,6 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
     from classifier.recognizer import load_or_train
 
     recognizer = load_or_train("svm")
-    # both end the episode as `interrupted`; SIGINT explicitly, because a process started
-    # in the background by a shell inherits SIGINT ignored and Python then leaves it so
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
     with contextlib.ExitStack() as stack:
         session = None if ros is None else stack.enter_context(ros_session(ros))
         _serve(scenario, recognizer, host, port, out, episodes=episodes, gui=gui,
@@ -89,33 +86,45 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
     view = None if live is None else start_live_view(live, allow_remote)
     current: SimExecutor | None = None  # the goal just served, while its mission goes on
 
+    def new_mission() -> SimExecutor:
+        """The first goal's executor of a new mission, in a fresh world."""
+        nonlocal missions
+        missions += 1
+        folder = None if out is None else (out if episodes == 1 else
+                                           out / f"episode{missions}")
+        mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
+        if view is not None:
+            recorder = view.recorder(mcap_path)
+        else:
+            recorder = None if mcap_path is None else mcap_recorder(mcap_path)
+        body = None if ros is None else mission_body(session, scenario, ros, folder)
+        # a real robot's record has no truth to draw
+        drawn = pictures if ros is None or ros.simulate else None
+        return SimExecutor(scenario, recognizer, folder, gui=gui, pictures=drawn,
+                          observer=recorder, body=body)
+
     def episode(conn) -> None:
-        nonlocal missions, current
-        if current is None:  # a new mission: a fresh world
-            missions += 1
-            folder = None if out is None else (out if episodes == 1 else
-                                               out / f"episode{missions}")
-            mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
-            if view is not None:
-                recorder = view.recorder(mcap_path)
-            else:
-                recorder = None if mcap_path is None else mcap_recorder(mcap_path)
-            body = None if ros is None else mission_body(session, scenario, ros, folder)
-            # a real robot's record has no truth to draw
-            drawn = pictures if ros is None or ros.simulate else None
-            executor = SimExecutor(scenario, recognizer, folder, gui=gui, pictures=drawn,
-                                   observer=recorder, body=body)
-        else:  # the mission's next goal, from where the robot stands
-            executor = current.next_goal()
-        folder = executor.mission.out_dir
-        recorder = executor.observer
-        name = transcript_name(scenario.goals, executor.goal_index)
-        transcript = Transcript(None if folder is None else folder / name,
-                                executor.sim_time_s,
-                                listener=None if recorder is None else recorder.wire)
-        result = serve_episode(conn, executor, transcript,
-                               max_decisions=scenario.limits.max_decisions,
-                               idle_timeout_s=idle_timeout_s)
+        nonlocal current
+        executor = transcript = None
+        try:
+            with deferred():  # a world half built would leave half files: a stop waits
+                executor = current.next_goal() if current is not None else new_mission()
+                folder = executor.mission.out_dir
+                recorder = executor.observer
+                name = transcript_name(scenario.goals, executor.goal_index)
+                transcript = Transcript(None if folder is None else folder / name,
+                                        executor.sim_time_s,
+                                        listener=None if recorder is None else recorder.wire)
+            result = serve_episode(conn, executor, transcript,
+                                   max_decisions=scenario.limits.max_decisions,
+                                   idle_timeout_s=idle_timeout_s)
+        except KeyboardInterrupt:
+            if executor is not None and executor.final_summary is None:
+                with deferred():  # stopped before the conversation began: still a record
+                    transcript.record("end", EndStatus.INTERRUPTED)
+                    transcript.close()
+                    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0, 0, 0.0))
+            raise
         where = f", record in {folder}" if folder is not None else ""
         goal = f" goal {executor.goal_index + 1} ({executor.goal})" if scenario.is_mission else ""
         print(f"qbo serve: episode {missions}{goal}: {result.status} after {result.decisions} "
@@ -127,7 +136,7 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
     try:
         server.serve(episode)
     finally:  # the records are whole before the server exits, interrupted or not
-        if current is not None:  # interrupted between two goals of a mission
+        if current is not None and not current.mission.over:  # stopped between two goals
             current.mission.end(EndStatus.INTERRUPTED)
         pictures.close()
         if view is not None:
@@ -205,9 +214,10 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         command.append("--no-mcap")
     command += robot_options or []
     server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    interrupted = False
     try:
         address = _await_listening(server)
-        with tee_stdout(out / "log.txt"):
+        with tee_stdout(out / "log.txt"), signals_passed_on(server):
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
             (run_swipl if client == "swipl" else run_pyswip)(*address, program=program,
                                                              goals=scenario.goals)
@@ -218,24 +228,82 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         server.terminate()
         server.wait(30)
     except KeyboardInterrupt:
+        # a terminal's Ctrl-C reached the server as well, and signals_passed_on passed
+        # on any other; once more in case it came before (the server takes only the first)
+        interrupted = True
         server.send_signal(signal.SIGINT)
-        server.wait(30)
-        raise
+        _await_exit(server, 60)
     if not summary_path.exists():
-        print(f"qbo run: the server left no summary in {out} (exit {server.returncode})",
+        print(f"qbo run: stopped before the episode began: no record in {out}" if interrupted
+              else f"qbo run: the server left no summary in {out} (exit {server.returncode})",
               file=sys.stderr)
-        return 1
-    summary = json.loads(summary_path.read_text())
+    else:
+        summary = json.loads(summary_path.read_text())
+        print(f"qbo run: {_outcome(summary)}; record in {out}")
+    if interrupted:
+        raise KeyboardInterrupt  # the caller's exit code says which signal
+    return 0 if summary_path.exists() and summary["reached"] else 1
+
+
+@contextlib.contextmanager
+def signals_passed_on(server: subprocess.Popen) -> Iterator[None]:
+    """SIGINT and SIGTERM sent to this process are passed on to `server` at once.
+
+    Python runs a signal's handler only between two bytecodes of the main thread, and
+    through pyswip the main thread spends the whole episode inside one call of
+    libswipl: a `kill -TERM` of `qbo run` would act only once the program had ended.
+    The C-level handler writes the signal's number to a wakeup file descriptor at
+    once, and a thread (ctypes lets go of the GIL while Prolog runs) passes it on; the
+    server ends the episode, the program sees the connection close and returns, and
+    the handler runs.  Outside the main thread (no wakeup fd): nothing is passed on.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    read_end, write_end = os.pipe()
+    os.set_blocking(write_end, False)
+    previous = signal.set_wakeup_fd(write_end, warn_on_full_buffer=False)
+
+    def pass_on() -> None:
+        while numbers := os.read(read_end, 16):
+            for number in numbers:
+                if number in (signal.SIGINT, signal.SIGTERM) and server.poll() is None:
+                    server.send_signal(number)
+
+    thread = threading.Thread(target=pass_on, daemon=True, name="qbo-signals")
+    thread.start()
+    try:
+        yield
+    finally:
+        signal.set_wakeup_fd(previous)
+        os.close(write_end)  # the thread reads EOF and ends
+        thread.join(5)
+        os.close(read_end)
+
+
+def _await_exit(server: subprocess.Popen, timeout_s: float) -> None:
+    """Wait for the server to write its record and exit; kill it (by its pid) after
+    `timeout_s` seconds."""
+    try:
+        server.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        print(f"qbo run: the server did not stop within {timeout_s:g} s: killed",
+              file=sys.stderr)
+        server.kill()
+        server.wait()
+
+
+def _outcome(summary: dict) -> str:
+    """How the episode (or mission) ended, in one line."""
     kinds = " -> ".join(event["kind"] for event in summary["events"])
     goals = ""
     if summary.get("mission"):
         goals = " (goals " + ", ".join(f"{row['goal']} {row['status']}"
                                        for row in summary["per_goal"]) + ")"
-    print(f"qbo run: {summary['scenario']} seed {summary['seed']}: {summary['status']}{goals} "
-          f"after {summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot time, "
-          f"{summary['wall_time_s']:.1f} s wall, {_truth_said(summary)}; events: {kinds}; "
-          f"record in {out}")
-    return 0 if summary["reached"] else 1
+    return (f"{summary['scenario']} seed {summary['seed']}: {summary['status']}{goals} "
+            f"after {summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot "
+            f"time, {summary['wall_time_s']:.1f} s wall, {_truth_said(summary)}; "
+            f"events: {kinds}")
 
 
 def _truth_said(summary: dict) -> str:

@@ -26,3 +26,13 @@ def end_with_parent(parent_pid: int, death_signal: int = signal.SIGTERM) -> None
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
     if os.getppid() != parent_pid:
         os.kill(os.getpid(), death_signal)
+
+
+def ignore_ctrl_c_and_end_with_parent(parent_pid: int) -> None:
+    """For a helper process (a pool's initializer: it runs before any task is unpickled,
+    and this module imports nothing heavy, so it runs soon after the process starts):
+    Ctrl-C is the parent's to handle (a terminal sends it to the whole group), and when
+    the parent dies, even by SIGKILL, this process ends too: a pool worker blocked on
+    its task queue would otherwise wait forever."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    end_with_parent(parent_pid)

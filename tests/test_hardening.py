@@ -223,7 +223,7 @@ def test_interrupted_server_records_interrupted(tmp_path, how):
         client.conn.sendall(b"search_Qbo(0.0)\n")  # a long action: seconds of robot time
         time.sleep(0.3)
         server.send_signal(how)
-        assert server.wait(60) == 130
+        assert server.wait(60) == 128 + how  # as a shell reports the signal
         client.close()
     finally:
         server.kill()

@@ -13,8 +13,9 @@ import io
 import math
 import multiprocessing
 import os
-import signal
+import pickle
 import sys
+import tempfile
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
 from sim.files import write_atomically
-from sim.lifetime import end_with_parent
+from sim.lifetime import ignore_ctrl_c_and_end_with_parent
 from sim.looks import HOME, TARGET_COLOURS
 from sim.scenario import Box, Scenario
 
@@ -164,12 +165,14 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
         draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
 
 
-def _drawing_process_setup(parent_pid: int) -> None:
-    """In the drawing process: Ctrl-C is the server's to handle, and when the server
-    dies (even by SIGKILL) the kernel ends this process too: a pool worker blocked on
-    its task queue would otherwise wait forever."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    end_with_parent(parent_pid)
+def draw_record_from(data_path: str) -> None:
+    """In the drawing process: draw_record on the episode's data as draw() saved it; the
+    file is removed, drawn or not."""
+    try:
+        with open(data_path, "rb") as data:
+            draw_record(*pickle.load(data))
+    finally:
+        os.unlink(data_path)
 
 
 class PictureQueue:
@@ -179,11 +182,16 @@ class PictureQueue:
     client waiting (answered `busy`) that long.  Here the episode hands its data over
     and the listener is free at once.  The process is started on the first picture and
     stopped, by `close`, after every picture handed over is written.
+
+    The data goes through a file, and only its name through the pool's pipe: a snapshot
+    is 230 kB, and when the drawing process dies (a terminal's Ctrl-C can reach it
+    while it starts, before it ignores SIGINT) with the pipe full, Python 3.11's pool
+    never finishes shutting down (CPython gh-94777, fixed in 3.12): the server hung.
     """
 
     def __init__(self):
         self._pool: ProcessPoolExecutor | None = None
-        self._pending: list[tuple[Path, Future]] = []
+        self._pending: list[tuple[Path, Path, Future]] = []  # (data file, record, drawing)
 
     def draw(self, out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
              track: list, events: list[dict], snapshots: list[tuple[str, object]],
@@ -191,27 +199,37 @@ class PictureQueue:
         """Queue one episode's pictures (see draw_record); returns at once."""
         if self._pool is None:
             self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_drawing_process_setup,
+                                             initializer=ignore_ctrl_c_and_end_with_parent,
                                              initargs=(os.getpid(),))
-        self._pending.append((out_dir, self._pool.submit(
-            draw_record, out_dir, scenario, obstacles, track, events, snapshots, str(status))))
+        descriptor, data_path = tempfile.mkstemp(prefix="qbo-pictures-", suffix=".pickle")
+        with os.fdopen(descriptor, "wb") as data:
+            pickle.dump((out_dir, scenario, obstacles, track, events, snapshots, str(status)),
+                        data, protocol=pickle.HIGHEST_PROTOCOL)
+        self._pending.append((Path(data_path), out_dir,
+                              self._pool.submit(draw_record_from, data_path)))
 
     def wait(self) -> None:
         """Block until every queued picture is written; a failure is reported on stderr
         (the episode's record stays valid without its pictures)."""
-        pending, self._pending = self._pending, []
-        for out_dir, future in pending:
+        while self._pending:
+            data_path, out_dir, future = self._pending[0]
             try:
                 future.result()
             except Exception as error:
                 print(f"qbo: the pictures of {out_dir} were not drawn: {error!r}",
                       file=sys.stderr, flush=True)
+            data_path.unlink(missing_ok=True)  # a drawing process that died left it
+            self._pending.pop(0)
 
     def close(self) -> None:
-        """Wait for the queued pictures, then stop the drawing process (joined)."""
+        """Wait for the queued pictures, then stop the drawing process (joined); also
+        when interrupted, the drawing process finishing what it was given."""
         try:
             self.wait()
         finally:
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
                 self._pool = None
+            for data_path, _, _ in self._pending:
+                data_path.unlink(missing_ok=True)
+            self._pending.clear()

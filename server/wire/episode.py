@@ -39,6 +39,7 @@ from server.wire.protocol import (
     quote,
 )
 from server.wire.transcript import Transcript
+from sim.stopping import deferred
 
 log = logging.getLogger("qbo.server")
 
@@ -114,11 +115,13 @@ class Episode:
             status = EndStatus.SERVER_ERROR
             raise
         finally:
-            self.transcript.record("end", status)
-            self.transcript.close()
-            _close(conn)
-            result = EpisodeResult(status, self.decisions, self.bad_lines, self.client_wait_s)
-            self.executor.finish(result)
+            with deferred():  # a stop now is raised once the record is whole
+                self.transcript.record("end", status)
+                self.transcript.close()
+                _close(conn)
+                result = EpisodeResult(status, self.decisions, self.bad_lines,
+                                       self.client_wait_s)
+                self.executor.finish(result)
         return result
 
     def _converse(self, conn: socket.socket, reader: LineReader) -> EndStatus:

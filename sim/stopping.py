@@ -1,0 +1,74 @@
+"""Stopping a command on SIGINT or SIGTERM, never in the middle of writing its record.
+
+A terminal's Ctrl-C reaches every process of its group at once, and `qbo run` passes
+a signal on to the server it started: a process may receive the same stop twice, and
+the second must not cut short the shutdown that the first began.  So the first SIGINT
+or SIGTERM raises KeyboardInterrupt and those that follow are ignored.  And a stop
+must not land between "the summary is written" and "the MCAP file is renamed": code
+that finishes a record runs inside `deferred()`, and a stop that arrives there is
+raised when the block ends.
+
+The command line installs the handlers (`install`, once, in the main thread); the
+library only marks the blocks.  Without the handlers (the library used from Python)
+`deferred()` does nothing and Ctrl-C is Python's usual KeyboardInterrupt.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+
+
+class Stopping:
+    """The process's stop: which signal came first, and whether one waits to be raised."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+        self._deferring = 0  # depth of deferred() blocks in the main thread
+        self._held = False  # a stop arrived inside one
+
+    def _stop(self, signum: int, _frame) -> None:
+        if self.signal is not None:
+            return  # already stopping
+        self.signal = signum
+        if self._deferring:
+            self._held = True
+        else:
+            raise KeyboardInterrupt
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal's number, as a shell reports a process that a signal ended."""
+        return 128 + (self.signal or signal.SIGINT)
+
+
+_installed: list[Stopping] = []  # the process's one Stopping, once install() has run
+
+
+def install() -> Stopping:
+    """Handle SIGINT and SIGTERM as above (SIGINT explicitly: a process that a shell
+    starts in the background inherits it ignored)."""
+    if not _installed:
+        _installed.append(Stopping())
+        for stop in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(stop, _installed[0]._stop)
+    return _installed[0]
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """A block that a stop does not interrupt: raised as KeyboardInterrupt at its end."""
+    if not _installed or threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers run in the main thread only: nothing to defer here
+        return
+    stopping = _installed[0]
+    stopping._deferring += 1
+    try:
+        yield
+    finally:
+        stopping._deferring -= 1
+        if not stopping._deferring and stopping._held:
+            stopping._held = False
+            raise KeyboardInterrupt

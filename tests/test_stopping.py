@@ -1,0 +1,121 @@
+"""Ctrl-C as a terminal sends it (SIGINT to the whole process group) and SIGTERM, at
+different moments of a run: every command leaves a whole record and exits 128 + the
+signal's number (sim/stopping.py, server/run.py's signals_passed_on)."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from tests.mcap_files import read_mcap
+
+pytestmark = pytest.mark.slow  # whole runs, stopped
+
+
+def _start(command: list[str], log: Path) -> subprocess.Popen:
+    """`command` in a process group of its own, as a terminal's foreground job is."""
+    return subprocess.Popen(command, stdout=log.open("w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def _await(predicate, process: subprocess.Popen, log: Path, timeout_s: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert process.poll() is None, f"exited first ({process.returncode}):\n" \
+                                       f"{log.read_text()}"
+        assert time.monotonic() < deadline, f"not after {timeout_s:g} s:\n{log.read_text()}"
+        time.sleep(0.02)
+
+
+def _decisions(out: Path) -> int:
+    trace = out / "trace.jsonl"
+    return len(trace.read_text().splitlines()) if trace.exists() else -1
+
+
+def _stop(process: subprocess.Popen, how: int, *, group: bool, log: Path) -> int:
+    (os.killpg if group else os.kill)(process.pid, how)
+    try:
+        return process.wait(90)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)  # by the group's id: all it started
+        process.wait()
+        pytest.fail(f"still running 90 s after the signal:\n{log.read_text()}")
+
+
+def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
+    said = log.read_text()
+    assert (out / "summary.json").exists(), said
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted", said
+    assert not list(out.glob("*.partial")) and not list(out.glob("*.tmp*")), \
+        sorted(p.name for p in out.iterdir())
+    _, messages = read_mcap(out / "episode.mcap")  # whole: its summary section reads back
+    assert messages["/log"][-1][1].message == "end: interrupted"
+    assert len(messages.get("/decision", [])) == summary["decisions"]
+    transcript = (out / "transcript.txt").read_text().splitlines()
+    assert transcript[-1].endswith("end\tinterrupted"), transcript[-3:]
+    assert "Traceback" not in said, said
+    return summary
+
+
+@pytest.mark.parametrize("after", [0, 2, 4, 6, 8])
+def test_ctrl_c_on_qbo_run_at_any_decision_leaves_a_whole_interrupted_record(tmp_path, after):
+    """Experiment 1 takes 10 decisions: stopped once `after` of them are in the trace."""
+    out, log = tmp_path / "run", tmp_path / "qbo-run.log"
+    run = _start([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", str(out)],
+                 log)
+    _await(lambda: _decisions(out) >= after, run, log)
+    assert _stop(run, signal.SIGINT, group=True, log=log) == 130, log.read_text()
+    summary = _assert_whole_interrupted_record(out, log)
+    assert summary["decisions"] >= after
+    assert f"qbo run: experiment1 seed 1: interrupted after {summary['decisions']} " \
+           f"decisions" in log.read_text()
+
+
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_to_qbo_run_alone_reaches_its_server_at_once(tmp_path, how):
+    """`kill PID` of qbo run while the program runs inside pyswip: the server still ends
+    the episode then, not when the program would have finished."""
+    out, log = tmp_path / "run", tmp_path / "qbo-run.log"
+    run = _start([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", str(out)],
+                 log)
+    _await(lambda: _decisions(out) >= 2, run, log)
+    assert _stop(run, how, group=False, log=log) == 128 + how, log.read_text()
+    summary = _assert_whole_interrupted_record(out, log)
+    assert summary["decisions"] < 10, "stopped when signalled, not at the end of the run"
+
+
+def test_ctrl_c_on_qbo_eval_keeps_a_consistent_record_and_leaves_nothing(tmp_path):
+    out, log = tmp_path / "eval", tmp_path / "qbo-eval.log"
+    run = _start([sys.executable, "-m", "server.cli", "eval", "--n", "3", "--jobs", "2",
+                  "--method", "paper", "--suite", "static", "--mcap", "--out", str(out)], log)
+    seen: set[psutil.Process] = set()
+    results = out / "results.csv"
+
+    def a_row_is_in() -> bool:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            seen.update(psutil.Process(run.pid).children(recursive=True))
+        return results.exists() and len(results.read_text().splitlines()) >= 2
+
+    _await(a_row_is_in, run, log, timeout_s=180)
+    assert _stop(run, signal.SIGINT, group=True, log=log) == 130, log.read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    rows = list(csv.DictReader(results.open()))
+    assert summary["interrupted"] and summary["episodes"] == len(rows) >= 1, log.read_text()
+    for row in rows:  # each finished episode's file is whole
+        folder = out / "episodes" / f"{row['suite']}-{row['seed']}-{row['method']}-noise1"
+        read_mcap(folder / "episode.mcap")
+    assert "Traceback" not in log.read_text(), log.read_text()
+    time.sleep(1)  # the kernel reaps what was killed
+    left = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert not left, [p.cmdline() for p in left]
