@@ -3,27 +3,23 @@ received by a WebSocket client on 127.0.0.1 (Foxglove's protocol, foxglove.sdk.v
 
 from __future__ import annotations
 
-import base64
+import itertools
 import json
 import logging
 import math
-import struct
+import operator
 import subprocess
-import sys
 import time
 
 import psutil
 import pytest
-from mcap.records import Schema
-from mcap_protobuf.decoder import DecoderFactory
-from websockets.sync.client import connect
 
 from server.foxglove.live import LiveView
 from server.foxglove.topics import TOPIC_NAMES
-from server.run import LISTENING, LIVE
-from server.wire.decision_client import run_pyswip
+from server.wire.decision_client import DECIDE_PL, run_pyswip
 from sim.scenario import load_scenario
-from tests.mcap_files import read_mcap
+from tests.mcap_files import raw_messages, read_mcap
+from tests.viewers import LiveClient, serve_live
 
 pytestmark = pytest.mark.slow  # whole episodes, read back
 
@@ -125,58 +121,6 @@ def test_the_sonars_are_cones_in_their_frames(experiment2):
 
 # ---------------------------------------------------------------- the live view
 
-class LiveClient:
-    """A Foxglove WebSocket client (subprotocol foxglove.sdk.v1) for the tests."""
-
-    def __init__(self, port: int):
-        self._connection = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"],
-                                   open_timeout=10)
-        self.channels: dict[str, dict] = {}
-        self._decoders = DecoderFactory()
-
-    def __enter__(self) -> LiveClient:
-        self.socket = self._connection.__enter__()
-        return self
-
-    def __exit__(self, *exc_info) -> None:
-        self._connection.__exit__(*exc_info)
-
-    def await_channels(self, topics, timeout_s: float = 10.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        while not set(topics) <= set(self.channels):
-            message = self.socket.recv(timeout=max(0.01, deadline - time.monotonic()))
-            if isinstance(message, str):
-                parsed = json.loads(message)
-                if parsed["op"] == "advertise":
-                    self.channels.update({c["topic"]: c for c in parsed["channels"]})
-
-    def subscribe(self, topics) -> None:
-        self.socket.send(json.dumps({"op": "subscribe", "subscriptions": [
-            {"id": i, "channelId": self.channels[topic]["id"]}
-            for i, topic in enumerate(topics)]}))
-        self._subscribed = list(topics)
-
-    def unsubscribe(self) -> None:
-        self.socket.send(json.dumps({"op": "unsubscribe",
-                                     "subscriptionIds": list(range(len(self._subscribed)))}))
-
-    def receive(self, count: int, timeout_s: float = 20.0) -> list[tuple[str, int, object]]:
-        """The next `count` messages as (topic, log time, decoded)."""
-        got = []
-        deadline = time.monotonic() + timeout_s
-        while len(got) < count:
-            message = self.socket.recv(timeout=max(0.01, deadline - time.monotonic()))
-            if isinstance(message, bytes) and message[0] == 1:  # opcode 1: message data
-                subscription, log_time = struct.unpack_from("<IQ", message, 1)
-                topic = self._subscribed[subscription]
-                channel = self.channels[topic]
-                schema = Schema(id=1, name=channel["schemaName"], encoding="protobuf",
-                                data=base64.b64decode(channel["schema"]))
-                got.append((topic, log_time,
-                            self._decoders.decoder_for("protobuf", schema)(message[13:])))
-        return got
-
-
 def _listening(process: psutil.Process) -> list[tuple[str, int]]:
     return [c.laddr[:2] for c in process.net_connections("inet")
             if c.status == psutil.CONN_LISTEN]
@@ -240,24 +184,12 @@ def test_viewers_that_subscribe_unsubscribe_and_leave_cause_no_error(caplog, rec
 
 
 def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):
-    server = subprocess.Popen(
-        [sys.executable, "-m", "server.cli", "serve", "experiment1", "--port", "0",
-         "--episodes", "1", "--live", "--live-port", "0", "--live-speed", "20",
-         "--out", str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=20)
     try:
-        lines = {}
-        while len(lines) < 2:
-            line = server.stdout.readline()
-            assert line, f"qbo serve exited first ({server.wait()})"
-            for key in (LISTENING, LIVE):
-                if line.startswith(key):
-                    lines[key] = line[len(key):].split()[0].removeprefix("ws://")
-        live_port = int(lines[LIVE].rsplit(":", 1)[1])
         assert {host for host, _ in _listening(psutil.Process(server.pid))} == {"127.0.0.1"}
         with LiveClient(live_port) as client:
             client.await_channels(["/log"])
             client.subscribe(["/log"])
-            host, port = lines[LISTENING].rsplit(":", 1)
             started = time.monotonic()
             run_pyswip(host, int(port))
             wall = time.monotonic() - started
@@ -275,6 +207,71 @@ def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):
     assert wall >= 0.8 * summary["sim_time_s"] / 20, (wall, summary["sim_time_s"])
     _, messages = read_mcap(tmp_path / "episode.mcap")
     assert len(messages["/decision"]) == summary["decisions"], "the file is recorded too"
+
+
+def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_path):
+    """Every message a viewer receives over two episodes is stamped after the one before
+    on its topic; episode 2 starts with the last world deleted and an episode_start
+    event; the server's time broadcasts follow robot time; the files keep their own."""
+    server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=50,
+                                                 episodes=2)
+    topics = ["/tf", "/world", "/events", "/log"]
+    try:
+        with LiveClient(live_port) as viewer:
+            viewer.await_channels(topics)
+            viewer.subscribe(topics)  # before the first client: the world is built then
+            run_pyswip(host, port)
+            run_pyswip(host, port)
+            assert server.wait(60) == 0
+            got = viewer.collect(idle_s=2.0)
+    finally:
+        if server.poll() is None:
+            server.kill()
+            server.wait()
+    for topic in topics:  # several log lines or events may share an instant
+        stamps = [t for name, t, _ in got if name == topic]
+        before = operator.le if topic in ("/log", "/events") else operator.lt
+        assert all(before(a, b) for a, b in itertools.pairwise(stamps)), topic
+    starts = [(t, m) for name, t, m in got if name == "/events" and m["kind"] == "episode_start"]
+    # episode 1's start is logged when its client connects, and may come before the
+    # server has taken the subscription in
+    assert [m["episode"] for _, m in starts] in ([1, 2], [2]), starts
+    second_start = starts[-1][0]
+    first = [t for name, t, _ in got if name == "/tf" and t < second_start]
+    assert first and max(first) < second_start
+    cleared = [m for name, t, m in got if name == "/world" and t == second_start]
+    assert cleared and cleared[0].deletions, "the last world is deleted first"
+    assert viewer.times and viewer.times == sorted(viewer.times)
+    assert abs(viewer.times[-1] - max(t for name, t, _ in got if name == "/tf")) < 1e6
+    for episode in (1, 2):  # each file on its own clock, from 0
+        _, messages = read_mcap(tmp_path / f"episode{episode}" / "episode.mcap")
+        assert messages["/tf"][0][0] < 1e9
+
+
+def test_a_late_viewer_leaves_the_record_as_a_run_without_viewers(tmp_path, shared_runs):
+    """A viewer that comes after two decisions, leaves and comes back: the file holds
+    message for message (topic, log time, payload) what `qbo run experiment1` wrote."""
+    server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=20)
+    try:
+        with LiveClient(live_port) as viewer:
+            viewer.await_channels(["/world", "/robot", "/tf"])
+            program = subprocess.Popen(["swipl", "-q", "-g", f"top('{host}',{port})", "-t",
+                                        "halt", str(DECIDE_PL)], stdout=subprocess.DEVNULL)
+            while not (tmp_path / "trace.jsonl").exists() or \
+                    len((tmp_path / "trace.jsonl").read_text().splitlines()) < 2:
+                time.sleep(0.05)
+            for _ in range(2):
+                viewer.subscribe(["/world", "/robot", "/tf"])
+                assert "/world" in {topic for topic, _, _ in viewer.receive(50)}
+                viewer.unsubscribe()
+            assert program.wait(120) == 0
+        assert server.wait(60) == 0
+    finally:
+        if server.poll() is None:
+            server.kill()
+            server.wait()
+    assert raw_messages(tmp_path / "episode.mcap") == \
+        raw_messages(shared_runs("experiment1").folder / "episode.mcap")
 
 
 def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):

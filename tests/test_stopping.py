@@ -17,7 +17,9 @@ from pathlib import Path
 import psutil
 import pytest
 
-from tests.mcap_files import read_mcap
+from server.wire.decision_client import DECIDE_PL
+from tests.mcap_files import read_mcap, recover_messages
+from tests.viewers import LiveClient, serve_live
 
 pytestmark = pytest.mark.slow  # whole runs, stopped
 
@@ -119,3 +121,39 @@ def test_ctrl_c_on_qbo_eval_keeps_a_consistent_record_and_leaves_nothing(tmp_pat
     time.sleep(1)  # the kernel reaps what was killed
     left = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
     assert not left, [p.cmdline() for p in left]
+
+
+@pytest.mark.parametrize("kill_at_s", [1, 5, 20, 60])
+def test_a_run_killed_outright_keeps_its_record_up_to_seconds_before(tmp_path, kill_at_s):
+    """SIGKILL (nothing of the process runs) once a viewer of the live view has seen
+    `kill_at_s` of robot time go by: the streaming reader recovers from
+    episode.mcap.partial every message up to at most 5 s before (FLUSH_EVERY_S)."""
+    server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=10,
+                                                 start_new_session=True)
+    program = None
+    try:
+        with LiveClient(live_port) as viewer:
+            viewer.await_channels(["/tf"])
+            viewer.subscribe(["/tf"])
+            program = subprocess.Popen(["swipl", "-q", "-g", f"top('{host}',{port})", "-t",
+                                        "halt", str(DECIDE_PL)], stdout=subprocess.DEVNULL,
+                                       stderr=subprocess.DEVNULL)
+            seen_ns = 0
+            while seen_ns < kill_at_s * 1e9:
+                _, seen_ns, _ = viewer.receive(1, timeout_s=60)[0]
+            os.killpg(server.pid, signal.SIGKILL)  # the server and all it started
+            server.wait(30)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(server.pid, signal.SIGKILL)
+        if program is not None:
+            program.kill()
+            program.wait()
+    partial = tmp_path / "episode.mcap.partial"
+    recovered = recover_messages(partial)
+    assert recovered, f"nothing recovered from {partial.stat().st_size} bytes"
+    last_ns = max(t for _, t in recovered)
+    assert last_ns >= seen_ns - 5e9, (last_ns / 1e9, seen_ns / 1e9)
+    assert {"/world", "/robot"} <= {topic for topic, _ in recovered}, "the scene, at once"
+    print(f"killed at {seen_ns / 1e9:.2f} s of robot time, recovered up to "
+          f"{last_ns / 1e9:.2f} s: {len(recovered)} messages")

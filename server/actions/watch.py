@@ -67,6 +67,31 @@ class EpisodeObserver(Protocol):
         observer writes must be whole after this."""
 
 
+class Observers:
+    """Several observers as one: each call goes to every one of them, in order (the
+    episode's file, then the live view); `busy_s` is what they cost together."""
+
+    def __init__(self, *observers: EpisodeObserver):
+        self.observers = observers
+
+    @property
+    def busy_s(self) -> float:
+        return sum(observer.busy_s for observer in self.observers)
+
+    def __getattr__(self, call: str) -> Callable[..., None]:
+        if call not in _OBSERVER_CALLS:
+            raise AttributeError(call)
+
+        def every(*args) -> None:
+            for observer in self.observers:
+                getattr(observer, call)(*args)
+        return every
+
+
+_OBSERVER_CALLS = frozenset(name for name in vars(EpisodeObserver)
+                            if not name.startswith("_") and name != "busy_s")
+
+
 class WatchedRobot:
     """A Robot that forwards to `robot` and tells `observer` what passed through."""
 

@@ -1,10 +1,17 @@
 """`qbo serve --live`: the episodes as they run, on Foxglove's WebSocket protocol.
 
-One server per `qbo serve` process, on one set of channels that every episode's
-recorder logs on (and its MCAP file, with --out, records from).  Each episode's times
-start again at robot time 0.  A viewer that subscribes late gets the scene (world and
-robot outline) at once, and from then on what is logged: the recorder paces the
-episode to robot time x `pace` so that a viewer sees it move.
+One server per `qbo serve` process, on channels of its own: each episode has a recorder
+for the viewers here and, with --out, another for its MCAP file (server/actions/
+watch.py's Observers feeds both), so that what the viewers do never reaches the file.
+
+A viewer sees one session, whose clock only moves forward: episode n's robot time 0 is
+1 ms after the last message of episode n-1 (a file's times still start at 0), each
+episode starts with an `episode_start` event and with the world of the last one
+cleared, and the server broadcasts the time of each control tick (the protocol's
+`time` capability), so a viewer's clock follows robot time instead of its own wall
+clock.  A viewer that subscribes late gets the scene (world and robot outline) at once,
+and from then on what is logged; the recorder paces the episode to robot time x
+`pace` so that a viewer sees it move.
 """
 
 from __future__ import annotations
@@ -12,13 +19,24 @@ from __future__ import annotations
 from pathlib import Path
 
 import foxglove
+from foxglove import Capability
+from foxglove.messages import (
+    Log,
+    LogLevel,
+    SceneEntityDeletion,
+    SceneEntityDeletionType,
+    SceneUpdate,
+)
 from foxglove.websocket import ServerListener
 
-from server.foxglove.recorder import FoxgloveRecorder
+from server.actions.watch import Observers
+from server.foxglove.recorder import FoxgloveRecorder, mcap_recorder, nanoseconds
+from server.foxglove.scene import timestamp
 from server.foxglove.topics import Channels
 
 SCENE_TOPICS = ("/world", "/robot")
 DEFAULT_PORT = 8765  # Foxglove's default for a WebSocket connection
+EPISODE_GAP_S = 0.001  # between the last message of an episode and the next one's start
 
 
 class LiveView(ServerListener):
@@ -35,16 +53,37 @@ class LiveView(ServerListener):
             raise ValueError(f"--live-speed must be positive, got {pace}")
         self.pace = pace
         self.channels = Channels(foxglove.Context())
+        self.episodes = 0
         self._current: FoxgloveRecorder | None = None
         self._server = foxglove.start_server(name="qbo", host=host, port=port,
                                              context=self.channels.context,
+                                             capabilities=[Capability.Time],
                                              server_listener=self)
         self.address = (host, self._server.port)
 
-    def recorder(self, mcap_path: Path | None) -> FoxgloveRecorder:
-        """The next episode's recorder (also writing `mcap_path` when given)."""
-        self._current = FoxgloveRecorder(self.channels, mcap_path=mcap_path, pace=self.pace)
-        return self._current
+    def recorder(self, mcap_path: Path | None) -> FoxgloveRecorder | Observers:
+        """The next episode's observer: the viewers' recorder, on the session's clock,
+        and (with `mcap_path`) the file's own."""
+        start_s = 0.0 if self._current is None else self._current.last_t_s + EPISODE_GAP_S
+        self.episodes += 1
+        live = FoxgloveRecorder(self.channels, pace=self.pace, clock_offset_s=start_s,
+                                on_time=self._server.broadcast_time)
+        self._start_episode(start_s)
+        self._current = live
+        return live if mcap_path is None else Observers(mcap_recorder(mcap_path), live)
+
+    def _start_episode(self, t_s: float) -> None:
+        """The last episode's world cleared, and the start said, at session time t_s."""
+        stamp, log_time = timestamp(t_s), nanoseconds(t_s)
+        if self._current is not None:
+            for topic in SCENE_TOPICS:
+                self.channels[topic].log(SceneUpdate(deletions=[SceneEntityDeletion(
+                    timestamp=stamp, type=SceneEntityDeletionType.All)]), log_time=log_time)
+        event = {"kind": "episode_start", "episode": self.episodes, "t_s": t_s}
+        self.channels["/events"].log(event, log_time=log_time)
+        self.channels["/log"].log(Log(timestamp=stamp, level=LogLevel.Info, name="qbo serve",
+                                      message=f"episode {self.episodes} starts"),
+                                  log_time=log_time)
 
     def on_subscribe(self, client, channel) -> None:
         """When a viewer subscribes to a channel: a scene topic gets the scene at once."""

@@ -2,10 +2,12 @@
 the live view.
 
 Each call of the observer becomes messages on the topics of topics.py, stamped with the
-robot's clock.  With `mcap_path` the recorder writes the file (to `NAME.partial`, renamed
-when the episode ends, so that an `episode.mcap` is always whole); with `pace` it holds
-each control tick back until the wall clock has caught up with robot time / pace, for
-people watching live.
+robot's clock plus `clock_offset_s` (0 in a file: it spans the episode's robot time; a
+live session's clock goes on from one episode to the next, server/foxglove/live.py).
+With `mcap_path` the recorder writes the file (to `NAME.partial`, renamed when the
+episode ends, so that an `episode.mcap` is always whole); with `pace` it holds each
+control tick back until the wall clock has caught up with robot time / pace, for people
+watching live, and tells `on_time` the time of each tick.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import functools
 import math
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import cv2
@@ -45,6 +47,11 @@ from sim.qbo import SONAR_FAN_DEG
 from sim.robot import Odometry
 from sim.scenario import Box, Scenario
 
+# robot seconds between two chunks written out to the file: a process killed outright
+# (SIGKILL, a power cut) leaves an episode.mcap.partial whose streaming read recovers
+# everything up to at most this long before the kill (the writer's 1 MiB chunks held
+# experiment 1's first 51 s, and a kill in them left nothing readable)
+FLUSH_EVERY_S = 1.0
 JPEG_QUALITY = 80  # a 320x240 look is about 10 kB: experiment 1's file stays under 2 MB
 WIRE_SOURCES = {"client": ("decision program", LogLevel.Info),
                 "server": ("action server", LogLevel.Debug),
@@ -72,10 +79,13 @@ class FoxgloveRecorder:
     """Logs one episode on `channels`; writes it to `mcap_path` when given."""
 
     def __init__(self, channels: Channels, *, mcap_path: Path | None = None,
-                 pace: float | None = None):
+                 pace: float | None = None, clock_offset_s: float = 0.0,
+                 on_time: Callable[[int], None] | None = None):
         self.channels = channels
         self.mcap_path = mcap_path
+        self.clock_offset_s = clock_offset_s
         self._pace = pace
+        self._on_time = on_time
         self._writer = None
         if mcap_path is not None:
             mcap_path.parent.mkdir(parents=True, exist_ok=True)
@@ -88,6 +98,7 @@ class FoxgloveRecorder:
         self._obstacles: list[tuple[str, Box, bool]] = []
         self._start = (0.0, 0.0, 0.0)
         self._last_t_s = 0.0
+        self._flushed_t_s = 0.0  # robot time of the last chunk written out
         self._paced_from: tuple[float, float] | None = None  # (wall, robot) at the start
         self.busy_s = 0.0  # wall time spent encoding and logging (pacing's waits not counted)
 
@@ -96,22 +107,31 @@ class FoxgloveRecorder:
 
     def _log(self, topic: str, message, t_s: float) -> None:
         self.channels[topic].log(message, log_time=nanoseconds(t_s))
+        self._last_t_s = max(self._last_t_s, t_s)
+
+    @property
+    def last_t_s(self) -> float:
+        """The time (robot time + clock_offset_s) of the last message logged."""
+        return self._last_t_s
 
     # ------------------------------------------------------------ EpisodeObserver
 
     @_timed
     def begin(self, scenario: Scenario, obstacles: Sequence[tuple[str, Box]],
               t_s: float) -> None:
+        t_s += self.clock_offset_s
         with self._lock:
             self._scenario = scenario
             self._obstacles = [(name, box, False) for name, box in obstacles]
             self._start = (scenario.robot.x, scenario.robot.y, scenario.robot.yaw_deg)
             self._last_t_s = t_s
         self.send_scene()
+        self._flush(t_s)  # the world is in the file from the start
         self._paced_from = (time.perf_counter(), t_s)
 
     @_timed
     def tick(self, t_s: float, truth, odometry: Odometry, head_deg: tuple[float, float]) -> None:
+        t_s += self.clock_offset_s
         self._last_t_s = t_s
         self._log("/tf", FrameTransforms(
             transforms=pose_transforms(t_s, self._start, truth, odometry, head_deg)), t_s)
@@ -121,10 +141,15 @@ class FoxgloveRecorder:
         if truth is not None:
             believed = odometry.heading_deg + self._start[2]
             self._log("/heading_error", {"deg": normalize_degrees(truth[2] - believed)}, t_s)
+        if t_s - self._flushed_t_s >= FLUSH_EVERY_S:
+            self._flush(t_s)
+        if self._on_time is not None:
+            self._on_time(nanoseconds(t_s))
         self._hold_to_pace(t_s)
 
     @_timed
     def sonar(self, t_s: float, ranges_m: tuple[float, float]) -> None:
+        t_s += self.clock_offset_s
         half_cone = math.radians(max(abs(a) for a in SONAR_FAN_DEG))
         for topic, frame, reading in zip(("/sonar/front_left", "/sonar/front_right"),
                                          SONAR_FRAMES, ranges_m, strict=True):
@@ -135,6 +160,7 @@ class FoxgloveRecorder:
 
     @_timed
     def image(self, t_s: float, image: np.ndarray, detection: Detection) -> None:
+        t_s += self.clock_offset_s
         ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
                                 [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
         if not ok:
@@ -146,12 +172,14 @@ class FoxgloveRecorder:
 
     @_timed
     def obstacle_placed(self, t_s: float, name: str, box: Box) -> None:
+        t_s += self.clock_offset_s
         with self._lock:
             self._obstacles.append((name, box, True))
         self._send_world(t_s)
 
     @_timed
     def decision(self, t_s: float, record: dict) -> None:
+        t_s += self.clock_offset_s
         self._log("/decision", record, t_s)
         moved = f", moved {record['moved_m']:.2f} m" if record["moved_m"] else ""
         contacts = f", touched {len(record['contacts'])}" if record["contacts"] else ""
@@ -163,12 +191,14 @@ class FoxgloveRecorder:
 
     @_timed
     def event(self, t_s: float, event: dict) -> None:
+        t_s += self.clock_offset_s
         self._log("/events", event, t_s)
         self._log("/log", Log(timestamp=timestamp(t_s), level=LogLevel.Warning, name="event",
                               message=event["kind"]), t_s)
 
     @_timed
     def wire(self, t_s: float, side: str, text: str) -> None:
+        t_s += self.clock_offset_s
         name, level = WIRE_SOURCES[side]
         self._log("/log", Log(timestamp=timestamp(t_s), level=level, name=name,
                               message=f"{side}: {text}"), t_s)
@@ -180,6 +210,13 @@ class FoxgloveRecorder:
         self._writer.close()
         self._writer = None
         self._partial_path().replace(self.mcap_path)
+
+    def _flush(self, t_s: float) -> None:
+        """End the chunk under way and write it out (to the kernel: a SIGKILL of this
+        process cannot lose it)."""
+        if self._writer is not None:
+            self._writer.flush()
+        self._flushed_t_s = t_s
 
     # ------------------------------------------------------------ the scene
 
