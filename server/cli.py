@@ -113,7 +113,7 @@ def _serve(args: argparse.Namespace) -> int:
     try:
         serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
               gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
-              mcap=not args.no_mcap, live=live, ros=ros)
+              mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program)
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -240,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--allow-remote", action="store_true",
                        help="allow a --host that is not loopback (see README)")
     serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
+    serve.add_argument("--record-program", type=Path, default=None, metavar="FILE.pl",
+                       help="the decision program that will connect (qbo run passes its "
+                            "own): named in each episode.mcap's metadata and attached")
     serve.add_argument("--no-mcap", action="store_true",
                        help="with --out, do not write episode.mcap (README: Looking at a run)")
     serve.add_argument("--live", action="store_true",

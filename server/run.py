@@ -42,11 +42,12 @@ LIVE = "qbo serve: live view on"
 def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
           episodes: int | None = None, gui: bool = False, idle_timeout_s: float = 300.0,
           allow_remote: bool = False, mcap: bool = True, live: LiveOptions | None = None,
-          ros: RosOptions | None = None) -> None:
+          ros: RosOptions | None = None, program: Path | None = None) -> None:
     """With `out`, each episode's record, episode.mcap included unless not `mcap`; with
     `live`, a Foxglove WebSocket server streams every episode while it runs; with `ros`,
     the robot is driven over ROS 1 (server/ros): a simulated Q.bo node started for each
-    mission, or the real robot of ROS_MASTER_URI."""
+    mission, or the real robot of ROS_MASTER_URI.  `program`: the decision program that
+    will connect, when known (`qbo run` says which), for the records' metadata."""
     from classifier.recognizer import load_or_train
 
     recognizer = load_or_train("svm")
@@ -54,7 +55,7 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
         session = None if ros is None else stack.enter_context(ros_session(ros))
         _serve(scenario, recognizer, host, port, out, episodes=episodes, gui=gui,
                idle_timeout_s=idle_timeout_s, allow_remote=allow_remote, mcap=mcap, live=live,
-               ros=ros, session=session)
+               ros=ros, session=session, program=program)
 
 
 def ros_session(ros: RosOptions):
@@ -70,10 +71,11 @@ def ros_session(ros: RosOptions):
 
 def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | None, *,
            episodes: int | None, gui: bool, idle_timeout_s: float, allow_remote: bool,
-           mcap: bool, live: LiveOptions | None, ros: RosOptions | None, session) -> None:
+           mcap: bool, live: LiveOptions | None, ros: RosOptions | None, session,
+           program: Path | None) -> None:
     from server.actions.pictures import PictureQueue
     from server.actions.sim_executor import SimExecutor
-    from server.foxglove.recorder import mcap_recorder
+    from server.foxglove.recorder import RunDescription, mcap_recorder
 
     if ros is not None:
         from server.ros.missions import mission_body
@@ -93,10 +95,11 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
         folder = None if out is None else (out if episodes == 1 else
                                            out / f"episode{missions}")
         mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
+        about = RunDescription(scenario, program, robot="sim" if ros is None else "ros")
         if view is not None:
-            recorder = view.recorder(mcap_path)
+            recorder = view.recorder(mcap_path, about)
         else:
-            recorder = None if mcap_path is None else mcap_recorder(mcap_path)
+            recorder = None if mcap_path is None else mcap_recorder(mcap_path, about)
         body = None if ros is None else mission_body(session, scenario, ros, folder)
         # a real robot's record has no truth to draw
         drawn = pictures if ros is None or ros.simulate else None
@@ -205,7 +208,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
     command = [sys.executable, "-m", "server.cli", "serve", scenario_arg, "--port", str(port),
-               "--out", str(out), "--episodes", "1"]
+               "--out", str(out), "--episodes", "1", "--record-program", str(program)]
     if seed is not None:
         command += ["--seed", str(seed)]
     if gui:

@@ -52,6 +52,17 @@ SHELL_FRICTION = 0.3  # the moulded plastic shell slides along what it scrapes (
 START_HEIGHT_M = WHEEL_RADIUS_M + 0.001  # the axle, just above resting height
 
 
+def camera_intrinsics(width: int = 0, height: int = 0,
+                      hfov_deg: float = 0.0) -> tuple[float, float, float, float]:
+    """The eye's pinhole model (fx, fy, cx, cy) in pixels, from the projection the
+    simulated camera renders with (CAMERA_HFOV_DEG over CAMERA_WIDTH x CAMERA_HEIGHT,
+    square pixels); the principal point at the image's centre in the convention of
+    ROS's camera_info and Foxglove's CameraCalibration (pixel centres at integers)."""
+    width, height = width or CAMERA_WIDTH, height or CAMERA_HEIGHT
+    focal = (width / 2) / math.tan(math.radians(hfov_deg or CAMERA_HFOV_DEG) / 2)
+    return focal, focal, (width - 1) / 2, (height - 1) / 2
+
+
 def vertical_fov_deg(hfov_deg: float, width: int, height: int) -> float:
     """PyBullet's projection takes the vertical field of view."""
     return math.degrees(2 * math.atan(math.tan(math.radians(hfov_deg) / 2) * height / width))

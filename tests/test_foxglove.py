@@ -24,7 +24,9 @@ from tests.viewers import LiveClient, serve_live
 pytestmark = pytest.mark.slow  # whole episodes, read back
 
 SCHEMAS = {"/world": "foxglove.SceneUpdate", "/robot": "foxglove.SceneUpdate",
-           "/tf": "foxglove.FrameTransforms", "/joint_states": "foxglove.JointStates",
+           "/tf": "foxglove.FrameTransforms", "/tf_static": "foxglove.FrameTransforms",
+           "/camera/calibration": "foxglove.CameraCalibration",
+           "/joint_states": "foxglove.JointStates",
            "/sonar/front_left": "foxglove.LaserScan", "/sonar/front_right": "foxglove.LaserScan",
            "/sonar/ranges": "qbo.SonarRanges", "/heading_error": "qbo.HeadingError",
            "/camera/image": "foxglove.CompressedImage",
@@ -116,7 +118,74 @@ def test_the_sonars_are_cones_in_their_frames(experiment2):
     assert math.degrees(left.end_angle - left.start_angle) == pytest.approx(30.0)
     ranges = [r for _, r in messages["/sonar/ranges"]]
     assert len(ranges) == len(messages["/sonar/front_left"])
-    assert min(r["left_m"] for r in ranges) < 0.3, "an obstacle was found on the way"
+    assert min(r["left_m"] for r in ranges if r["left_m"] is not None) < 0.3, \
+        "an obstacle was found on the way"
+
+
+def test_every_frame_a_message_names_hangs_in_one_tree_rooted_at_world(experiment2):
+    _, _, messages, _, _ = experiment2
+    assert len(messages["/tf_static"]) == 1, "the fixed frames once"
+    parents = {tf.child_frame_id: tf.parent_frame_id for topic in ("/tf_static", "/tf")
+               for _, transforms in messages[topic] for tf in transforms.transforms}
+    named = {message.frame_id for topic in ("/sonar/front_left", "/sonar/front_right",
+                                            "/camera/image", "/camera/calibration")
+             for _, message in messages[topic]}
+    named |= {entity.frame_id for topic in ("/world", "/robot")
+              for _, scene in messages[topic] for entity in scene.entities}
+    for frame in named:
+        chain = [frame]
+        while chain[-1] in parents and len(chain) < 20:
+            chain.append(parents[chain[-1]])
+        assert chain[-1] == "world", chain
+    fixed = {tf.child_frame_id for tf in messages["/tf_static"][0][1].transforms}
+    moving = {tf.child_frame_id for _, t in messages["/tf"] for tf in t.transforms}
+    assert not fixed & moving, "a fixed frame is not re-sent on /tf"
+
+
+def test_the_camera_calibration_is_the_simulated_eye_s(experiment2):
+    _, _, messages, _, _ = experiment2
+    from sim.robot import CAMERA_HFOV_DEG
+
+    assert len(messages["/camera/calibration"]) == len(messages["/camera/image"])
+    _, calibration = messages["/camera/calibration"][0]
+    assert (calibration.width, calibration.height) == (320, 240)
+    fx, cx, fy, cy = calibration.K[0], calibration.K[2], calibration.K[4], calibration.K[5]
+    assert math.degrees(2 * math.atan(calibration.width / 2 / fx)) == \
+        pytest.approx(CAMERA_HFOV_DEG)
+    assert (fy, cx, cy) == (fx, 159.5, 119.5)
+    assert calibration.frame_id == messages["/camera/image"][0][1].frame_id == \
+        "left_eye_optical"
+
+
+def test_the_file_says_what_it_is_a_run_of(experiment2):
+    from mcap.reader import make_reader
+
+    from server.wire.decision_client import DECIDE_PL
+
+    out = experiment2[0]
+    with (out / "episode.mcap").open("rb") as stream:
+        reader = make_reader(stream)
+        metadata = {record.name: record.metadata for record in reader.iter_metadata()}
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
+    assert metadata["qbo.run"] | {"qbo_version": ""} == {
+        "scenario": "experiment2", "seed": "1", "noise_scale": "1", "goals": "red",
+        "program": "decide.pl", "method": "", "robot": "sim", "qbo_version": ""}
+    assert attachments["decide.pl"] == DECIDE_PL.read_bytes()
+    scenario = json.loads(attachments["scenario.json"])
+    assert scenario["name"] == "experiment2" and scenario["events"], scenario
+
+
+def test_no_echo_is_drawn_as_no_echo_and_windows_stay_on_the_image(experiment2):
+    _, _, messages, _, _ = experiment2
+    ranges = [r for _, r in messages["/sonar/ranges"]]
+    cones = [scan for _, scan in messages["/sonar/front_left"]]
+    assert any(r["left_m"] is None for r in ranges), "open space: no echo at times"
+    for reading, cone in zip(ranges, cones, strict=True):
+        assert (reading["left_m"] is None) == all(math.isinf(r) for r in cone.ranges)
+    corners = [(p.x, p.y) for _, annotations in messages["/camera/detection"]
+               for box in annotations.points for p in box.points]
+    assert corners and all(0 <= x <= 320 and 0 <= y <= 240 for x, y in corners), \
+        [c for c in corners if not (0 <= c[0] <= 320 and 0 <= c[1] <= 240)]
 
 
 # ---------------------------------------------------------------- the live view
@@ -287,11 +356,39 @@ def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):
     assert not (tmp_path / "off" / "episode.mcap").exists(), "off by default"
 
 
-def test_the_layout_file_is_the_one_the_code_builds():
-    from server.foxglove.layout import LAYOUT_FILE, layout_json
+def test_the_layout_files_are_the_ones_the_code_builds_and_name_only_logged_topics():
+    import re
+
+    from server.foxglove.layout import (
+        CLASSIC_LAYOUT_FILE,
+        LAYOUT_FILE,
+        build_classic_layout,
+        classic_layout_json,
+        layout_json,
+    )
+    from server.foxglove.topics import TOPICS
 
     assert LAYOUT_FILE.read_text() == layout_json(), \
         "run `python -m server.foxglove.layout` after changing the layout"
-    named = {topic for topic in TOPIC_NAMES if f'"{topic}' in LAYOUT_FILE.read_text()}
-    assert named >= {"/world", "/robot", "/camera/image", "/camera/detection", "/log",
-                     "/sonar/ranges", "/heading_error"}
+    assert CLASSIC_LAYOUT_FILE.read_text() == classic_layout_json(), \
+        "run `python -m server.foxglove.layout` after changing the layout"
+    fields = {topic.name: set(json.loads(topic.schema.data).get("properties", {}))
+              if topic.schema is not None else None for topic in TOPICS}
+    for path in (LAYOUT_FILE, CLASSIC_LAYOUT_FILE):
+        named = set(re.findall(r'"(/[a-z_/]+)(?:\.([a-z_]+))?"', path.read_text()))
+        assert named, path
+        for topic, field in named:
+            assert topic in fields, f"{path.name} names {topic}, which nothing logs"
+            assert not field or field in fields[topic], f"{path.name}: {topic}.{field}"
+        assert {topic for topic, _ in named} >= {
+            "/world", "/robot", "/camera/image", "/camera/detection", "/camera/calibration",
+            "/log", "/sonar/ranges", "/heading_error"}, path.name
+
+    classic = build_classic_layout()
+
+    def panels(node) -> list[str]:
+        return [node] if isinstance(node, str) else panels(node["first"]) + \
+            panels(node["second"])
+    assert sorted(panels(classic["layout"])) == sorted(classic["configById"])
+    assert {panel.split("!")[0] for panel in classic["configById"]} == \
+        {"3D", "Image", "RosOut", "Plot"}  # Lichtblick's panel types

@@ -65,18 +65,19 @@ class Method:
     run: MethodRun
     description: str
     missions: bool = False  # it runs scenarios of several goals too
+    program: Path | None = None  # the decision program it runs over TCP, if any
 
 
 _REGISTRY: dict[str, Method] = {}
 
 
-def register(name: str, run: MethodRun, description: str, *, missions: bool = False) \
-        -> Method:
+def register(name: str, run: MethodRun, description: str, *, missions: bool = False,
+             program: Path | None = None) -> Method:
     """Add a method under `name`; a name already registered raises ValueError."""
     if name in _REGISTRY:
         raise ValueError(f"method {name!r} is already registered "
                          f"({_REGISTRY[name].description})")
-    _REGISTRY[name] = Method(name, run, description, missions)
+    _REGISTRY[name] = Method(name, run, description, missions, program)
     return _REGISTRY[name]
 
 
@@ -104,7 +105,8 @@ def program_method(path: Path | str) -> Method:
     if name in _REGISTRY:
         raise ValueError(f"the program {str(path)!r} would be named {name!r}, which is "
                          f"already a method ({_REGISTRY[name].description}): rename the file")
-    return Method(name, _program_over_tcp(program), f"{program} over TCP", missions=True)
+    return Method(name, _program_over_tcp(program), f"{program} over TCP", missions=True,
+                  program=program)
 
 
 @dataclass
@@ -130,9 +132,11 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
                          "programs do")
     observer = None
     if mcap and out_dir is not None:
-        from server.foxglove.recorder import mcap_recorder  # the SDK only where it is used
+        # the SDK only where it is used
+        from server.foxglove.recorder import RunDescription, mcap_recorder
 
-        observer = mcap_recorder(out_dir / "episode.mcap")
+        observer = mcap_recorder(out_dir / "episode.mcap", RunDescription(
+            scenario, method.program, method=method.name))
     executor = SimExecutor(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
@@ -203,9 +207,10 @@ def _navigator(make: Callable) -> MethodRun:
 
 
 register("paper", _program_over_tcp(DECIDE_PL),
-         "prolog/decide.pl over TCP, the faithful system", missions=True)
+         "prolog/decide.pl over TCP, the faithful system", missions=True, program=DECIDE_PL)
 register("beliefs", _program_over_tcp(BELIEFS_PL),
-         "prolog/beliefs.pl over TCP: beliefs from past perceptions", missions=True)
+         "prolog/beliefs.pl over TCP: beliefs from past perceptions", missions=True,
+         program=BELIEFS_PL)
 register("paper-python", _paper_python, "decide.pl's rules in Python, in process")
 register("planner-strict", _navigator(lambda e: Planner(e, replan=False)),
          "sweep, A*, open-loop moves; stops at the first deviation")

@@ -30,7 +30,12 @@ from foxglove.messages import (
 from foxglove.websocket import ServerListener
 
 from server.actions.watch import Observers
-from server.foxglove.recorder import FoxgloveRecorder, mcap_recorder, nanoseconds
+from server.foxglove.recorder import (
+    FoxgloveRecorder,
+    RunDescription,
+    mcap_recorder,
+    nanoseconds,
+)
 from server.foxglove.scene import timestamp
 from server.foxglove.topics import Channels
 
@@ -61,16 +66,18 @@ class LiveView(ServerListener):
                                              server_listener=self)
         self.address = (host, self._server.port)
 
-    def recorder(self, mcap_path: Path | None) -> FoxgloveRecorder | Observers:
+    def recorder(self, mcap_path: Path | None, description: RunDescription | None = None) \
+            -> FoxgloveRecorder | Observers:
         """The next episode's observer: the viewers' recorder, on the session's clock,
-        and (with `mcap_path`) the file's own."""
+        and (with `mcap_path`) the file's own, described by `description`."""
         start_s = 0.0 if self._current is None else self._current.last_t_s + EPISODE_GAP_S
         self.episodes += 1
         live = FoxgloveRecorder(self.channels, pace=self.pace, clock_offset_s=start_s,
                                 on_time=self._server.broadcast_time)
         self._start_episode(start_s)
         self._current = live
-        return live if mcap_path is None else Observers(mcap_recorder(mcap_path), live)
+        return live if mcap_path is None else \
+            Observers(mcap_recorder(mcap_path, description), live)
 
     def _start_episode(self, t_s: float) -> None:
         """The last episode's world cleared, and the start said, at session time t_s."""

@@ -12,11 +12,15 @@ watching live, and tells `on_time` the time of each tick.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import importlib.metadata
+import json
 import math
 import threading
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -24,6 +28,7 @@ import foxglove
 import numpy as np
 from foxglove.mcap import MCAPWriteOptions
 from foxglove.messages import (
+    CameraCalibration,
     Color,
     CompressedImage,
     FrameTransforms,
@@ -40,10 +45,18 @@ from foxglove.messages import (
 )
 
 from classifier.recognizer import Detection
-from server.foxglove.scene import pose_transforms, robot_scene, timestamp, world_scene
-from server.foxglove.topics import CAMERA_FRAME, SONAR_FRAMES, Channels
+from server.actions.echoes import ECHO_MAX_M
+from server.foxglove.scene import (
+    body_frame,
+    pose_transforms,
+    robot_scene,
+    static_transforms,
+    timestamp,
+    world_scene,
+)
+from server.foxglove.topics import CAMERA_OPTICAL_FRAME, SONAR_FRAMES, Channels
 from sim.geometry import normalize_degrees
-from sim.qbo import SONAR_FAN_DEG
+from sim.qbo import SONAR_FAN_DEG, camera_intrinsics
 from sim.robot import Odometry
 from sim.scenario import Box, Scenario
 
@@ -75,12 +88,47 @@ def _timed(method):
     return timed
 
 
+@dataclass(frozen=True)
+class RunDescription:
+    """What an episode.mcap says it is a run of: its metadata record `qbo.run` and its
+    attachments (the scenario as it ran, and the decision program's file when known)."""
+
+    scenario: Scenario
+    program: Path | None = None  # the decision program (`qbo serve` knows it when told)
+    method: str = ""  # the evaluation's method, or "" outside an evaluation
+    robot: str = "sim"  # sim, or ros (qbo serve --robot)
+
+    def metadata(self) -> dict[str, str]:
+        return {"scenario": self.scenario.name, "seed": str(self.scenario.seed),
+                "noise_scale": f"{self.scenario.noise_scale:g}",
+                "goals": " ".join(self.scenario.goals),
+                "program": "" if self.program is None else self.program.name,
+                "method": self.method, "robot": self.robot, "qbo_version": _version()}
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        """(name, media type, content)."""
+        files = [("scenario.json", "application/json",
+                  json.dumps(dataclasses.asdict(self.scenario), indent=2).encode())]
+        if self.program is not None:
+            files.append((self.program.name, "text/x-prolog", self.program.read_bytes()))
+        return files
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("qbo-prolog")
+    except importlib.metadata.PackageNotFoundError:  # run from a tree that is not installed
+        return "unknown"
+
+
 class FoxgloveRecorder:
-    """Logs one episode on `channels`; writes it to `mcap_path` when given."""
+    """Logs one episode on `channels`; writes it to `mcap_path` when given, with what
+    `description` says of the run as its metadata and attachments."""
 
     def __init__(self, channels: Channels, *, mcap_path: Path | None = None,
                  pace: float | None = None, clock_offset_s: float = 0.0,
-                 on_time: Callable[[int], None] | None = None):
+                 on_time: Callable[[int], None] | None = None,
+                 description: RunDescription | None = None):
         self.channels = channels
         self.mcap_path = mcap_path
         self.clock_offset_s = clock_offset_s
@@ -93,14 +141,24 @@ class FoxgloveRecorder:
             self._writer = foxglove.open_mcap(
                 self._partial_path(), allow_overwrite=True, context=channels.context,
                 writer_options=MCAPWriteOptions(compression_threads=0))
+            if description is not None:
+                self._describe(description)
         self._lock = threading.Lock()  # the live view re-sends the scene from its thread
         self._scenario: Scenario | None = None
         self._obstacles: list[tuple[str, Box, bool]] = []
         self._start = (0.0, 0.0, 0.0)
+        self._fixed: FrameTransforms | None = None  # /tf_static, from the first tick
         self._last_t_s = 0.0
         self._flushed_t_s = 0.0  # robot time of the last chunk written out
         self._paced_from: tuple[float, float] | None = None  # (wall, robot) at the start
         self.busy_s = 0.0  # wall time spent encoding and logging (pacing's waits not counted)
+
+    def _describe(self, description: RunDescription) -> None:
+        self._writer.write_metadata("qbo.run", description.metadata())
+        now_ns = time.time_ns()
+        for name, media_type, content in description.attachments():
+            self._writer.attach(log_time=0, create_time=now_ns, name=name,
+                                media_type=media_type, data=content)
 
     def _partial_path(self) -> Path:
         return self.mcap_path.with_name(self.mcap_path.name + ".partial")
@@ -133,8 +191,12 @@ class FoxgloveRecorder:
     def tick(self, t_s: float, truth, odometry: Odometry, head_deg: tuple[float, float]) -> None:
         t_s += self.clock_offset_s
         self._last_t_s = t_s
+        if self._fixed is None:  # known now: whether the parts hang on a true body
+            self._fixed = FrameTransforms(transforms=static_transforms(
+                t_s, self._start, body_frame(truth is not None)))
+            self._log("/tf_static", self._fixed, t_s)
         self._log("/tf", FrameTransforms(
-            transforms=pose_transforms(t_s, self._start, truth, odometry, head_deg)), t_s)
+            transforms=pose_transforms(t_s, truth, odometry, head_deg)), t_s)
         self._log("/joint_states", JointStates(timestamp=timestamp(t_s), joints=[
             JointState(name="head_pan_joint", position=math.radians(head_deg[0])),
             JointState(name="head_tilt_joint", position=math.radians(head_deg[1]))]), t_s)
@@ -151,12 +213,15 @@ class FoxgloveRecorder:
     def sonar(self, t_s: float, ranges_m: tuple[float, float]) -> None:
         t_s += self.clock_offset_s
         half_cone = math.radians(max(abs(a) for a in SONAR_FAN_DEG))
+        # no echo: +inf, REP 117's "nothing within range" (no point drawn); null in plots
+        heard = [None if reading >= ECHO_MAX_M else reading for reading in ranges_m]
         for topic, frame, reading in zip(("/sonar/front_left", "/sonar/front_right"),
-                                         SONAR_FRAMES, ranges_m, strict=True):
+                                         SONAR_FRAMES, heard, strict=True):
             self._log(topic, LaserScan(timestamp=timestamp(t_s), frame_id=frame,
                                        start_angle=-half_cone, end_angle=half_cone,
-                                       ranges=[reading] * len(SONAR_FAN_DEG)), t_s)
-        self._log("/sonar/ranges", {"left_m": ranges_m[0], "right_m": ranges_m[1]}, t_s)
+                                       ranges=[math.inf if reading is None else reading]
+                                       * len(SONAR_FAN_DEG)), t_s)
+        self._log("/sonar/ranges", {"left_m": heard[0], "right_m": heard[1]}, t_s)
 
     @_timed
     def image(self, t_s: float, image: np.ndarray, detection: Detection) -> None:
@@ -166,9 +231,13 @@ class FoxgloveRecorder:
         if not ok:
             raise RuntimeError(f"OpenCV could not encode a {image.shape} camera image as JPEG")
         stamp = timestamp(t_s)
-        self._log("/camera/image", CompressedImage(timestamp=stamp, frame_id=CAMERA_FRAME,
-                                                   data=jpeg.tobytes(), format="jpeg"), t_s)
-        self._log("/camera/detection", detection_annotations(detection, t_s), t_s)
+        height, width = image.shape[:2]
+        self._log("/camera/image", CompressedImage(
+            timestamp=stamp, frame_id=CAMERA_OPTICAL_FRAME, data=jpeg.tobytes(),
+            format="jpeg"), t_s)
+        self._log("/camera/calibration", camera_calibration(t_s, width, height), t_s)
+        self._log("/camera/detection", detection_annotations(detection, t_s, width, height),
+                  t_s)
 
     @_timed
     def obstacle_placed(self, t_s: float, name: str, box: Box) -> None:
@@ -221,9 +290,12 @@ class FoxgloveRecorder:
     # ------------------------------------------------------------ the scene
 
     def send_scene(self) -> None:
-        """The world and the robot's outline as they stand (also for a late viewer)."""
+        """The world, the robot's outline and the fixed frames as they stand (also for a
+        late viewer)."""
         self._send_world(self._last_t_s)
         self._log("/robot", robot_scene(self._last_t_s), self._last_t_s)
+        if self._fixed is not None:
+            self._log("/tf_static", self._fixed, self._last_t_s)
 
     def _send_world(self, t_s: float) -> None:
         with self._lock:
@@ -242,8 +314,20 @@ class FoxgloveRecorder:
             self.busy_s -= wait  # waiting for the viewer is not the recording's cost
 
 
-def detection_annotations(detection: Detection, t_s: float) -> ImageAnnotations:
-    """The recogniser's best window as a box on the image, with its score."""
+def camera_calibration(t_s: float, width: int, height: int) -> CameraCalibration:
+    """The left eye as a pinhole camera without distortion (sim/qbo.py's intrinsics)."""
+    fx, fy, cx, cy = camera_intrinsics(width, height)
+    return CameraCalibration(timestamp=timestamp(t_s), frame_id=CAMERA_OPTICAL_FRAME,
+                             width=width, height=height, distortion_model="plumb_bob",
+                             D=[0.0] * 5, K=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+                             R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                             P=[fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0])
+
+
+def detection_annotations(detection: Detection, t_s: float, width: int,
+                          height: int) -> ImageAnnotations:
+    """The recogniser's best window as a box on the image (clipped to it: the scanning
+    windows reach past its edges), with its score."""
     stamp = timestamp(t_s)
     colour = Color(r=0.1, g=0.9, b=0.2, a=1.0) if detection.present \
         else Color(r=0.9, g=0.3, b=0.2, a=1.0)
@@ -251,7 +335,8 @@ def detection_annotations(detection: Detection, t_s: float) -> ImageAnnotations:
              if detection.present else f"no target (best score {detection.score:.2f})")
     points = []
     if detection.box is not None:
-        x0, y0, x1, y1 = detection.box
+        x0, x1 = (min(max(x, 0.0), float(width)) for x in detection.box[0::2])
+        y0, y1 = (min(max(y, 0.0), float(height)) for y in detection.box[1::2])
         points.append(PointsAnnotation(
             timestamp=stamp, type=PointsAnnotationType.LineLoop, outline_color=colour,
             thickness=2.0, points=[Point2(x=x0, y=y0), Point2(x=x1, y=y0), Point2(x=x1, y=y1),
@@ -261,6 +346,8 @@ def detection_annotations(detection: Detection, t_s: float) -> ImageAnnotations:
         text_color=colour, background_color=Color(r=0.0, g=0.0, b=0.0, a=0.6))])
 
 
-def mcap_recorder(mcap_path: Path) -> FoxgloveRecorder:
+def mcap_recorder(mcap_path: Path, description: RunDescription | None = None) \
+        -> FoxgloveRecorder:
     """A recorder that writes one episode to `mcap_path`, on channels of its own."""
-    return FoxgloveRecorder(Channels(foxglove.Context()), mcap_path=mcap_path)
+    return FoxgloveRecorder(Channels(foxglove.Context()), mcap_path=mcap_path,
+                            description=description)

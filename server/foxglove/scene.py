@@ -23,6 +23,8 @@ from foxglove.messages import (
 
 from server.foxglove.topics import (
     BASE_FRAME,
+    CAMERA_FRAME,
+    CAMERA_OPTICAL_FRAME,
     HEAD_PAN_FRAME,
     HEAD_TILT_FRAME,
     ODOM_BASE_FRAME,
@@ -64,6 +66,7 @@ CASTER_CENTRE_M, CASTER_RADIUS_M = (0.11, 0.0, -0.072), 0.03
 HEAD_PAN_ORIGIN_M = (0.03, 0.0, 0.258)  # head_pan_joint
 HEAD_TILT_ORIGIN_M = (0.0, 0.0, 0.03)  # head_tilt_joint (axis -y: positive tilts up)
 HEAD_RADIUS_M = 0.075
+LEFT_EYE_ORIGIN_M = (0.07, 0.04, 0.025)  # left_eye_joint, on head_tilt_link
 SONAR_HEIGHT_M = 0.048  # the srf10 joints' z
 SHELL_COLOUR = (0.92, 0.92, 0.90, 1.0)
 TYRE_COLOUR = (0.1, 0.1, 0.1, 1.0)
@@ -197,34 +200,48 @@ def _transform(t_s: float, parent: str, child: str, xyz: tuple[float, float, flo
                           translation=Vector3(x=x, y=y, z=z), rotation=rotation)
 
 
-def pose_transforms(t_s: float, start: tuple[float, float, float],
-                    truth: tuple[float, float, float] | None, odometry: Odometry,
-                    head_deg: tuple[float, float]) -> list[FrameTransform]:
-    """Every frame at one instant: the truth (when known), the odometry in its frame,
-    which starts at `start` (x, y, yaw degrees), the head and the fixed sonar mounts (on
-    the true body, or on the believed one on a robot with no ground truth)."""
-    pan, tilt = head_deg
-    frames = [
+def static_transforms(t_s: float, start: tuple[float, float, float],
+                      body: str) -> list[FrameTransform]:
+    """The frames that never move within an episode: where odometry began (`start`: x,
+    y, yaw degrees), the sonar mounts on `body` (the true body, or the believed one on
+    a robot with no ground truth), the left eye on the head, and its optical frame."""
+    return [
         _transform(t_s, WORLD_FRAME, ODOM_FRAME, (start[0], start[1], 0.0),
                    yaw_quaternion(math.radians(start[2]))),
-        _transform(t_s, ODOM_FRAME, ODOM_BASE_FRAME, (odometry.x_m, odometry.y_m,
-                                                      WHEEL_RADIUS_M),
-                   yaw_quaternion(math.radians(odometry.heading_deg))),
+        *(_transform(t_s, body, frame, (forward, left, SONAR_HEIGHT_M),
+                     yaw_quaternion(math.radians(yaw_deg)))
+          for frame, (forward, left, yaw_deg) in zip(SONAR_FRAMES, SONAR_MOUNTS, strict=True)),
+        _transform(t_s, HEAD_TILT_FRAME, CAMERA_FRAME, LEFT_EYE_ORIGIN_M,
+                   Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
+        # x forward, z up -> x right, y down, z forward (REP 103's camera optical frame)
+        _transform(t_s, CAMERA_FRAME, CAMERA_OPTICAL_FRAME, (0.0, 0.0, 0.0),
+                   Quaternion(x=-0.5, y=0.5, z=-0.5, w=0.5)),
     ]
-    body = ODOM_BASE_FRAME
+
+
+def pose_transforms(t_s: float, truth: tuple[float, float, float] | None,
+                    odometry: Odometry, head_deg: tuple[float, float]) -> list[FrameTransform]:
+    """The frames that move, at one instant: the truth (when known), the odometry in its
+    frame, and the head's two joints (on the true body, or on the believed one on a
+    robot with no ground truth)."""
+    pan, tilt = head_deg
+    frames = [_transform(t_s, ODOM_FRAME, ODOM_BASE_FRAME,
+                         (odometry.x_m, odometry.y_m, WHEEL_RADIUS_M),
+                         yaw_quaternion(math.radians(odometry.heading_deg)))]
     if truth is not None:
         x, y, yaw = truth
         frames.append(_transform(t_s, WORLD_FRAME, BASE_FRAME, (x, y, WHEEL_RADIUS_M),
                                  yaw_quaternion(math.radians(yaw))))
-        body = BASE_FRAME
     return [
         *frames,
-        _transform(t_s, body, HEAD_PAN_FRAME, HEAD_PAN_ORIGIN_M,
+        _transform(t_s, body_frame(truth is not None), HEAD_PAN_FRAME, HEAD_PAN_ORIGIN_M,
                    yaw_quaternion(math.radians(pan))),
         # the tilt joint's axis is -y (sim/urdf/qbo.urdf): a positive tilt looks up
         _transform(t_s, HEAD_PAN_FRAME, HEAD_TILT_FRAME, HEAD_TILT_ORIGIN_M,
                    pitch_quaternion(-math.radians(tilt))),
-        *(_transform(t_s, body, frame, (forward, left, SONAR_HEIGHT_M),
-                     yaw_quaternion(math.radians(yaw_deg)))
-          for frame, (forward, left, yaw_deg) in zip(SONAR_FRAMES, SONAR_MOUNTS, strict=True)),
     ]
+
+
+def body_frame(has_truth: bool) -> str:
+    """The frame the robot's parts hang on: the true body's, else the believed one's."""
+    return BASE_FRAME if has_truth else ODOM_BASE_FRAME

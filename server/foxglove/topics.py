@@ -18,7 +18,10 @@ ODOM_FRAME = "odom"  # where odometry began: the scenario's start pose
 ODOM_BASE_FRAME = "odom_base_link"  # where odometry believes the robot is
 HEAD_PAN_FRAME, HEAD_TILT_FRAME = "head_pan_link", "head_tilt_link"
 SONAR_FRAMES = ("front_left_srf10", "front_right_srf10")  # the URDF's sonar links
-CAMERA_FRAME = "left_eye"
+CAMERA_FRAME = "left_eye"  # the URDF's eye link: x along the optical axis
+# the same eye in the optical convention a camera model is given in (x right, y down,
+# z along the axis): what the images and the calibration are in
+CAMERA_OPTICAL_FRAME = "left_eye_optical"
 
 
 @dataclass(frozen=True)
@@ -33,8 +36,8 @@ def _json_schema(name: str, **numbers: str) -> foxglove.Schema:
     """A named JSON schema: an object with these number fields (each described), or any
     object when none are given."""
     schema = {"title": name, "type": "object"}
-    if numbers:
-        schema["properties"] = {field: {"type": "number", "description": text}
+    if numbers:  # null: no value (a sonar that heard no echo)
+        schema["properties"] = {field: {"type": ["number", "null"], "description": text}
                                 for field, text in numbers.items()}
     return foxglove.Schema(name=name, encoding="jsonschema", data=json.dumps(schema).encode())
 
@@ -45,17 +48,23 @@ TOPICS = (
     Topic("/robot", fc.SceneUpdateChannel,
           "the body's outline in base_link (truth) and, faint, in odom_base_link (odometry)"),
     Topic("/tf", fc.FrameTransformsChannel,
-          "world->base_link (truth), world->odom->odom_base_link (odometry), head, sonars"),
+          "world->base_link (truth), odom->odom_base_link (odometry), the head's joints"),
+    Topic("/tf_static", fc.FrameTransformsChannel,
+          "the fixed frames, once: world->odom (the start), the sonars, the left eye"),
     Topic("/joint_states", fc.JointStatesChannel, "head pan and tilt, radians"),
-    Topic("/sonar/front_left", fc.LaserScanChannel, "the left SRF10's reading as a cone"),
+    Topic("/sonar/front_left", fc.LaserScanChannel,
+          "the left SRF10's reading as a cone (+inf, no point, when nothing echoed)"),
     Topic("/sonar/front_right", fc.LaserScanChannel, "the right SRF10's reading as a cone"),
-    Topic("/sonar/ranges", foxglove.Channel, "both readings in metres, for plots",
+    Topic("/sonar/ranges", foxglove.Channel,
+          "both readings in metres, for plots (null when nothing echoed)",
           _json_schema("qbo.SonarRanges", left_m="front left SRF10, metres",
                        right_m="front right SRF10, metres")),
     Topic("/heading_error", foxglove.Channel,
           "true heading minus the odometry's, degrees, every tick, for plots",
           _json_schema("qbo.HeadingError", deg="true heading minus odometry heading, degrees")),
     Topic("/camera/image", fc.CompressedImageChannel, "each image the recogniser saw, JPEG"),
+    Topic("/camera/calibration", fc.CameraCalibrationChannel,
+          "the left eye's pinhole model, with each image (as ROS's camera_info)"),
     Topic("/camera/detection", fc.ImageAnnotationsChannel,
           "the recogniser's best window on that image, and its score"),
     Topic("/log", fc.LogChannel,
