@@ -104,11 +104,16 @@ def _serve(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
-    if args.live_speed <= 0:
+    if args.live_speed is not None and args.live_speed <= 0:
         print(f"qbo serve: --live-speed must be positive, got {args.live_speed:g}",
               file=sys.stderr)
         return USAGE_ERROR
-    live = LiveOptions(args.host, args.live_port, args.live_speed) if args.live else None
+    if args.live_speed is not None and ros is not None:
+        print("qbo serve: --live-speed: with --robot ros the robot's own clock sets the pace "
+              "(--real-time-factor for the simulated one)", file=sys.stderr)
+        return USAGE_ERROR
+    pace = None if ros is not None else args.live_speed or 1.0
+    live = LiveOptions(args.host, args.live_port, pace) if args.live else None
     stopping = _stop_on_signals()  # the episode under way ends `interrupted`
     try:
         serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
@@ -249,8 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="stream each episode to Foxglove over WebSocket while it runs")
     serve.add_argument("--live-port", type=int, default=8765,
                        help="the live view's port on --host (default 8765, 0: a free one)")
-    serve.add_argument("--live-speed", type=float, default=1.0, metavar="FACTOR",
-                       help="with --live, hold episodes to robot time x FACTOR (default 1)")
+    serve.add_argument("--live-speed", type=float, default=None, metavar="FACTOR",
+                       help="with --live, hold episodes to robot time x FACTOR (default 1; "
+                            "not with --robot ros, whose clock is the robot's)")
     _add_robot_options(serve)
     serve.set_defaults(handler=_serve)
 

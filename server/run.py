@@ -149,11 +149,12 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
 @dataclass(frozen=True)
 class LiveOptions:
     """`qbo serve --live`: where the Foxglove WebSocket server listens, and the pace
-    (robot seconds per wall second) the episodes are held to."""
+    (robot seconds per wall second) the episodes are held to; None: not held, the
+    robot's own clock sets it (a ROS robot, real or simulated)."""
 
     host: str = "127.0.0.1"
     port: int = 8765  # Foxglove's default
-    pace: float = 1.0
+    pace: float | None = 1.0
 
 
 def start_live_view(live: LiveOptions, allow_remote: bool):
@@ -167,8 +168,9 @@ def start_live_view(live: LiveOptions, allow_remote: bool):
     except RuntimeError as exc:  # the SDK's error for a port it cannot bind
         raise ServerError(f"cannot serve the live view on {live.host}:{live.port}: {exc}") \
             from exc
+    pace = "as the robot's clock runs" if live.pace is None else f"robot time x {live.pace:g}"
     print(f"{LIVE} ws://{view.address[0]}:{view.address[1]} (Foxglove: open a connection, "
-          f"Foxglove WebSocket; robot time x {live.pace:g})", flush=True)
+          f"Foxglove WebSocket; {pace})", flush=True)
     return view
 
 

@@ -34,6 +34,8 @@ from sim.ros_interface import (
     sonar_message,
     sonar_range_of,
 )
+from tests.mcap_files import read_mcap
+from tests.viewers import LiveClient
 
 REPO = Path(__file__).resolve().parents[1]
 QBO = [sys.executable, "-m", "server.cli"]
@@ -396,3 +398,48 @@ def test_attaching_without_a_master_says_so(tmp_path):
                            capture_output=True, text=True, timeout=60)
     assert serve.returncode == 1, serve.stderr
     assert f"no ROS master answers at ROS_MASTER_URI=http://127.0.0.1:{port}/" in serve.stderr
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_a_ros_episode_is_live_for_a_foxglove_viewer(tmp_path):
+    """`qbo serve --robot ros --live`: a viewer sees the body move in robot time (not
+    held back: the node's clock is the pace) and the wire lines; stopped, the episode's
+    file is whole and nothing is left."""
+    errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
+    server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
+                               "--out", str(tmp_path), "--episodes", "1", "--live",
+                               "--live-port", "0"], cwd=REPO, env=_env(),
+                              stdout=subprocess.PIPE, stderr=errors, text=True)
+    watch = ProcessWatch(server)
+    try:
+        lines = [server.stdout.readline(), server.stdout.readline()]
+        assert lines[1].startswith("qbo serve: live view on ws://127.0.0.1:"), lines
+        threading.Thread(target=server.stdout.read, daemon=True).start()
+        host, port = lines[0].split()[4].rsplit(":", 1)
+        live_port = int(lines[1].split()[5].rsplit(":", 1)[1])
+        listening = {c.laddr[0] for p in [psutil.Process(server.pid),
+                                          *psutil.Process(server.pid).children(recursive=True)]
+                     for c in p.net_connections("inet") if c.status == psutil.CONN_LISTEN}
+        assert listening == {"127.0.0.1"}, listening
+        with LiveClient(live_port) as viewer:
+            viewer.await_channels(["/tf", "/log"])
+            viewer.subscribe(["/tf", "/log"])
+            client = _connect_and_wait_for_node((host, int(port)), watch)
+            client.sendall(b"search_Qbo(0.0)\n")  # a scan: seconds of robot time
+            got = viewer.receive(60, timeout_s=60)
+            server.send_signal(signal.SIGINT)
+            _wait_or_show_stacks(server, 60, tmp_path)
+            client.close()
+        assert server.returncode == 130
+    finally:
+        if server.poll() is None:
+            server.kill()
+        watch.stop()
+    stamps = [t for topic, t, _ in got if topic == "/tf"]
+    assert len(stamps) > 10 and stamps == sorted(set(stamps)), stamps[:20]
+    assert "client: search_Qbo(0.0)" in [m.message for topic, _, m in got if topic == "/log"]
+    watch.assert_all_gone()
+    _, messages = read_mcap(tmp_path / "episode.mcap")
+    assert messages["/log"][-1][1].message == "end: interrupted"

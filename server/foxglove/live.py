@@ -9,9 +9,10 @@ A viewer sees one session, whose clock only moves forward: episode n's robot tim
 episode starts with an `episode_start` event and with the world of the last one
 cleared, and the server broadcasts the time of each control tick (the protocol's
 `time` capability), so a viewer's clock follows robot time instead of its own wall
-clock.  A viewer that subscribes late gets the scene (world and robot outline) at once,
-and from then on what is logged; the recorder paces the episode to robot time x
-`pace` so that a viewer sees it move.
+clock.  A viewer that subscribes late gets the scene (world, robot outline, fixed
+frames) at once, and from then on what is logged; the recorder paces a simulated
+episode to robot time x `pace` so that a viewer sees it move (a ROS robot has a clock
+of its own: `pace` None).
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ class LiveView(ServerListener):
     made the SDK print "Callback failed" for each unsubscribe, a viewer's closing too.
     """
 
-    def __init__(self, host: str, port: int, *, pace: float = 1.0):
-        if not pace > 0:
+    def __init__(self, host: str, port: int, *, pace: float | None = 1.0):
+        if pace is not None and not pace > 0:
             raise ValueError(f"--live-speed must be positive, got {pace}")
         self.pace = pace
         self.channels = Channels(foxglove.Context())
