@@ -342,8 +342,11 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
 
         rosgraph.Master("/test", master_uri=env["ROS_MASTER_URI"]).setParam(
             "/use_sim_time", True)
+        # at real time, not PACE's 2x: a free-running robot does not wait for a server
+        # that a busy machine slows (seen once beside the whole suite: stale sonar
+        # readings, the target passed, the robot 18 m away; issue 25 asks for lockstep)
         node = subprocess.Popen([sys.executable, "-m", "sim.ros_node", "--parent",
-                                 str(os.getpid()), "--running", *PACE],
+                                 str(os.getpid()), "--running", "--real-time-factor", "1"],
                                 cwd=REPO, env=env, stdin=subprocess.PIPE,
                                 stdout=subprocess.PIPE, text=True)
         node.stdin.write((REPO / "data/scenarios/experiment1.toml").read_text())
@@ -438,7 +441,8 @@ def test_a_ros_episode_is_live_for_a_foxglove_viewer(tmp_path):
             server.kill()
         watch.stop()
     stamps = [t for topic, t, _ in got if topic == "/tf"]
-    assert len(stamps) > 10 and stamps == sorted(set(stamps)), stamps[:20]
+    # in robot time, which a ROS body reads from /odom: two ticks may share a stamp
+    assert len(stamps) > 10 and stamps == sorted(stamps), stamps[:20]
     assert "client: search_Qbo(0.0)" in [m.message for topic, _, m in got if topic == "/log"]
     watch.assert_all_gone()
     _, messages = read_mcap(tmp_path / "episode.mcap")
