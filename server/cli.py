@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
+import os
 import signal
 import sys
 from pathlib import Path
@@ -78,6 +79,11 @@ def _ros_options(args: argparse.Namespace):
         if given:
             raise ValueError(f"{', '.join(given)}: only with --robot ros")
         return None
+    from server.ros.session import ros_available
+
+    missing = ros_available()
+    if missing is not None:  # before server.ros.missions, which imports rosbag
+        raise ValueError(missing)
     from server.ros.missions import RosOptions
 
     simulate = args.ros_sim if args.ros_sim is not None else "ROS_MASTER_URI" not in os.environ
@@ -95,7 +101,7 @@ def _ros_options(args: argparse.Namespace):
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from server.ros.errors import RosError
+    from server.ros.errors import RosError, RosSetupError
     from server.run import LiveOptions, serve
     from server.wire.listener import ServerError
 
@@ -122,7 +128,10 @@ def _serve(args: argparse.Namespace) -> int:
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
-    except RosError as error:  # no ROS, no master, or the robot stopped answering
+    except RosSetupError as error:  # no ROS, or no master where one should answer
+        print(f"qbo serve: {error}", file=sys.stderr)
+        return USAGE_ERROR
+    except RosError as error:  # the robot stopped answering, a ROS process died
         print(f"qbo serve: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
@@ -337,6 +346,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # a command with a record to keep has caught it itself
         print(f"qbo {args.command}: stopped", file=sys.stderr)
         return stopping.exit_code
+    except BrokenPipeError:  # whoever read our stdout is gone (`qbo run`, killed outright)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no flush error
+        return 1
 
 
 if __name__ == "__main__":

@@ -60,12 +60,12 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
 
 def ros_session(ros: RosOptions):
     """This process's node on a master: its own (with --ros-sim), else ROS_MASTER_URI's."""
-    from server.ros.errors import RosError
+    from server.ros.errors import RosSetupError
     from server.ros.session import RosSession, ros_available
 
     missing = ros_available()
     if missing is not None:
-        raise RosError(missing)
+        raise RosSetupError(missing)
     return RosSession(own_master=ros.simulate)
 
 
@@ -222,6 +222,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
     interrupted = False
     try:
         address = _await_listening(server)
+        if address is None:  # it said why on stderr (a scenario, robot or ROS error)
+            return server.wait()
         with tee_stdout(out / "log.txt"), signals_passed_on(server):
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
             (run_swipl if client == "swipl" else run_pyswip)(*address, program=program,
@@ -327,14 +329,15 @@ def _mission_ended_early(summary_path: Path) -> bool:
         and len(summary["per_goal"]) < len(summary["goals"])
 
 
-def _await_listening(server: subprocess.Popen) -> tuple[str, int]:
+def _await_listening(server: subprocess.Popen) -> tuple[str, int] | None:
+    """The server's address once it listens; None when it exited first."""
     for line in server.stdout:
         if line.startswith(LISTENING):
             host, port = line.split()[4].rsplit(":", 1)
             threading.Thread(target=_drain, args=(server.stdout,), daemon=True).start()
             return host, int(port)
         sys.stderr.write(line)
-    raise RuntimeError(f"the action server exited before listening (exit {server.wait()})")
+    return None
 
 
 def _drain(stream) -> None:

@@ -17,7 +17,7 @@ import pytest
 from server.foxglove.live import LiveView
 from server.foxglove.topics import TOPIC_NAMES
 from server.wire.decision_client import DECIDE_PL, run_pyswip
-from sim.scenario import load_scenario
+from sim.scenario import load_scenario, parse_scenario
 from tests.mcap_files import raw_messages, read_mcap
 from tests.viewers import LiveClient, serve_live
 
@@ -171,8 +171,8 @@ def test_the_file_says_what_it_is_a_run_of(experiment2):
         "scenario": "experiment2", "seed": "1", "noise_scale": "1", "goals": "red",
         "program": "decide.pl", "method": "", "robot": "sim", "qbo_version": ""}
     assert attachments["decide.pl"] == DECIDE_PL.read_bytes()
-    scenario = json.loads(attachments["scenario.json"])
-    assert scenario["name"] == "experiment2" and scenario["events"], scenario
+    assert parse_scenario(attachments["experiment2.toml"].decode()) == \
+        load_scenario("experiment2"), "the scenario as it ran, read back whole"
 
 
 def test_no_echo_is_drawn_as_no_echo_and_windows_stay_on_the_image(experiment2):

@@ -393,14 +393,32 @@ def test_robot_options_that_do_not_fit_are_usage_errors(tmp_path, args, said):
 
 
 @pytest.mark.ros
-def test_attaching_without_a_master_says_so(tmp_path):
+@pytest.mark.parametrize("command", ["serve", "run"])
+def test_attaching_without_a_master_is_one_line_and_exit_2(tmp_path, command):
+    """ROS_MASTER_URI set, as any shell that sourced a ROS setup has it, and nobody
+    there: one line naming it, exit 2, no traceback (qbo run says what its server said)."""
     port = free_port()  # nobody listens there
-    serve = subprocess.run([*QBO, "serve", "experiment1", "--robot", "ros", "--no-ros-sim",
-                            "--port", "0"], cwd=REPO,
-                           env=_env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/"),
-                           capture_output=True, text=True, timeout=60)
-    assert serve.returncode == 1, serve.stderr
-    assert f"no ROS master answers at ROS_MASTER_URI=http://127.0.0.1:{port}/" in serve.stderr
+    done = subprocess.run([*QBO, command, "experiment1", "--robot", "ros", "--no-ros-sim",
+                           "--port", "0", "--out", str(tmp_path)], cwd=REPO,
+                          env=_env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/"),
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert f"no ROS master answers at ROS_MASTER_URI=http://127.0.0.1:{port}/" in done.stderr
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, \
+        done.stderr
+
+
+@pytest.mark.parametrize("command", ["serve", "run"])
+def test_without_ros_installed_it_is_one_line_and_exit_2(tmp_path, command):
+    """As on a machine without Debian's ROS packages: rospy and rosbag do not import."""
+    hide = ("import sys; sys.modules.update(dict.fromkeys(['rospy', 'rosbag'])); "
+            "from server.cli import main; sys.exit(main(sys.argv[1:]))")
+    done = subprocess.run([sys.executable, "-c", hide, command, "experiment1", "--robot",
+                           "ros", "--port", "0", "--out", str(tmp_path)], cwd=REPO,
+                          env=_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert "rospy does not import" in done.stderr and "Traceback" not in done.stderr, \
+        done.stderr
 
 
 @pytest.mark.ros

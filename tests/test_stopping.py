@@ -157,3 +157,24 @@ def test_a_run_killed_outright_keeps_its_record_up_to_seconds_before(tmp_path, k
     assert {"/world", "/robot"} <= {topic for topic, _ in recovered}, "the scene, at once"
     print(f"killed at {seen_ns / 1e9:.2f} s of robot time, recovered up to "
           f"{last_ns / 1e9:.2f} s: {len(recovered)} messages")
+
+
+def test_qbo_run_killed_outright_leaves_its_server_to_finish_quietly(tmp_path):
+    """SIGKILL of `qbo run` alone: its server sees the program go, writes the record,
+    finds nobody reading its stdout, and exits without a traceback."""
+    out, log = tmp_path / "run", tmp_path / "qbo-run.log"
+    run = _start([sys.executable, "-m", "server.cli", "run", "experiment1", "--out", str(out)],
+                 log)
+    _await(lambda: _decisions(out) >= 2, run, log)
+    server = psutil.Process(run.pid).children()[0]
+    run.kill()
+    run.wait(30)
+    try:
+        server.wait(60)
+    finally:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            server.kill()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "client_disconnected", summary["status"]
+    assert not list(out.glob("*.partial")), sorted(p.name for p in out.iterdir())
+    assert "Traceback" not in log.read_text(), log.read_text()

@@ -12,10 +12,8 @@ watching live, and tells `on_time` the time of each tick.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import importlib.metadata
-import json
 import math
 import threading
 import time
@@ -58,7 +56,7 @@ from server.foxglove.topics import CAMERA_OPTICAL_FRAME, SONAR_FRAMES, Channels
 from sim.geometry import normalize_degrees
 from sim.qbo import SONAR_FAN_DEG, camera_intrinsics
 from sim.robot import Odometry
-from sim.scenario import Box, Scenario
+from sim.scenario import Box, Scenario, dump_scenario
 
 # robot seconds between two chunks written out to the file: a process killed outright
 # (SIGKILL, a power cut) leaves an episode.mcap.partial whose streaming read recovers
@@ -107,8 +105,9 @@ class RunDescription:
 
     def attachments(self) -> list[tuple[str, str, bytes]]:
         """(name, media type, content)."""
-        files = [("scenario.json", "application/json",
-                  json.dumps(dataclasses.asdict(self.scenario), indent=2).encode())]
+        # as TOML that `qbo run FILE` takes back: the same world, seed and events
+        files = [(f"{self.scenario.name}.toml", "application/toml",
+                  dump_scenario(self.scenario).encode())]
         if self.program is not None:
             files.append((self.program.name, "text/x-prolog", self.program.read_bytes()))
         return files

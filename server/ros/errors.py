@@ -7,3 +7,8 @@ class RosError(RuntimeError):
 
 class RobotLost(RosError):
     """The robot stopped answering: a topic went silent, or ROS time stood still."""
+
+
+class RosSetupError(RosError):
+    """ROS is not installed, or no master answers where one is expected: set-up to
+    fix, not a run to try again (the command line's exit 2)."""

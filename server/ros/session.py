@@ -25,7 +25,7 @@ import time
 import xmlrpc.client
 from pathlib import Path
 
-from server.ros.errors import RosError
+from server.ros.errors import RosError, RosSetupError
 from sim.scenario import Scenario, dump_scenario
 
 MASTER_START_S = 15.0  # wall seconds a master or node may take to come up
@@ -105,8 +105,8 @@ class RosSession:
         else:
             self.master_uri = os.environ.get("ROS_MASTER_URI", "")
             if not self.master_uri:
-                raise RosError("no ROS master to attach to: set ROS_MASTER_URI (a robot's "
-                               "master), or let qbo start its own with --ros-sim")
+                raise RosSetupError("no ROS master to attach to: set ROS_MASTER_URI (a robot's "
+                                    "master), or let qbo start its own with --ros-sim")
             self.env = dict(os.environ)
 
     def __enter__(self) -> RosSession:
@@ -114,7 +114,8 @@ class RosSession:
             if self.own_master:
                 self._start_master()
             elif not _master_answers(self.master_uri, 3.0):
-                raise RosError(f"no ROS master answers at ROS_MASTER_URI={self.master_uri}")
+                raise RosSetupError(f"no ROS master answers at ROS_MASTER_URI={self.master_uri} "
+                                    "(start the robot's, or unset it: qbo starts its own)")
             self._init_node()
         except BaseException:
             self.close()
