@@ -53,15 +53,20 @@ class RosInterface:
     image: str = "/stereo/left/image_raw"  # sensor_msgs/Image, rgb8 or bgr8
     pan_joint: str = "head_pan_joint"
     tilt_joint: str = "head_tilt_joint"
+    # frames, rates and habits are the real driver's, as its sources and configs have
+    # them (OpenQbo/qbo_arduqbo unless said; ../shared/QBO_FACTS.md lists them)
     odom_frame: str = "odom"
-    base_frame: str = "base_footprint"
-    sonar_left_frame: str = "front_left_srf10"
-    sonar_right_frame: str = "front_right_srf10"
-    camera_frame: str = "stereo_left"  # estimate: qbo_camera's frame name is not documented
+    base_frame: str = "base_footprint"  # base_controller.cpp's odom -> base_footprint
+    sonar_left_frame: str = "front_left_addon"  # config/default_with_sensors.yaml
+    sonar_right_frame: str = "front_right_addon"
+    camera_frame: str = "left_camera_frame"  # qbo_camera launch/qbo_stereo_node.launch
     odom_hz: float = 15.0  # QBO_FACTS.md: /odom at 15 Hz
-    sonar_hz: float = 5.0  # QBO_FACTS.md: the SRF10s at 5 Hz
-    joint_states_hz: float = 15.0  # estimate: the head's Dynamixel driver
+    sonar_hz: float = 5.0  # the SRF10s at 5 Hz (default_with_sensors.yaml)
+    joint_states_hz: float = 6.0  # `rate: 6.0`, the top-level rate of every shipped config
     camera_hz: float = 30.0  # QBO_FACTS.md: 320x240 at 30 fps
+    # src/controllers/srf10_controller.cpp publishes a reading only when it is above 0:
+    # when nothing echoes, the topic is silent (false: a reading at SONAR_MAX_M instead)
+    sonars_silent_without_echo: bool = True
 
     @property
     def sonars(self) -> tuple[str, str]:
@@ -81,14 +86,16 @@ def load_interface(path: Path) -> RosInterface:
     for key, value in table.items():
         if key not in known:
             raise InterfaceError(f"{path}: [ros] has no key {key!r} (known: {', '.join(known)})")
-        wanted = float if known[key].type == "float" else str
+        wanted = {"float": float, "bool": bool}.get(known[key].type, str)
         if wanted is float and isinstance(value, int | float) and not isinstance(value, bool) \
                 and value > 0:
             values[key] = float(value)
-        elif wanted is str and isinstance(value, str) and value:
+        elif (wanted is bool and isinstance(value, bool)) or \
+                (wanted is str and isinstance(value, str) and value):
             values[key] = value
         else:
-            kind = "a positive number (Hz)" if wanted is float else "a non-empty string"
+            kind = {float: "a positive number (Hz)", bool: "true or false"}.get(
+                wanted, "a non-empty string")
             raise InterfaceError(f"{path}: [ros] {key} = {value!r} is not {kind}")
     return RosInterface(**values)
 

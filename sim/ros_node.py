@@ -45,6 +45,7 @@ from std_msgs.msg import Empty, String
 from sim.disturbances import Disturbances
 from sim.lifetime import end_with_parent
 from sim.qbo import CONTROL_PERIOD_S, SimQbo
+from sim.robot import SONAR_MAX_M
 from sim.ros_interface import (
     ACTION_TOPIC,
     SIM_CONTACTS,
@@ -237,7 +238,8 @@ class SimQboNode:
             frames = (topic.sonar_left_frame, topic.sonar_right_frame)
             for publisher, reading, frame in zip(self.sonars, self.robot.sonar_ranges(), frames,
                                                  strict=True):
-                publisher.publish(sonar_message(reading, stamp, frame))
+                if reading < SONAR_MAX_M or not topic.sonars_silent_without_echo:
+                    publisher.publish(sonar_message(reading, stamp, frame))
         if not everything and due("camera") and self.camera.get_num_connections() > 0:
             self.camera.publish(image_message(self.robot.camera_image(), stamp,
                                               topic.camera_frame))

@@ -241,6 +241,29 @@ def test_experiment2_over_ros_reaches_after_the_placed_obstacle(tmp_path):
     watch.assert_all_gone()
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_an_empty_room_with_the_driver_s_silent_sonars_starts_and_reaches(tmp_path):
+    """The real driver publishes a sonar reading only when something echoes, and so
+    does the simulated node by default: in open space the sonars are mostly silent.
+    The run starts anyway (it never waits for an echo) and reaches the target."""
+    import rosbag
+
+    ros, watch = _qbo_run(["open_space", "--robot", "ros", *PACE], tmp_path)
+    assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["reached"] and summary["collisions"] == 0, summary["events"]
+    with rosbag.Bag(str(tmp_path / "episode.bag")) as bag:
+        sonar = bag.get_message_count("/distance_sensors_state/front_left_srf10")
+        frames = {m.header.frame_id for _, m, _ in
+                  bag.read_messages(["/distance_sensors_state/front_left_srf10"])}
+    periods = summary["sim_time_s"] * 5  # the SRF10s' 5 Hz
+    assert 0 < sonar < 0.9 * periods, (sonar, periods)  # silent while nothing echoed
+    assert frames == {"front_left_addon"}, frames  # the driver's frame
+    watch.assert_all_gone()
+
+
 # ---------------------------------------------------------------- stopping, by pid
 
 def _serve(tmp_path: Path) -> tuple[subprocess.Popen, ProcessWatch, tuple[str, int]]:

@@ -36,6 +36,7 @@ from sim.robot import (
     HEAD_SPEED_RADPS,
     HEAD_TILT_MAX_DEG,
     HEAD_TILT_MIN_DEG,
+    SONAR_MAX_M,
     Odometry,
 )
 from sim.ros_interface import (
@@ -53,6 +54,10 @@ from sim.ros_interface import (
 
 Record = Callable[[str, object, rospy.Time], None]  # (topic, message, time): the bag
 IMAGE_BUFF_BYTES = 2 ** 24  # rospy's receive buffer: several 320x240 rgb8 images
+# a sonar that has said nothing for this many of its periods heard no echo: the real
+# driver publishes only echoes (srf10_controller.cpp); 2.5 periods, so that one reading
+# lost on the way is not taken for no echo (0.5 s at the SRF10s' 5 Hz)
+NO_ECHO_AFTER_PERIODS = 2.5
 
 
 class RosQbo:
@@ -74,7 +79,10 @@ class RosQbo:
         self._lock = threading.Condition()
         self._odom: OdometryMsg | None = None
         self._joints: tuple[float, float] | None = None
-        self._sonar: list[float | None] = [None, None]
+        # each sonar's last echo: (range m, ROS time of the reading); no echo for longer
+        # than no_echo_after_s is no echo (the driver says nothing when nothing echoes)
+        self._sonar: list[tuple[float, float] | None] = [None, None]
+        self.no_echo_after_s = NO_ECHO_AFTER_PERIODS / interface.sonar_hz
         self._image: Image | None = None
         self._command = (0.0, 0.0)
         self.wall_s = {"waiting_for_robot_time": 0.0, "camera": 0.0}
@@ -119,8 +127,9 @@ class RosQbo:
         self._write(self.interface.joint_states, message, message.header.stamp)
 
     def _on_sonar(self, message: PointCloud, index: int) -> None:
+        stamp = message.header.stamp.to_sec() or rospy.get_time()  # a stamp, else arrival
         with self._lock:
-            self._sonar[index] = sonar_range_of(message)
+            self._sonar[index] = (sonar_range_of(message), stamp)
             self._lock.notify_all()
         self._write(self.interface.sonars[index], message, message.header.stamp)
 
@@ -134,7 +143,9 @@ class RosQbo:
             self._record(topic, message, stamp if stamp else rospy.Time.now())
 
     def _await_robot(self) -> None:
-        """Every sensor topic has spoken, and the driver listens to both commands."""
+        """Odometry and the joints have spoken, and the driver listens to both commands
+        (the sonars may be silent: nothing echoes; the camera, which a simulated world
+        renders only once it runs, is awaited when an action first asks for an image)."""
         give_up = time.monotonic() + self.silence_s
         with self._lock:
             while time.monotonic() < give_up:
@@ -148,9 +159,7 @@ class RosQbo:
     def _silent_topics(self) -> list[str]:
         topic = self.interface
         silent = [f"nothing on {name}" for name, value in (
-            (topic.odom, self._odom), (topic.joint_states, self._joints),
-            (topic.sonar_left, self._sonar[0]), (topic.sonar_right, self._sonar[1]))
-            if value is None]
+            (topic.odom, self._odom), (topic.joint_states, self._joints)) if value is None]
         silent += [f"nobody subscribes to {name}" for name, publisher in (
             (topic.cmd_vel, self._cmd_vel), (topic.cmd_joints, self._cmd_joints))
             if publisher.get_num_connections() == 0]
@@ -247,9 +256,13 @@ class RosQbo:
             self._origin = pose_of(self._odom)
 
     def sonar_ranges(self) -> tuple[float, float]:
+        """The last echo of each sonar if it is at most no_echo_after_s old (ROS time),
+        else SONAR_MAX_M: no echo, as a silent sonar means on the real robot."""
+        now = rospy.get_time()
         with self._lock:
-            left, right = self._sonar
-        return left, right
+            readings = list(self._sonar)
+        return tuple(SONAR_MAX_M if reading is None or now - reading[1] > self.no_echo_after_s
+                     else reading[0] for reading in readings)
 
     def camera_image(self) -> np.ndarray:
         """The first image stamped at or after now (wall-time bound: `silence_s`)."""
