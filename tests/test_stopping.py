@@ -21,7 +21,9 @@ from server.wire.decision_client import DECIDE_PL
 from tests.mcap_files import read_mcap, recover_messages
 from tests.viewers import LiveClient, serve_live
 
-pytestmark = pytest.mark.slow  # whole runs, stopped
+# whole runs, stopped; one at a time (each is a server, a program, pictures: a burst of
+# processes that, several at once beside a free-running ROS robot, starved it)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("stopping")]
 
 
 def _start(command: list[str], log: Path) -> subprocess.Popen:
