@@ -131,8 +131,9 @@ class SimQbo:
 
     # ---------------------------------------------------------------- commands
 
-    def begin_action(self) -> None:
-        """Draw the motor gains and floor friction that hold for the next action."""
+    def begin_action(self, operator: str = "") -> None:
+        """Draw the motor gains and floor friction that hold for the next action
+        (`operator`, what it is, matters to a ROS body only: it says it on a topic)."""
         self._gains = self.disturbances.wheel_gains()
         friction = self.disturbances.wheel_friction()
         for wheel in (self.left_wheel, self.right_wheel):

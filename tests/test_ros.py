@@ -258,6 +258,10 @@ def test_an_empty_room_with_the_driver_s_silent_sonars_starts_and_reaches(tmp_pa
         sonar = bag.get_message_count("/distance_sensors_state/front_left_srf10")
         frames = {m.header.frame_id for _, m, _ in
                   bag.read_messages(["/distance_sensors_state/front_left_srf10"])}
+        actions = [m.data for _, m, _ in bag.read_messages(["/qbo/action"])]
+    trace = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
+    assert actions == [d["operator"] for d in trace if d["operator"] != "none"], \
+        "/qbo/action names each action's operator"
     periods = summary["sim_time_s"] * 5  # the SRF10s' 5 Hz
     assert 0 < sonar < 0.9 * periods, (sonar, periods)  # silent while nothing echoed
     assert frames == {"front_left_addon"}, frames  # the driver's frame

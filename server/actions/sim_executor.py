@@ -184,7 +184,7 @@ class SimExecutor:
     def perform(self, name: str, move: Callable[[Robot], Outcome]) -> SensorBlock:
         """Run one move on the robot as a decision: new motor gains, the trace, events.
         The atomic actions come through here, and so do the baselines' own moves."""
-        self.robot.begin_action()
+        self.robot.begin_action(name)
         return self._after(move(self.body), name)
 
     def end_status(self) -> EndStatus | None:

@@ -190,10 +190,10 @@ class RosQbo:
         self._cmd_joints.publish(message)
         self._write(self.interface.cmd_joints, message, None)
 
-    def begin_action(self) -> None:
-        """An action begins: said on /qbo/action, for the bag's reader (a simulator
-        draws the next action's motor gains on it, as --robot sim does)."""
-        message = String("action")
+    def begin_action(self, operator: str = "") -> None:
+        """An action begins: its operator said on /qbo/action, for the bag's reader (a
+        simulator draws the next action's motor gains on it, as --robot sim does)."""
+        message = String(operator or "action")
         self._actions.publish(message)
         self._write(ACTION_TOPIC, message, None)
 
