@@ -238,6 +238,12 @@ def test_experiment2_over_ros_reaches_after_the_placed_obstacle(tmp_path):
     assert events[-1] == "reached" and "obstacle_avoided" in events, events
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["collisions"] == 0, summary["contacts"]
+    import rosbag
+
+    with rosbag.Bag(str(tmp_path / "episode.bag")) as bag:  # the placed obstacle is in it
+        placed = [json.loads(m.data) for _, m, _ in bag.read_messages(["/qbo_sim/place_obstacle"])]
+        worlds = [json.loads(m.data) for _, m, _ in bag.read_messages(["/qbo_sim/world"])]
+    assert len(placed) == 1 and any(o["placed"] for o in worlds[-1]["obstacles"]), worlds
     watch.assert_all_gone()
 
 

@@ -141,10 +141,14 @@ class SimNodeWorld:
     """The world of a simulated Q.bo node, as a mission reads it: the obstacles standing
     (from the latched /qbo_sim/world), an event's obstacle placed through the node."""
 
-    def __init__(self, scenario, on_close: Callable[[], None], silence_s: float = 10.0):
+    def __init__(self, scenario, on_close: Callable[[], None], silence_s: float = 10.0, *,
+                 record: Record | None = None):
+        """`record`: the bag's writer, told the world as the node reports it and an
+        event's obstacle as it is sent."""
         self.scenario = scenario
         self.silence_s = silence_s
         self._on_close = on_close
+        self._record = record
         self._lock = threading.Lock()
         self.obstacles: list[tuple[str, Box, bool]] = []  # (name, box, placed by an event)
         self._seen_world = False
@@ -159,6 +163,8 @@ class SimNodeWorld:
         with self._lock:
             self.obstacles = obstacles
             self._seen_world = True
+        if self._record is not None:
+            self._record(SIM_WORLD, message, rospy.Time.now())
 
     def body_name(self, name: str) -> str:
         """The simulator names what it reports (contacts, obstacles) already."""
@@ -167,7 +173,10 @@ class SimNodeWorld:
     def add_obstacle(self, box: Box, *, placed: bool = False) -> str:
         """An event's obstacle: placed by the node; returns once the node reports it."""
         before = len(self.obstacles)
-        self._place.publish(String(json.dumps(box_fields(box))))
+        message = String(json.dumps(box_fields(box)))
+        self._place.publish(message)
+        if self._record is not None:
+            self._record(SIM_PLACE_OBSTACLE, message, rospy.Time.now())
         _await(lambda: len(self.obstacles) > before, self.silence_s,
                f"the simulator did not place the obstacle sent on {SIM_PLACE_OBSTACLE}")
         return self.obstacles[-1][0]

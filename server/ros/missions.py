@@ -56,7 +56,7 @@ def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
             releases.append(node.stop)
             robot = SimTruthQbo(interface, record=record)
             releases.append(robot.close)
-            world = SimNodeWorld(scenario, release)
+            world = SimNodeWorld(scenario, release, record=record)
         else:
             robot = RealQbo(interface, record=record)
             releases.append(robot.close)
