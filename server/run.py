@@ -76,6 +76,7 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
     from server.actions.pictures import PictureQueue
     from server.actions.sim_executor import SimExecutor
     from server.foxglove.recorder import RunDescription, mcap_recorder
+    from server.ros.errors import RobotLost  # imports no ROS
 
     if ros is not None:
         from server.ros.missions import mission_body
@@ -121,6 +122,14 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
             result = serve_episode(conn, executor, transcript,
                                    max_decisions=scenario.limits.max_decisions,
                                    idle_timeout_s=idle_timeout_s)
+        except RobotLost as lost:  # recorded as server_error; the next client, a fresh robot
+            print(f"qbo serve: episode {missions}: {lost}; the next client gets a fresh "
+                  f"{'node' if ros.simulate else 'connection to the robot'}", file=sys.stderr,
+                  flush=True)
+            current = None
+            if episodes is not None and missions >= episodes:
+                server.close()
+            return
         except KeyboardInterrupt:
             if executor is not None and executor.final_summary is None:
                 with deferred():  # stopped before the conversation began: still a record

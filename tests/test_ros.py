@@ -354,6 +354,54 @@ def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
     assert (tmp_path / "episode.bag.active").exists()  # as `rosbag record` leaves it
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(tmp_path):
+    errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
+    server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
+                               "--out", str(tmp_path), "--no-mcap"], cwd=REPO, env=_env(),
+                              stdout=subprocess.PIPE, stderr=errors, text=True)
+    watch = ProcessWatch(server)
+    try:
+        line = server.stdout.readline()
+        threading.Thread(target=server.stdout.read, daemon=True).start()
+        host, port = line.split()[4].rsplit(":", 1)
+        first = _connect_and_wait_for_node((host, int(port)), watch)
+        node = next(pid for pid, c in watch.ros_processes().items() if "sim.ros_node" in c)
+        os.kill(node, signal.SIGKILL)
+        first.sendall(b"search_Qbo(0.0)\n")  # the robot's time stands still: lost
+        first.settimeout(60)
+        while first.recv(4096):  # the server ends the episode and closes
+            pass
+        first.close()
+        give_up = time.monotonic() + 60  # `busy` while the lost mission is put away
+        while (second := socket.create_connection((host, int(port)), timeout=30)) \
+                .recv(64).startswith(b"busy"):
+            second.close()
+            assert time.monotonic() < give_up, "the server stayed busy"
+            time.sleep(0.2)
+        give_up = time.monotonic() + 30
+        while len(nodes := [pid for pid, c in watch.ros_processes().items()
+                            if "sim.ros_node" in c]) < 2:
+            assert time.monotonic() < give_up, watch.seen
+            time.sleep(0.05)
+        assert _alive(nodes[-1]) and not _alive(nodes[0]), watch.seen  # a fresh node
+        second.close()
+        server.send_signal(signal.SIGINT)
+        _wait_or_show_stacks(server, 60, tmp_path)
+    finally:
+        if server.poll() is None:
+            server.kill()
+        watch.stop()
+    said = (tmp_path.parent / f"{tmp_path.name}-serve.err").read_text()
+    assert "the next client gets a fresh node" in said and "Traceback" not in said, said
+    lost = json.loads((tmp_path / "episode1" / "summary.json").read_text())
+    assert lost["status"] == "server_error", lost["status"]
+    assert (tmp_path / "episode2").exists()
+    watch.assert_all_gone()
+
+
 # ---------------------------------------------------------------- a robot of its own master
 
 @pytest.mark.ros
