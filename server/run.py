@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # the simulation (and ROS) load only where they run
     from server.ros.missions import RosOptions
 
 LISTENING = "qbo serve: listening on"
+SETUP_ERROR = 2  # qbo serve's exit for a usage, scenario, robot or ROS set-up error
 LIVE = "qbo serve: live view on"
 
 
@@ -239,6 +240,10 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
                                                              goals=scenario.goals)
         server.wait(60)
     except DecisionProgramError as error:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            server.wait(5)
+        if server.returncode == SETUP_ERROR:  # it stopped first and said why (no ROS ...)
+            return SETUP_ERROR
         if not _mission_ended_early(summary_path):  # else: its next goal found no server
             print(f"qbo run: the decision program failed: {error}", file=sys.stderr)
         server.terminate()
@@ -249,6 +254,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
         interrupted = True
         server.send_signal(signal.SIGINT)
         _await_exit(server, 60)
+    if not summary_path.exists() and server.returncode == SETUP_ERROR and not interrupted:
+        return SETUP_ERROR  # the server stopped first and said why on stderr
     if not summary_path.exists():
         print(f"qbo run: stopped before the episode began: no record in {out}" if interrupted
               else f"qbo run: the server left no summary in {out} (exit {server.returncode})",

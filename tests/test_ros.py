@@ -449,6 +449,49 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     watch.assert_all_gone()
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+@pytest.mark.parametrize("command", ["serve", "run"])
+def test_a_robot_topic_of_another_type_is_one_line_and_exit_2(tmp_path, command):
+    """rospy drops a subscription of the wrong type with a log line only; the server
+    names the topic and both types instead of waiting for /odom to speak (and `qbo run`
+    does not blame the decision program that lost its server)."""
+    port = free_port()
+    env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
+               ROS_HOME=str(tmp_path / "ros-home"))
+    master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
+                               str(os.getpid()), "--port", str(port)], cwd=REPO, env=env,
+                              stdout=subprocess.DEVNULL)
+    impostor = server = None
+    try:
+        _await_master(port)
+        impostor = subprocess.Popen([sys.executable, "-c", (
+            "import rospy; from std_msgs.msg import String; "
+            "rospy.init_node('impostor'); rospy.Publisher('/odom', String, queue_size=1); "
+            "print('up', flush=True); rospy.spin()")], cwd=REPO, env=env,
+            stdout=subprocess.PIPE, text=True)
+        assert impostor.stdout.readline().startswith("up")
+        server = subprocess.Popen([*QBO, command, "experiment1", "--robot", "ros",
+                                   "--no-ros-sim", "--port", "0", "--out", str(tmp_path),
+                                   *(["--episodes", "1"] if command == "serve" else [])],
+                                  cwd=REPO, env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        if command == "serve":  # the body is made for a client: it fails, the server ends
+            host, address_port = server.stdout.readline().split()[4].rsplit(":", 1)
+            with socket.create_connection((host, int(address_port)), timeout=30) as client:
+                client.recv(64)
+        _, said = server.communicate(timeout=60)
+    finally:
+        for process in (server, impostor, master):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.wait()
+    assert server.returncode == 2, said
+    assert "/odom is std_msgs/String, not nav_msgs/Odometry" in said, said
+    assert "Traceback" not in said and len(said.strip().splitlines()) == 1, said
+
+
 def _await_master(port: int) -> None:
     give_up = time.monotonic() + 15
     while True:

@@ -28,7 +28,7 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from sensor_msgs.msg import Image, JointState, PointCloud
 from std_msgs.msg import String
 
-from server.ros.errors import RobotLost
+from server.ros.errors import RobotLost, RosSetupError
 from sim.geometry import normalize_degrees
 from sim.qbo import CONTROL_PERIOD_S
 from sim.robot import (
@@ -145,7 +145,9 @@ class RosQbo:
     def _await_robot(self) -> None:
         """Odometry and the joints have spoken, and the driver listens to both commands
         (the sonars may be silent: nothing echoes; the camera, which a simulated world
-        renders only once it runs, is awaited when an action first asks for an image)."""
+        renders only once it runs, is awaited when an action first asks for an image).
+        A sensor topic of another type on the master is a RosSetupError at once."""
+        self._check_topic_types()
         give_up = time.monotonic() + self.silence_s
         with self._lock:
             while time.monotonic() < give_up:
@@ -155,6 +157,20 @@ class RosQbo:
                 self._lock.wait(0.05)
         raise RobotLost(f"no robot on this ROS master after {self.silence_s:g} s: "
                         + "; ".join(self._silent_topics()))
+
+    def _check_topic_types(self) -> None:
+        """rospy drops a connection of the wrong type with a log line only, and the
+        topic would look silent: name the mismatch instead."""
+        wanted = {self.interface.odom: OdometryMsg, self.interface.joint_states: JointState,
+                  self.interface.image: Image,
+                  **dict.fromkeys(self.interface.sonars, PointCloud)}
+        published = dict(rospy.get_published_topics())
+        wrong = [f"{name} is {published[name]}, not {kind._type}"
+                 for name, kind in wanted.items()
+                 if name in published and published[name] != kind._type]
+        if wrong:
+            raise RosSetupError("a robot topic of another type on this ROS master: "
+                                + "; ".join(wrong) + " (--ros-interface names other topics)")
 
     def _silent_topics(self) -> list[str]:
         topic = self.interface
