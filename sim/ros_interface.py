@@ -17,9 +17,10 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
-from geometry_msgs.msg import Point32, Quaternion, Twist
+from geometry_msgs.msg import Point32, Quaternion, TransformStamped, Twist
 from nav_msgs.msg import Odometry as OdometryMsg
-from sensor_msgs.msg import Image, JointState, PointCloud
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
+from tf2_msgs.msg import TFMessage
 
 from sim.robot import CAMERA_HEIGHT, CAMERA_WIDTH, SONAR_MAX_M
 from sim.scenario import Box
@@ -51,6 +52,7 @@ class RosInterface:
     sonar_left: str = "/distance_sensors_state/front_left_srf10"  # sensor_msgs/PointCloud
     sonar_right: str = "/distance_sensors_state/front_right_srf10"  # one point, x = range
     image: str = "/stereo/left/image_raw"  # sensor_msgs/Image, rgb8 or bgr8
+    camera_info: str = "/stereo/left/camera_info"  # sensor_msgs/CameraInfo, the left eye's
     pan_joint: str = "head_pan_joint"
     tilt_joint: str = "head_tilt_joint"
     # frames, rates and habits are the real driver's, as its sources and configs have
@@ -158,6 +160,20 @@ def twist_message(linear_mps: float, angular_radps: float) -> Twist:
     return message
 
 
+def odometry_transform(x_m: float, y_m: float, yaw_rad: float, stamp, frame: str,
+                       child_frame: str) -> TFMessage:
+    """The odometry as the base broadcasts it on /tf (base_controller.cpp,
+    `tf_odom_broadcast: true`): frame -> child_frame, on the floor."""
+    transform = TransformStamped()
+    transform.header.stamp = stamp
+    transform.header.frame_id = frame
+    transform.child_frame_id = child_frame
+    transform.transform.translation.x, transform.transform.translation.y = x_m, y_m
+    transform.transform.rotation = Quaternion(0.0, 0.0, math.sin(yaw_rad / 2),
+                                              math.cos(yaw_rad / 2))
+    return TFMessage(transforms=[transform])
+
+
 # ---------------------------------------------------------------- sonars
 
 def sonar_message(range_m: float, stamp, frame: str) -> PointCloud:
@@ -198,6 +214,24 @@ def joint_positions_of(message: JointState, names: tuple[str, str]) -> tuple[flo
 
 
 # ---------------------------------------------------------------- camera
+
+def camera_info_message(stamp, frame: str) -> CameraInfo:
+    """The simulated left eye's pinhole model (sim/qbo.py's camera_intrinsics, the same
+    as the MCAP record's CameraCalibration): no distortion, its frame optical."""
+    from sim.qbo import camera_intrinsics
+
+    fx, fy, cx, cy = camera_intrinsics(CAMERA_WIDTH, CAMERA_HEIGHT)
+    message = CameraInfo()
+    message.header.stamp = stamp
+    message.header.frame_id = frame
+    message.width, message.height = CAMERA_WIDTH, CAMERA_HEIGHT
+    message.distortion_model = "plumb_bob"
+    message.D = [0.0] * 5
+    message.K = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
+    message.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    message.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return message
+
 
 def image_message(rgb: np.ndarray, stamp, frame: str) -> Image:
     height, width, _ = rgb.shape

@@ -39,8 +39,9 @@ import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Image, JointState, PointCloud
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
 from std_msgs.msg import Empty, String
+from tf2_msgs.msg import TFMessage
 
 from sim.disturbances import Disturbances
 from sim.lifetime import end_with_parent
@@ -58,11 +59,13 @@ from sim.ros_interface import (
     advertise,
     box_fields,
     box_from,
+    camera_info_message,
     image_message,
     joint_message,
     joint_positions_of,
     load_interface,
     odometry_message,
+    odometry_transform,
     sonar_message,
     subscribe,
 )
@@ -115,6 +118,8 @@ class SimQboNode:
         self.joints = advertise(topic.joint_states, JointState)
         self.sonars = [advertise(name, PointCloud) for name in topic.sonars]
         self.camera = advertise(topic.image, Image, queue_size=1)
+        self.camera_info = advertise(topic.camera_info, CameraInfo, queue_size=1)
+        self.tf = advertise("/tf", TFMessage, queue_size=100)
         self.truth = advertise(SIM_GROUND_TRUTH, Odometry)
         self.contacts = advertise(SIM_CONTACTS, String, queue_size=100)
         self.world_topic = advertise(SIM_WORLD, String, queue_size=1, latch=True)
@@ -227,6 +232,8 @@ class SimQboNode:
             self._last_odometry = (odo.x_m, odo.y_m, yaw, self.now_s())
             self.odom.publish(odometry_message(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
                                                topic.base_frame, linear, angular))
+            self.tf.publish(odometry_transform(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
+                                               topic.base_frame))
             x, y, true_yaw = self.robot.true_pose()
             self.truth.publish(odometry_message(x, y, math.radians(true_yaw), stamp,
                                                 WORLD_FRAME, topic.base_frame))
@@ -240,9 +247,11 @@ class SimQboNode:
                                                  strict=True):
                 if reading < SONAR_MAX_M or not topic.sonars_silent_without_echo:
                     publisher.publish(sonar_message(reading, stamp, frame))
-        if not everything and due("camera") and self.camera.get_num_connections() > 0:
-            self.camera.publish(image_message(self.robot.camera_image(), stamp,
-                                              topic.camera_frame))
+        if not everything and due("camera"):
+            self.camera_info.publish(camera_info_message(stamp, topic.camera_frame))
+            if self.camera.get_num_connections() > 0:  # rendering costs ~12 ms of wall time
+                self.camera.publish(image_message(self.robot.camera_image(), stamp,
+                                                  topic.camera_frame))
 
     def _publish_contacts(self) -> None:
         robot = self.robot

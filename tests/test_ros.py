@@ -41,7 +41,8 @@ REPO = Path(__file__).resolve().parents[1]
 QBO = [sys.executable, "-m", "server.cli"]
 ROS_TOPICS = {"/cmd_vel", "/odom", "/cmd_joints", "/joint_states",
               "/distance_sensors_state/front_left_srf10",
-              "/distance_sensors_state/front_right_srf10", "/stereo/left/image_raw"}
+              "/distance_sensors_state/front_right_srf10", "/stereo/left/image_raw",
+              "/tf", "/tf_static", "/stereo/left/camera_info"}  # what rviz replays too
 ROS_PROCESS_MARKS = ("server.ros.master", "sim.ros_node")
 # Whole runs over ROS are capped at twice real time.  Free-running, the node's physics
 # outran a server that shared a busy machine with other work: its sonar readings came
@@ -399,6 +400,80 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
     lost = json.loads((tmp_path / "episode1" / "summary.json").read_text())
     assert lost["status"] == "server_error", lost["status"]
     assert (tmp_path / "episode2").exists()
+    watch.assert_all_gone()
+
+
+def test_the_ros_model_is_a_urdf_check_urdf_accepts_rooted_at_base_footprint(tmp_path):
+    from server.ros.model import robot_description
+
+    urdf = tmp_path / "qbo.urdf"
+    urdf.write_text(robot_description())
+    checked = subprocess.run(["check_urdf", str(urdf)], capture_output=True, text=True,
+                             timeout=60)
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+    assert "root Link: base_footprint" in checked.stdout, checked.stdout
+    for frame in ("front_left_addon", "front_right_addon", "left_camera_frame",
+                  "head_tilt_link"):
+        assert f" {frame}" in checked.stdout, checked.stdout
+
+
+def test_the_rviz_config_shows_the_model_the_sonars_and_the_camera_of_the_interface():
+    import yaml
+
+    from server.ros.model import robot_description
+    from sim.ros_interface import RosInterface
+
+    config = yaml.safe_load((REPO / "docs" / "ros" / "qbo.rviz").read_text())
+    manager = config["Visualization Manager"]
+    displays = {d["Class"]: d for d in manager["Displays"]}
+    topics = {d.get("Topic") or d.get("Image Topic") for d in manager["Displays"]} - {None}
+    interface = RosInterface()
+    assert topics == {*interface.sonars, interface.image}, topics
+    assert displays["rviz/RobotModel"]["Robot Description"] == "robot_description"
+    assert {"rviz/TF", "rviz/Camera", "rviz/PointCloud"} <= set(displays)
+    assert manager["Global Options"]["Fixed Frame"] == interface.odom_frame
+    target = manager["Views"]["Current"]["Target Frame"]
+    assert f'link name="{target}"' in robot_description(), target
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path):
+    """As rviz would see the simulated Q.bo: robot_description on the parameter server,
+    the base's odom->base_footprint on /tf, robot_state_publisher (Debian's, a process
+    of the mission's, stopped by its pid) for the head and the fixed frames, and
+    camera_info for the eye; `rostopic echo` and tf2 read them."""
+    server, watch, address = _serve(tmp_path)
+    try:
+        client = _connect_and_wait_for_node(address, watch)
+        master = next(c for c in watch.ros_processes().values() if "server.ros.master" in c)
+        env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
+        frames = ["base_footprint", "base_link", "front_left_addon", "front_right_addon",
+                  "left_camera_frame", "head_pan_link", "head_tilt_link"]
+        tf = subprocess.run([sys.executable, "-m", "tests.tf_frames", "--target", "odom",
+                             *frames], cwd=REPO, env=env, capture_output=True, text=True,
+                            timeout=60)
+        info = subprocess.run(["rostopic", "echo", "-n", "1", "/stereo/left/camera_info"],
+                              env=env, capture_output=True, text=True, timeout=60)
+        description = subprocess.run(["rosparam", "get", "/robot_description"], env=env,
+                                      capture_output=True, text=True, timeout=60)
+        publishers = [c for c in watch.ros_processes().values()] + \
+            [c for c in watch.seen.values() if "robot_state_publisher" in c]
+        client.close()
+        server.send_signal(signal.SIGINT)
+        _wait_or_show_stacks(server, 60, tmp_path)
+    finally:
+        if server.poll() is None:
+            server.kill()
+        watch.stop()
+    assert tf.returncode == 0, tf.stderr[-3000:]
+    found = json.loads(tf.stdout.splitlines()[-1])
+    assert all(found["found"].values()), found
+    assert 'frame_id: "left_camera_frame"' in info.stdout and "K: [266.28" in info.stdout, \
+        info.stdout
+    assert "base_footprint" in description.stdout, description.stderr
+    assert any("robot_state_publisher" in c for c in publishers), watch.seen
     watch.assert_all_gone()
 
 

@@ -65,7 +65,10 @@ def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
         sorted(p.name for p in out.iterdir())
     _, messages = read_mcap(out / "episode.mcap")  # whole: its summary section reads back
     assert messages["/log"][-1][1].message == "end: interrupted"
-    assert len(messages.get("/decision", [])) == summary["decisions"]
+    # the trace's records, the action cut short included (the summary counts the
+    # decisions answered)
+    traced = (out / "trace.jsonl").read_text().splitlines()
+    assert len(messages.get("/decision", [])) == len(traced) >= summary["decisions"]
     transcript = (out / "transcript.txt").read_text().splitlines()
     assert transcript[-1].endswith("end\tinterrupted"), transcript[-3:]
     assert "Traceback" not in said, said

@@ -25,8 +25,9 @@ import numpy as np
 import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry as OdometryMsg
-from sensor_msgs.msg import Image, JointState, PointCloud
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 
 from server.ros.errors import RobotLost, RosSetupError
 from sim.geometry import normalize_degrees
@@ -100,6 +101,11 @@ class RosQbo:
             subscribe(interface.joint_states, JointState, self._on_joints),
             *(subscribe(name, PointCloud, self._on_sonar, callback_args=index)
               for index, name in enumerate(interface.sonars))]
+        if record is not None:  # for the bag only: what rviz needs to replay the run
+            self._subscribers += [
+                subscribe(name, kind, self._on_recorded, callback_args=name)
+                for name, kind in (("/tf", TFMessage), ("/tf_static", TFMessage),
+                                   (interface.camera_info, CameraInfo))]
         self._camera: rospy.Subscriber | None = None  # only while an image is awaited
         self._await_robot()
         self._t0 = rospy.get_time()
@@ -132,6 +138,12 @@ class RosQbo:
             self._sonar[index] = (sonar_range_of(message), stamp)
             self._lock.notify_all()
         self._write(self.interface.sonars[index], message, message.header.stamp)
+
+    def _on_recorded(self, message, topic: str) -> None:
+        stamp = message.header.stamp if hasattr(message, "header") else None
+        if stamp is None and message.transforms:
+            stamp = message.transforms[0].header.stamp
+        self._write(topic, message, stamp)
 
     def _on_image(self, message: Image) -> None:
         with self._lock:
