@@ -7,7 +7,7 @@ PYTHON ?= /usr/bin/python3
 ROS_DEBS := python3-rospy python3-rosmaster python3-roslaunch python3-std-msgs \
             python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-rosbag \
             python3-rostopic python3-rosnode python3-venv \
-            ros-robot-state-publisher liburdfdom-tools python3-tf2-ros
+            liburdfdom-tools python3-tf2-ros
 VENV   := .venv
 PY     := $(VENV)/bin/python
 QBO    := $(VENV)/bin/qbo
@@ -24,9 +24,8 @@ $(STAMP): pyproject.toml Makefile
 	  $(SUDO) apt-get update && \
 	  $(SUDO) apt-get install -y --no-install-recommends swi-prolog-nox; }
 	@{ $(PYTHON) -c 'import rospy, rosbag, rosmaster, ensurepip, tf2_ros' && \
-	   test -x /usr/lib/robot_state_publisher/robot_state_publisher && \
 	   command -v check_urdf; } >/dev/null 2>&1 || { \
-	  echo "setup: installing ROS 1 from Debian (about 250 MB, with the model's tools)"; \
+	  echo "setup: installing ROS 1 from Debian (about 200 MB, with tf2 and check_urdf)"; \
 	  $(SUDO) apt-get update && \
 	  $(SUDO) apt-get install -y --no-install-recommends $(ROS_DEBS); }
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 needed, found " + sys.version'

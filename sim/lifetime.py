@@ -1,10 +1,5 @@
 """A child process that ends with its parent, even when the parent is killed outright.
 
-    python -m sim.lifetime --parent PID -- COMMAND ...   # any program, so bound
-
-(a program that cannot ask for it itself, robot_state_publisher: the request made here
-holds across exec).
-
 The ROS processes a run starts (the master, the simulated Q.bo) are stopped by their pid
 when the run ends, on SIGINT and SIGTERM (server/ros/session.py); when the run itself is
 killed with SIGKILL nothing of it runs to stop them, so each asks the kernel at its start
@@ -42,21 +37,3 @@ def ignore_ctrl_c_and_end_with_parent(parent_pid: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     end_with_parent(parent_pid)
 
-
-def main(argv: list[str] | None = None) -> None:
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m sim.lifetime",
-                                     description="run COMMAND, ended when PID dies")
-    parser.add_argument("--parent", type=int, required=True, help="the pid to outlive not")
-    parser.add_argument("command", nargs=argparse.REMAINDER, help="-- COMMAND [ARGS ...]")
-    args = parser.parse_args(argv)
-    command = args.command[1:] if args.command[:1] == ["--"] else args.command
-    if not command:
-        parser.error("no COMMAND after --")
-    end_with_parent(args.parent)
-    os.execvp(command[0], command)
-
-
-if __name__ == "__main__":
-    main()

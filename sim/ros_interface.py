@@ -160,18 +160,28 @@ def twist_message(linear_mps: float, angular_radps: float) -> Twist:
     return message
 
 
+def transforms_message(stamp, transforms) -> TFMessage:
+    """/tf or /tf_static: (parent, child, (x, y, z) metres, (x, y, z, w) rotation) each."""
+    message = TFMessage()
+    for parent, child, (x, y, z), (qx, qy, qz, qw) in transforms:
+        transform = TransformStamped()
+        transform.header.stamp = stamp
+        transform.header.frame_id = parent
+        transform.child_frame_id = child
+        transform.transform.translation.x = x
+        transform.transform.translation.y = y
+        transform.transform.translation.z = z
+        transform.transform.rotation = Quaternion(qx, qy, qz, qw)
+        message.transforms.append(transform)
+    return message
+
+
 def odometry_transform(x_m: float, y_m: float, yaw_rad: float, stamp, frame: str,
                        child_frame: str) -> TFMessage:
     """The odometry as the base broadcasts it on /tf (base_controller.cpp,
     `tf_odom_broadcast: true`): frame -> child_frame, on the floor."""
-    transform = TransformStamped()
-    transform.header.stamp = stamp
-    transform.header.frame_id = frame
-    transform.child_frame_id = child_frame
-    transform.transform.translation.x, transform.transform.translation.y = x_m, y_m
-    transform.transform.rotation = Quaternion(0.0, 0.0, math.sin(yaw_rad / 2),
-                                              math.cos(yaw_rad / 2))
-    return TFMessage(transforms=[transform])
+    return transforms_message(stamp, [(frame, child_frame, (x_m, y_m, 0.0),
+                                       (0.0, 0.0, math.sin(yaw_rad / 2), math.cos(yaw_rad / 2)))])
 
 
 # ---------------------------------------------------------------- sonars

@@ -68,7 +68,9 @@ from sim.ros_interface import (
     odometry_transform,
     sonar_message,
     subscribe,
+    transforms_message,
 )
+from sim.ros_model import joint_rotation, joints, robot_description
 from sim.scenario import parse_scenario
 from sim.world import World
 
@@ -120,6 +122,15 @@ class SimQboNode:
         self.camera = advertise(topic.image, Image, queue_size=1)
         self.camera_info = advertise(topic.camera_info, CameraInfo, queue_size=1)
         self.tf = advertise("/tf", TFMessage, queue_size=100)
+        # the model and its joints' frames, as a robot's bring-up gives them (sim/ros_model.py)
+        description = robot_description(interface)
+        rospy.set_param("/robot_description", description)
+        model = joints(description)
+        self._head_joints = {j.name: j for j in model if j.name in (topic.pan_joint,
+                                                                  topic.tilt_joint)}
+        self.tf_static = advertise("/tf_static", TFMessage, queue_size=1, latch=True)
+        self.tf_static.publish(transforms_message(self._stamp(), [
+            (j.parent, j.child, j.xyz, joint_rotation(j)) for j in model if j.kind == "fixed"]))
         self.truth = advertise(SIM_GROUND_TRUTH, Odometry)
         self.contacts = advertise(SIM_CONTACTS, String, queue_size=100)
         self.world_topic = advertise(SIM_WORLD, String, queue_size=1, latch=True)
@@ -238,9 +249,13 @@ class SimQboNode:
             self.truth.publish(odometry_message(x, y, math.radians(true_yaw), stamp,
                                                 WORLD_FRAME, topic.base_frame))
         if due("joints"):
-            pan, tilt = self.robot.head_position()
-            self.joints.publish(joint_message((topic.pan_joint, topic.tilt_joint),
-                                              (math.radians(pan), math.radians(tilt)), stamp))
+            pan, tilt = (math.radians(a) for a in self.robot.head_position())
+            self.joints.publish(joint_message((topic.pan_joint, topic.tilt_joint), (pan, tilt),
+                                              stamp))
+            self.tf.publish(transforms_message(stamp, [
+                (joint.parent, joint.child, joint.xyz, joint_rotation(joint, angle))
+                for joint, angle in ((self._head_joints[topic.pan_joint], pan),
+                                     (self._head_joints[topic.tilt_joint], tilt))]))
         if due("sonar"):
             frames = (topic.sonar_left_frame, topic.sonar_right_frame)
             for publisher, reading, frame in zip(self.sonars, self.robot.sonar_ranges(), frames,

@@ -404,7 +404,7 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
 
 
 def test_the_ros_model_is_a_urdf_check_urdf_accepts_rooted_at_base_footprint(tmp_path):
-    from server.ros.model import robot_description
+    from sim.ros_model import robot_description
 
     urdf = tmp_path / "qbo.urdf"
     urdf.write_text(robot_description())
@@ -420,8 +420,8 @@ def test_the_ros_model_is_a_urdf_check_urdf_accepts_rooted_at_base_footprint(tmp
 def test_the_rviz_config_shows_the_model_the_sonars_and_the_camera_of_the_interface():
     import yaml
 
-    from server.ros.model import robot_description
     from sim.ros_interface import RosInterface
+    from sim.ros_model import robot_description
 
     config = yaml.safe_load((REPO / "docs" / "ros" / "qbo.rviz").read_text())
     manager = config["Visualization Manager"]
@@ -441,9 +441,9 @@ def test_the_rviz_config_shows_the_model_the_sonars_and_the_camera_of_the_interf
 @pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path):
     """As rviz would see the simulated Q.bo: robot_description on the parameter server,
-    the base's odom->base_footprint on /tf, robot_state_publisher (Debian's, a process
-    of the mission's, stopped by its pid) for the head and the fixed frames, and
-    camera_info for the eye; `rostopic echo` and tf2 read them."""
+    the base's odom->base_footprint on /tf, the head's joints on /tf and the fixed
+    frames on /tf_static (sim/ros_model.py: why not Debian's robot_state_publisher),
+    camera_info for the eye; `rosparam`, `rostopic echo` and tf2 read them."""
     server, watch, address = _serve(tmp_path)
     try:
         client = _connect_and_wait_for_node(address, watch)
@@ -458,8 +458,6 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
                               env=env, capture_output=True, text=True, timeout=60)
         description = subprocess.run(["rosparam", "get", "/robot_description"], env=env,
                                       capture_output=True, text=True, timeout=60)
-        publishers = [c for c in watch.ros_processes().values()] + \
-            [c for c in watch.seen.values() if "robot_state_publisher" in c]
         client.close()
         server.send_signal(signal.SIGINT)
         _wait_or_show_stacks(server, 60, tmp_path)
@@ -473,7 +471,7 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
     assert 'frame_id: "left_camera_frame"' in info.stdout and "K: [266.28" in info.stdout, \
         info.stdout
     assert "base_footprint" in description.stdout, description.stderr
-    assert any("robot_state_publisher" in c for c in publishers), watch.seen
+    watch.assert_loopback_only()
     watch.assert_all_gone()
 
 

@@ -30,7 +30,6 @@ from sim.scenario import Scenario, dump_scenario
 
 MASTER_START_S = 15.0  # wall seconds a master or node may take to come up
 STOP_S = 5.0  # wall seconds between SIGTERM and SIGKILL
-STATE_PUBLISHER = "/usr/lib/robot_state_publisher/robot_state_publisher"  # Debian's package
 NODE_NAME = "qbo_server"
 _node_master: str | None = None  # the master this process's node is on, once made
 
@@ -197,10 +196,6 @@ class SimNode:
         self.process.popen.stdin.write(dump_scenario(scenario))
         self.process.popen.stdin.close()
         self._await_ready()
-        from sim.ros_interface import RosInterface, load_interface
-
-        self.state_publisher = start_state_publisher(env, load_interface(interface_file)
-                                                     if interface_file else RosInterface())
 
     def _await_ready(self) -> None:
         from sim.ros_node import READY
@@ -226,20 +221,5 @@ class SimNode:
                                f"{MASTER_START_S:g} s")
 
     def stop(self) -> None:
-        self.state_publisher.stop()
         self.process.stop()
 
-
-def start_state_publisher(env: dict[str, str], interface) -> Process:
-    """Q.bo's model on /robot_description (server/ros/model.py) and Debian's
-    robot_state_publisher turning /joint_states into /tf, as on the real robot: the
-    head's transforms, and the fixed frames on /tf_static."""
-    import rosgraph
-
-    from server.ros.model import robot_description
-
-    rosgraph.Master("/qbo", master_uri=env["ROS_MASTER_URI"]).setParam(
-        "/robot_description", robot_description(interface))
-    return Process("robot_state_publisher",
-                   [sys.executable, "-m", "sim.lifetime", "--parent", str(os.getpid()), "--",
-                    STATE_PUBLISHER], env, stdout=subprocess.DEVNULL)
