@@ -7,7 +7,7 @@ PYTHON ?= /usr/bin/python3
 ROS_DEBS := python3-rospy python3-rosmaster python3-roslaunch python3-std-msgs \
             python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-rosbag \
             python3-rostopic python3-rosnode python3-venv \
-            liburdfdom-tools python3-tf2-ros
+            liburdfdom-tools python3-tf2-ros python3-std-srvs python3-rosservice
 VENV   := .venv
 PY     := $(VENV)/bin/python
 QBO    := $(VENV)/bin/qbo
@@ -23,7 +23,7 @@ $(STAMP): pyproject.toml Makefile
 	  echo "setup: installing SWI-Prolog from Debian (swi-prolog-nox)"; \
 	  $(SUDO) apt-get update && \
 	  $(SUDO) apt-get install -y --no-install-recommends swi-prolog-nox; }
-	@{ $(PYTHON) -c 'import rospy, rosbag, rosmaster, ensurepip, tf2_ros' && \
+	@{ $(PYTHON) -c 'import rospy, rosbag, rosmaster, ensurepip, tf2_ros, std_srvs, rosservice' && \
 	   command -v check_urdf; } >/dev/null 2>&1 || { \
 	  echo "setup: installing ROS 1 from Debian (about 200 MB, with tf2 and check_urdf)"; \
 	  $(SUDO) apt-get update && \

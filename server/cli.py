@@ -231,6 +231,33 @@ def _eval(args: argparse.Namespace) -> int:
     return stopping.exit_code if summary["interrupted"] else 0
 
 
+def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
+    """The simulated Q.bo as a ROS node of its own on ROS_MASTER_URI's master, its time
+    running, until Ctrl-C or SIGTERM (sim/ros_node.py)."""
+    import os
+
+    from server.ros.session import master_answers, ros_available
+
+    missing = ros_available()
+    uri = os.environ.get("ROS_MASTER_URI", "")
+    why = missing or ("" if uri else "ROS_MASTER_URI is not set: start a master (roscore) "
+                                     "and point it there") or \
+        ("" if master_answers(uri) else f"no ROS master answers at ROS_MASTER_URI={uri}")
+    if why:
+        print(f"qbo sim-node: {why}", file=sys.stderr)
+        return USAGE_ERROR
+    from sim.scenario import load_scenario
+
+    load_scenario(args.scenario)  # a bad name or file: exit 2 here, before the node starts
+    from sim.ros_node import main as node_main
+
+    node_main(["--scenario", args.scenario, "--running",
+               "--real-time-factor", repr(args.real_time_factor),
+               *(["--interface", str(args.ros_interface)] if args.ros_interface else []),
+               *remaps])
+    return 0
+
+
 def _train(args: argparse.Namespace) -> int:
     from classifier.evaluate import train_and_report
 
@@ -319,6 +346,19 @@ def build_parser() -> argparse.ArgumentParser:
                                  "an episode)")
     evaluation.set_defaults(handler=_eval)
 
+    node = commands.add_parser(
+        "sim-node", help="the simulated Q.bo as a ROS node on its own, until stopped",
+        description="The simulated Q.bo on ROS_MASTER_URI's master, as a robot: its time "
+                    "runs (/clock all along, /use_sim_time set), it obeys /cmd_vel and "
+                    "/cmd_joints and keeps the last command, and offers stop_base.  ROS "
+                    "remappings (cmd_vel:=/qbo/cmd_vel) follow the options.")
+    node.add_argument("scenario", help="a name under data/scenarios/ or a TOML file")
+    node.add_argument("--real-time-factor", type=float, default=1.0, metavar="X",
+                      help="robot seconds per wall second at most (default 1: real time)")
+    node.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
+                      help="other topic names, frames or rates ([ros] table)")
+    node.set_defaults(handler=_sim_node)
+
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     bench.add_argument("--part", nargs="+", action="extend", metavar="NAME",
@@ -334,12 +374,19 @@ def main(argv: list[str] | None = None) -> int:
     limit_to_one_core()  # before numpy loads (sim/cores.py: why)
     # `kill -USR1 PID`: every thread's stack on stderr, for a run that seems stuck
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    args = build_parser().parse_args(argv)  # a usage error exits 2
+    argv = sys.argv[1:] if argv is None else argv
+    remaps = [arg for arg in argv if ":=" in arg]  # ROS remappings, for sim-node only
+    args = build_parser().parse_args([arg for arg in argv if ":=" not in arg])  # usage: 2
+    if remaps and args.command != "sim-node":
+        print(f"qbo {args.command}: {remaps[0]}: ROS remappings are for qbo sim-node",
+              file=sys.stderr)
+        return USAGE_ERROR
     try:
         from sim.scenario import ScenarioError
 
         try:
-            return args.handler(args)
+            return args.handler(args, remaps) if args.command == "sim-node" \
+                else args.handler(args)
         except ScenarioError as error:
             print(f"qbo {args.command}: {error}", file=sys.stderr)
             return USAGE_ERROR

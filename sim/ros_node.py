@@ -2,10 +2,16 @@
 
     python -m sim.ros_node --parent PID [--interface FILE] [--start-time S]
                            [--real-time-factor X]  < scenario.toml
+    qbo sim-node SCENARIO [--real-time-factor X] [REMAPPINGS]   # on its own, time running
+    roslaunch qbo_prolog qbo_sim.launch scenario:=experiment1    # the same, by roslaunch
 
 server/ros/session.py starts it for a `--robot ros` run, with the scenario on standard
-input.  It obeys /cmd_vel and /cmd_joints and publishes what a Q.bo publishes, at its rates
-(sim/ros_interface.py: /odom and /joint_states 15 Hz, the sonars 5 Hz, the left eye 30 Hz),
+input.  On its own it runs until stopped: /clock all along, `/use_sim_time` set on the
+master, the last /cmd_vel kept (as the real base does) and its `stop_base` service.
+
+It obeys /cmd_vel and /cmd_joints and publishes what a Q.bo publishes, at its rates
+(sim/ros_interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz when they hear
+an echo, the left eye 30 Hz; /tf, /tf_static, camera_info, /robot_description),
 stamped in robot time, and /clock, which every node started with /use_sim_time follows.
 
 Time: the world starts paused (as Gazebo's `-u`), publishing its sensors every few wall
@@ -35,12 +41,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
 from std_msgs.msg import Empty, String
+from std_srvs.srv import Empty as EmptyService
+from std_srvs.srv import EmptyResponse
 from tf2_msgs.msg import TFMessage
 
 from sim.disturbances import Disturbances
@@ -71,7 +80,7 @@ from sim.ros_interface import (
     transforms_message,
 )
 from sim.ros_model import joint_rotation, joints, robot_description
-from sim.scenario import parse_scenario
+from sim.scenario import load_scenario, parse_scenario
 from sim.world import World
 
 NODE_TICK_S = 1.0 / 60.0  # robot time a tick: 4 physics steps; 15, 5 and 30 Hz divide it
@@ -139,6 +148,9 @@ class SimQboNode:
         subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
         subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
         subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)
+        # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
+        # zero now, until the next: the real node has no command timeout either)
+        self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)
         self._publish_world()
 
     # ---------------------------------------------------------------- callbacks
@@ -146,6 +158,11 @@ class SimQboNode:
     def _on_cmd_vel(self, message) -> None:
         with self._lock:
             self._commands.velocity = (message.linear.x, message.angular.z)
+
+    def _on_stop_base(self, _request) -> EmptyResponse:
+        with self._lock:
+            self._commands.velocity = (0.0, 0.0)
+        return EmptyResponse()
 
     def _on_cmd_joints(self, message) -> None:
         positions = joint_positions_of(message, (self.interface.pan_joint,
@@ -289,22 +306,33 @@ class SimQboNode:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Runs the node until SIGTERM or SIGINT, then ends the process (os._exit)."""
+    """Runs the node until SIGTERM or SIGINT, then ends the process (os._exit).  ROS
+    remappings (`cmd_vel:=/qbo/cmd_vel`, `__name:=...`, as roslaunch passes) go to
+    rospy; the rest are this parser's."""
+    argv = sys.argv[1:] if argv is None else argv
+    remaps = [arg for arg in argv if ":=" in arg]
     parser = argparse.ArgumentParser(prog="python -m sim.ros_node", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--parent", type=int, required=True,
+    parser.add_argument("--parent", type=int, default=None,
                         help="the pid of the process that started it: it ends with it")
+    parser.add_argument("--scenario", default=None, metavar="NAME|FILE.toml",
+                        help="the world (default: a scenario's TOML on standard input)")
     parser.add_argument("--interface", type=Path, default=None, metavar="FILE.toml")
     parser.add_argument("--start-time", type=float, default=1.0, metavar="S",
                         help="ROS time (s) at the start; 0 means 'no clock yet' to rospy")
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="X")
     parser.add_argument("--running", action="store_true",
                         help="start unpaused: a stand-in for a real robot, whose time runs")
-    args = parser.parse_args(argv)
-    end_with_parent(args.parent, signal.SIGKILL)  # the world is in memory: nothing to save
+    args = parser.parse_args([arg for arg in argv if ":=" not in arg])
+    if args.parent is not None:  # the world is in memory: nothing to save
+        end_with_parent(args.parent, signal.SIGKILL)
     interface = RosInterface() if args.interface is None else load_interface(args.interface)
-    scenario = parse_scenario(sys.stdin.read(), "<standard input>")
-    rospy.init_node("qbo_sim", anonymous=False, disable_signals=True)
+    scenario = parse_scenario(sys.stdin.read(), "<standard input>") if args.scenario is None \
+        else load_scenario(args.scenario)
+    # every node started after this follows /clock (those already up read it at their start)
+    rosgraph.Master("/qbo_sim").setParam("/use_sim_time", True)
+    rospy.init_node("qbo_sim", argv=["qbo_sim", *remaps], anonymous=False,
+                    disable_signals=True)
     stop = threading.Event()  # SIGTERM (a stop by pid) and SIGINT end the loop
     for stopping in (signal.SIGTERM, signal.SIGINT):
         signal.signal(stopping, lambda *_: stop.set())

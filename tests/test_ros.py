@@ -565,6 +565,102 @@ def test_a_robot_topic_of_another_type_is_one_line_and_exit_2(tmp_path, command)
     assert "Traceback" not in said and len(said.strip().splitlines()) == 1, said
 
 
+def _own_master(tmp_path: Path) -> tuple[subprocess.Popen, dict[str, str]]:
+    """A master of the test's own on 127.0.0.1 (stopped by its pid by the caller)."""
+    port = free_port()
+    env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
+               ROS_HOME=str(tmp_path / "ros-home"), ROS_PACKAGE_PATH=str(REPO))
+    master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
+                               str(os.getpid()), "--port", str(port)], cwd=REPO, env=env,
+                              stdout=subprocess.DEVNULL)
+    _await_master(port)
+    return master, env
+
+
+def _ros_tool(env: dict[str, str], *command: str) -> str:
+    done = subprocess.run(list(command), env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, f"{command}: {done.stderr}"
+    return done.stdout
+
+
+def _field(text: str, name: str) -> float:
+    """A number of `rostopic echo`'s YAML: the first `name: value` line."""
+    return float(next(line.split(":", 1)[1] for line in text.splitlines()
+                      if line.strip().startswith(f"{name}:")))
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_roslaunch_starts_a_simulated_qbo_that_runs_on_its_own(tmp_path):
+    """`roslaunch qbo_prolog qbo_sim.launch`: /clock runs with no episode, the robot
+    moves on `rostopic pub /cmd_vel` and keeps going (the last command holds, as the real
+    base's), `rosservice call /stop_base` stops it, nothing listens beyond loopback, and
+    stopped by its pid (SIGINT, as Ctrl-C) nothing is left."""
+    master, env = _own_master(tmp_path)
+    launch = None
+    try:
+        launch = subprocess.Popen(["roslaunch", "qbo_prolog", "qbo_sim.launch",
+                                   "scenario:=open_space"], cwd=REPO, env=env,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        watch = ProcessWatch(launch)
+        _ros_tool(env, "rostopic", "echo", "-n", "1", "/odom")  # up
+        first = _field(_ros_tool(env, "rostopic", "echo", "-n", "1", "/clock"), "secs")
+        time.sleep(1.5)
+        later = _field(_ros_tool(env, "rostopic", "echo", "-n", "1", "/clock"), "secs")
+        assert later > first, (first, later)
+        _ros_tool(env, "rostopic", "pub", "-1", "/cmd_vel", "geometry_msgs/Twist",
+                  "{linear: {x: 0.2}}")
+        x0 = _field(_ros_tool(env, "rostopic", "echo", "-n", "1", "/odom"), "x")
+        time.sleep(1.0)
+        x1 = _field(_ros_tool(env, "rostopic", "echo", "-n", "1", "/odom"), "x")
+        assert x1 > x0 + 0.05, (x0, x1)  # still going: the last /cmd_vel holds
+        _ros_tool(env, "rosservice", "call", "/stop_base")
+        time.sleep(1.0)
+        twist = _ros_tool(env, "rostopic", "echo", "-n", "1", "/odom/twist/twist/linear")
+        assert abs(_field(twist, "x")) < 0.02, twist
+        watch.assert_loopback_only()
+        launch.send_signal(signal.SIGINT)
+        launch.wait(60)
+        watch.stop()
+        watch.assert_all_gone()
+    finally:
+        for process in (launch, master):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.wait()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_qbo_sim_node_takes_ros_remappings(tmp_path):
+    master, env = _own_master(tmp_path)
+    node = None
+    try:
+        node = subprocess.Popen([*QBO, "sim-node", "open_space", "cmd_vel:=/qbo/cmd_vel"],
+                                cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        info = _ros_tool(env, "rostopic", "info", "/qbo/cmd_vel")
+        assert "/qbo_sim" in info.split("Subscribers:")[1], info
+        assert _ros_tool(env, "rosparam", "get", "/use_sim_time").strip() == "true"
+        node.send_signal(signal.SIGTERM)
+        assert node.wait(30) == 0
+    finally:
+        for process in (node, master):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.wait()
+
+
+def test_qbo_sim_node_without_a_master_is_one_line_and_exit_2():
+    done = subprocess.run([*QBO, "sim-node", "open_space"], cwd=REPO,
+                          env=_env(ROS_MASTER_URI=f"http://127.0.0.1:{free_port()}/"),
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "no ROS master answers" in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
 def _await_master(port: int) -> None:
     give_up = time.monotonic() + 15
     while True:

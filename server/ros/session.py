@@ -73,7 +73,8 @@ class Process:
             self.popen.wait()
 
 
-def _master_answers(uri: str, timeout_s: float = 1.0) -> bool:
+def master_answers(uri: str, timeout_s: float = 1.0) -> bool:
+    """A ROS master answers at `uri` within `timeout_s` seconds."""
     class Transport(xmlrpc.client.Transport):
         def make_connection(self, host):
             connection = super().make_connection(host)
@@ -113,7 +114,7 @@ class RosSession:
         try:
             if self.own_master:
                 self._start_master()
-            elif not _master_answers(self.master_uri, 3.0):
+            elif not master_answers(self.master_uri, 3.0):
                 raise RosSetupError(f"no ROS master answers at ROS_MASTER_URI={self.master_uri} "
                                     "(start the robot's, or unset it: qbo starts its own)")
             self._init_node()
@@ -133,7 +134,7 @@ class RosSession:
         master = Process("rosmaster", command, self.env, stdout=subprocess.DEVNULL)
         self.processes.append(master)
         give_up = time.monotonic() + MASTER_START_S
-        while not _master_answers(self.master_uri, 0.5):
+        while not master_answers(self.master_uri, 0.5):
             if not master.alive():
                 raise RosError(f"the ROS master exited (code {master.popen.returncode})")
             if time.monotonic() > give_up:
