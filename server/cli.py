@@ -11,6 +11,8 @@
              [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
              [--executor local|dask] [--address tcp://HOST:PORT] [--mcap]
     qbo bench [--out bench.json] [--part NAME ...]
+    qbo sim-node SCENARIO [--real-time-factor X] [--ros-interface FILE.toml] [--parent PID]
+                 [ROS REMAPPINGS: cmd_vel:=/qbo/cmd_vel ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
 
@@ -254,7 +256,7 @@ def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
     node_main(["--scenario", args.scenario, "--running",
                "--real-time-factor", repr(args.real_time_factor),
                *(["--interface", str(args.ros_interface)] if args.ros_interface else []),
-               *remaps])
+               *(["--parent", str(args.parent)] if args.parent else []), *remaps])
     return 0
 
 
@@ -357,6 +359,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="robot seconds per wall second at most (default 1: real time)")
     node.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
                       help="other topic names, frames or rates ([ros] table)")
+    node.add_argument("--parent", type=int, default=None, metavar="PID",
+                      help="end when this process ends, even killed outright (for scripts)")
     node.set_defaults(handler=_sim_node)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")

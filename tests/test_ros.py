@@ -492,19 +492,13 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     node = None
     try:
         _await_master(port)
-        import rosgraph
-
-        rosgraph.Master("/test", master_uri=env["ROS_MASTER_URI"]).setParam(
-            "/use_sim_time", True)
-        # at real time, not PACE's 2x: a free-running robot does not wait for a server
-        # that a busy machine slows (seen once beside the whole suite: stale sonar
-        # readings, the target passed, the robot 18 m away; issue 25 asks for lockstep)
-        node = subprocess.Popen([sys.executable, "-m", "sim.ros_node", "--parent",
-                                 str(os.getpid()), "--running", "--real-time-factor", "1"],
-                                cwd=REPO, env=env, stdin=subprocess.PIPE,
+        # `qbo sim-node`, as a user starts a robot of their own; at real time, not
+        # PACE's 2x: a free-running robot does not wait for a server that a busy machine
+        # slows (seen once beside the whole suite: stale sonar readings, the target
+        # passed, the robot 18 m away; issue 25 asks for lockstep)
+        node = subprocess.Popen([*QBO, "sim-node", "experiment1", "--real-time-factor", "1",
+                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
                                 stdout=subprocess.PIPE, text=True)
-        node.stdin.write((REPO / "data/scenarios/experiment1.toml").read_text())
-        node.stdin.close()
         assert node.stdout.readline().startswith("qbo_sim: ready")
         run, watch = _qbo_run(["experiment1", "--robot", "ros", "--no-ros-sim", "--no-mcap"],
                               tmp_path / "run", env=env)
@@ -638,8 +632,9 @@ def test_qbo_sim_node_takes_ros_remappings(tmp_path):
     master, env = _own_master(tmp_path)
     node = None
     try:
-        node = subprocess.Popen([*QBO, "sim-node", "open_space", "cmd_vel:=/qbo/cmd_vel"],
-                                cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--parent", str(os.getpid()),
+                                 "cmd_vel:=/qbo/cmd_vel"], cwd=REPO, env=env,
+                                stdout=subprocess.PIPE, text=True)
         assert node.stdout.readline().startswith("qbo_sim: ready")
         info = _ros_tool(env, "rostopic", "info", "/qbo/cmd_vel")
         assert "/qbo_sim" in info.split("Subscribers:")[1], info
