@@ -11,6 +11,8 @@
              [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
              [--executor local|dask] [--address tcp://HOST:PORT] [--mcap]
     qbo bench [--out bench.json] [--part NAME ...]
+    qbo scenarios                    the scenarios under data/scenarios/, one a line
+    qbo --version
     qbo sim-node SCENARIO [--real-time-factor X] [--ros-interface FILE.toml] [--parent PID]
                  [ROS REMAPPINGS: cmd_vel:=/qbo/cmd_vel ...]
 
@@ -34,6 +36,7 @@ if TYPE_CHECKING:
     from sim.stopping import Stopping
 
 USAGE_ERROR = 2
+SCENARIO_HELP = "a name under data/scenarios/ (qbo scenarios lists them) or a TOML file"
 
 
 def _stop_on_signals() -> Stopping:
@@ -260,6 +263,25 @@ def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("qbo-prolog")
+    except PackageNotFoundError:  # a tree that is not installed
+        return "unknown (not installed)"
+
+
+def _scenarios(_args: argparse.Namespace) -> int:
+    from sim.scenario import SCENARIO_DIR, load_scenario
+
+    for path in sorted(SCENARIO_DIR.glob("*.toml")):
+        scenario = load_scenario(path)
+        goals = f" (goals {', '.join(scenario.goals)})" if scenario.is_mission else ""
+        print(f"{path.stem:24} {scenario.description or '(no description)'}{goals}")
+    return 0
+
+
 def _train(args: argparse.Namespace) -> int:
     from classifier.evaluate import train_and_report
 
@@ -269,12 +291,20 @@ def _train(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="qbo", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--version", action="version", version=f"qbo {_version()}")
     commands = parser.add_subparsers(dest="command", required=True)
 
+    scenarios = commands.add_parser("scenarios", help="list the scenarios qbo run NAME takes",
+                                    description="Every scenario under data/scenarios/: its "
+                                                "name and what it is.")
+    scenarios.set_defaults(handler=_scenarios)
+
     serve = commands.add_parser("serve", help="the action server: one episode per client")
-    serve.add_argument("scenario")
-    serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=50001)
+    serve.add_argument("scenario", help=SCENARIO_HELP)
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="the address to listen on (default 127.0.0.1, loopback)")
+    serve.add_argument("--port", type=int, default=50001,
+                       help="the action server's TCP port (default 50001, 0: a free one)")
     serve.add_argument("--out", type=Path, default=None, help="where episode records go")
     serve.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     serve.add_argument("--episodes", type=int, default=None, help="stop after N episodes")
@@ -299,16 +329,18 @@ def build_parser() -> argparse.ArgumentParser:
     serve.set_defaults(handler=_serve)
 
     run = commands.add_parser("run", help="one episode: server and decide.pl; exit 0 if reached")
-    run.add_argument("scenario")
-    run.add_argument("--out", type=Path, default=Path("runs/latest"))
-    run.add_argument("--port", type=int, default=0)
-    run.add_argument("--seed", type=int, default=None)
+    run.add_argument("scenario", help=SCENARIO_HELP)
+    run.add_argument("--out", type=Path, default=Path("runs/latest"),
+                     help="the record's folder (default runs/latest)")
+    run.add_argument("--port", type=int, default=0,
+                     help="the server's port on 127.0.0.1 (default 0: a free one)")
+    run.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     run.add_argument("--client", choices=("pyswip", "swipl"), default=None,
                      help="how the program runs: pyswip (default for decide.pl) or swipl")
     run.add_argument("--program", default=None, metavar="FILE.pl",
                      help="a decision program defining top(+Host, +Port); default "
                           "prolog/decide.pl")
-    run.add_argument("--gui", action="store_true")
+    run.add_argument("--gui", action="store_true", help="open the PyBullet window")
     run.add_argument("--no-mcap", action="store_true", help="do not write episode.mcap")
     _add_robot_options(run)
     run.set_defaults(handler=_run)
@@ -316,7 +348,8 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train the recognisers, report them side by side")
     train.add_argument("--method", nargs="+", action="extend", choices=("svm", "opencv-svm"),
                        metavar="NAME", help="svm and/or opencv-svm (default both)")
-    train.add_argument("--out", type=Path, default=Path("runs/recogniser-report.json"))
+    train.add_argument("--out", type=Path, default=Path("runs/recogniser-report.json"),
+                       help="the report's JSON file (default runs/recogniser-report.json)")
     train.set_defaults(handler=_train)
 
     evaluation = commands.add_parser("eval", help="every method on the same random worlds")
@@ -334,7 +367,8 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--program", nargs="+", action="extend", metavar="FILE.pl",
                             help="decision program(s) defining top(+Host, +Port), each a "
                                  "method named after its file")
-    evaluation.add_argument("--out", type=Path, default=Path("runs/eval"))
+    evaluation.add_argument("--out", type=Path, default=Path("runs/eval"),
+                            help="the evaluation's folder (default runs/eval)")
     evaluation.add_argument("--timeout", type=float, default=300.0,
                             help="wall seconds after which an episode counts as hung")
     evaluation.add_argument("--executor", choices=("local", "dask"), default="local",
@@ -354,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "runs (/clock all along, /use_sim_time set), it obeys /cmd_vel and "
                     "/cmd_joints and keeps the last command, and offers stop_base.  ROS "
                     "remappings (cmd_vel:=/qbo/cmd_vel) follow the options.")
-    node.add_argument("scenario", help="a name under data/scenarios/ or a TOML file")
+    node.add_argument("scenario", help=SCENARIO_HELP)
     node.add_argument("--real-time-factor", type=float, default=1.0, metavar="X",
                       help="robot seconds per wall second at most (default 1: real time)")
     node.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
@@ -364,7 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
     node.set_defaults(handler=_sim_node)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
-    bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    bench.add_argument("--out", type=Path, default=Path("bench.json"),
+                       help="the results' JSON file (default bench.json)")
     bench.add_argument("--part", nargs="+", action="extend", metavar="NAME",
                        help="run only these parts; default: all")
     bench.set_defaults(handler=_bench)
