@@ -9,6 +9,7 @@ import logging
 import math
 import operator
 import subprocess
+import threading
 import time
 
 import psutil
@@ -289,10 +290,14 @@ def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_pat
         with LiveClient(live_port) as viewer:
             viewer.await_channels(topics)
             viewer.subscribe(topics)  # before the first client: the world is built then
+            done, got = threading.Event(), []
+            reader = threading.Thread(target=lambda: got.extend(viewer.collect(2.0, done)))
+            reader.start()  # read while the episodes run, as a viewer does
             run_pyswip(host, port)
             run_pyswip(host, port)
             assert server.wait(60) == 0
-            got = viewer.collect(idle_s=2.0)
+            done.set()
+            reader.join(60)
     finally:
         if server.poll() is None:
             server.kill()

@@ -9,6 +9,7 @@ import json
 import struct
 import subprocess
 import sys
+import threading
 import time
 
 from mcap.records import Schema
@@ -21,8 +22,10 @@ class LiveClient:
     """A Foxglove WebSocket client (subprotocol foxglove.sdk.v1) for the tests."""
 
     def __init__(self, port: int):
+        # no keepalive pings: a test that reads late must not be cut off for it (on a
+        # busy machine the pong waited behind unread messages: "keepalive ping failed")
         self._connection = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"],
-                                   open_timeout=10)
+                                   open_timeout=10, ping_interval=None)
         self.channels: dict[str, dict] = {}
         self.times: list[int] = []  # the server's time broadcasts, nanoseconds
         self._decoders = DecoderFactory()
@@ -61,12 +64,18 @@ class LiveClient:
             got += self._data(self.socket.recv(timeout=max(0.01, deadline - time.monotonic())))
         return got
 
-    def collect(self, idle_s: float = 5.0) -> list[tuple[str, int, object]]:
-        """Every message until none has come for `idle_s` or the server closed."""
+    def collect(self, idle_s: float = 5.0,
+                until: threading.Event | None = None) -> list[tuple[str, int, object]]:
+        """Every message until none has come for `idle_s` (once `until` is set, when
+        given) or the server closed."""
         got: list[tuple[str, int, object]] = []
-        with contextlib.suppress(TimeoutError, ConnectionClosed):
+        with contextlib.suppress(ConnectionClosed):
             while True:
-                got += self._data(self.socket.recv(timeout=idle_s))
+                try:
+                    got += self._data(self.socket.recv(timeout=idle_s))
+                except TimeoutError:
+                    if until is None or until.is_set():
+                        break
         return got
 
     def _data(self, message) -> list[tuple[str, int, object]]:
