@@ -7,6 +7,7 @@ listen on: loopback only.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -304,6 +305,21 @@ def _wait_or_show_stacks(server: subprocess.Popen, seconds: float, tmp_path: Pat
                              f"its stacks and stderr:\n{said[-8000:]}") from None
 
 
+@contextlib.contextmanager
+def _interrupted_at_the_end(server: subprocess.Popen, watch: ProcessWatch, tmp_path: Path):
+    """The block, then SIGINT to the server and its exit awaited (its stacks shown if
+    it hangs); whatever happened, the server killed by its pid if still running and the
+    watch stopped."""
+    try:
+        yield
+        server.send_signal(signal.SIGINT)
+        _wait_or_show_stacks(server, 60, tmp_path)
+    finally:
+        if server.poll() is None:
+            server.kill()
+        watch.stop()
+
+
 def _connect_and_wait_for_node(address, watch: ProcessWatch) -> socket.socket:
     client = socket.create_connection(address, timeout=30)
     client.recv(64)  # the first sensor block: the mission's node is up
@@ -364,7 +380,7 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
                                "--out", str(tmp_path), "--no-mcap"], cwd=REPO, env=_env(),
                               stdout=subprocess.PIPE, stderr=errors, text=True)
     watch = ProcessWatch(server)
-    try:
+    with _interrupted_at_the_end(server, watch, tmp_path):
         line = server.stdout.readline()
         threading.Thread(target=server.stdout.read, daemon=True).start()
         host, port = line.split()[4].rsplit(":", 1)
@@ -389,12 +405,6 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
             time.sleep(0.05)
         assert _alive(nodes[-1]) and not _alive(nodes[0]), watch.seen  # a fresh node
         second.close()
-        server.send_signal(signal.SIGINT)
-        _wait_or_show_stacks(server, 60, tmp_path)
-    finally:
-        if server.poll() is None:
-            server.kill()
-        watch.stop()
     said = (tmp_path.parent / f"{tmp_path.name}-serve.err").read_text()
     assert "the next client gets a fresh node" in said and "Traceback" not in said, said
     lost = json.loads((tmp_path / "episode1" / "summary.json").read_text())
@@ -445,7 +455,7 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
     frames on /tf_static (sim/ros_model.py: why not Debian's robot_state_publisher),
     camera_info for the eye; `rosparam`, `rostopic echo` and tf2 read them."""
     server, watch, address = _serve(tmp_path)
-    try:
+    with _interrupted_at_the_end(server, watch, tmp_path):
         client = _connect_and_wait_for_node(address, watch)
         master = next(c for c in watch.ros_processes().values() if "server.ros.master" in c)
         env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
@@ -459,12 +469,6 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
         description = subprocess.run(["rosparam", "get", "/robot_description"], env=env,
                                       capture_output=True, text=True, timeout=60)
         client.close()
-        server.send_signal(signal.SIGINT)
-        _wait_or_show_stacks(server, 60, tmp_path)
-    finally:
-        if server.poll() is None:
-            server.kill()
-        watch.stop()
     assert tf.returncode == 0, tf.stderr[-3000:]
     found = json.loads(tf.stdout.splitlines()[-1])
     assert all(found["found"].values()), found
@@ -486,15 +490,9 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     open space: a robot that runs free of its controller takes other paths round
     experiment 1's obstacle when the machine is busy, and on some it never met the sensed
     end (seen three times beside the whole suite; issue 25 asks for lockstep)."""
-    port = free_port()
-    env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
-               ROS_HOME=str(tmp_path / "ros-home"))
-    master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
-                               str(os.getpid()), "--port", str(port)], cwd=REPO, env=env,
-                              stdout=subprocess.DEVNULL)
+    master, env = _own_master(tmp_path)
     node = None
     try:
-        _await_master(port)
         # `qbo sim-node`, as a user starts a robot of their own; at real time, not
         # PACE's 2x: a free-running robot does not wait for a server that a busy machine
         # slows
@@ -526,15 +524,9 @@ def test_a_robot_topic_of_another_type_is_one_line_and_exit_2(tmp_path, command)
     """rospy drops a subscription of the wrong type with a log line only; the server
     names the topic and both types instead of waiting for /odom to speak (and `qbo run`
     does not blame the decision program that lost its server)."""
-    port = free_port()
-    env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
-               ROS_HOME=str(tmp_path / "ros-home"))
-    master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
-                               str(os.getpid()), "--port", str(port)], cwd=REPO, env=env,
-                              stdout=subprocess.DEVNULL)
+    master, env = _own_master(tmp_path)
     impostor = server = None
     try:
-        _await_master(port)
         impostor = subprocess.Popen([sys.executable, "-c", (
             "import rospy; from std_msgs.msg import String; "
             "rospy.init_node('impostor'); rospy.Publisher('/odom', String, queue_size=1); "
