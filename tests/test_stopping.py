@@ -69,6 +69,8 @@ def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
     # decisions answered)
     traced = (out / "trace.jsonl").read_text().splitlines()
     assert len(messages.get("/decision", [])) == len(traced) >= summary["decisions"]
+    assert [e["kind"] for _, e in messages.get("/events", [])] == \
+        [e["kind"] for e in summary["events"]]
     transcript = (out / "transcript.txt").read_text().splitlines()
     assert transcript[-1].endswith("end\tinterrupted"), transcript[-3:]
     assert "Traceback" not in said, said

@@ -46,6 +46,7 @@ from sim.geometry import normalize_degrees
 from sim.looks import HOME
 from sim.robot import SONAR_HALF_CONE_DEG, SONAR_MOUNTS, Robot
 from sim.scenario import Box, Scenario
+from sim.stopping import deferred
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
     from server.actions.pictures import PictureQueue
@@ -310,10 +311,11 @@ class SimExecutor:
                 "detail": outcome.detail, "distance_to_target_m": self.distance_to_target(),
                 "contacts": self._new_contacts(),
             }
-            if trace is not None:
-                trace.write(json.dumps(record) + "\n")
-            if self.observer is not None:
-                self.observer.decision(self.robot.time_s(), record)
+            with deferred():  # the trace and the file hold the same decisions
+                if trace is not None:
+                    trace.write(json.dumps(record) + "\n")
+                if self.observer is not None:
+                    self.observer.decision(self.robot.time_s(), record)
         self._last_look = None
         return block
 
@@ -338,12 +340,13 @@ class SimExecutor:
         first time."""
         truth = self.robot.true_pose()
         events = self.mission.events
-        events.append({"goal": self.goal, "decision": self.decisions,
-                       "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
-                       "x_m": None if truth is None else round(truth[0], 4),
-                       "y_m": None if truth is None else round(truth[1], 4)})
-        if self.observer is not None:
-            self.observer.event(self.robot.time_s(), events[-1])
+        with deferred():  # the summary and the file hold the same events
+            events.append({"goal": self.goal, "decision": self.decisions,
+                           "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
+                           "x_m": None if truth is None else round(truth[0], 4),
+                           "y_m": None if truth is None else round(truth[1], 4)})
+            if self.observer is not None:
+                self.observer.event(self.robot.time_s(), events[-1])
         self.mission.snapshot(picture or kind)
 
     def _fire(self, when: str) -> None:
