@@ -32,6 +32,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sim.version import version
+
 if TYPE_CHECKING:
     from sim.stopping import Stopping
 
@@ -263,15 +265,6 @@ def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
     return 0
 
 
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("qbo-prolog")
-    except PackageNotFoundError:  # a tree that is not installed
-        return "unknown (not installed)"
-
-
 def _scenarios(_args: argparse.Namespace) -> int:
     from sim.scenario import SCENARIO_DIR, load_scenario
 
@@ -291,7 +284,7 @@ def _train(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="qbo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--version", action="version", version=f"qbo {_version()}")
+    parser.add_argument("--version", action="version", version=f"qbo {version()}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     scenarios = commands.add_parser("scenarios", help="list the scenarios qbo run NAME takes",

@@ -13,7 +13,6 @@ watching live, and tells `on_time` the time of each tick.
 from __future__ import annotations
 
 import functools
-import importlib.metadata
 import math
 import threading
 import time
@@ -57,6 +56,7 @@ from sim.geometry import normalize_degrees
 from sim.qbo import SONAR_FAN_DEG, camera_intrinsics
 from sim.robot import Odometry
 from sim.scenario import Box, Scenario, dump_scenario
+from sim.version import version
 
 # robot seconds between two chunks written out to the file: a process killed outright
 # (SIGKILL, a power cut) leaves an episode.mcap.partial whose streaming read recovers
@@ -101,7 +101,7 @@ class RunDescription:
                 "noise_scale": f"{self.scenario.noise_scale:g}",
                 "goals": " ".join(self.scenario.goals),
                 "program": "" if self.program is None else self.program.name,
-                "method": self.method, "robot": self.robot, "qbo_version": _version()}
+                "method": self.method, "robot": self.robot, "qbo_version": version()}
 
     def attachments(self) -> list[tuple[str, str, bytes]]:
         """(name, media type, content)."""
@@ -111,13 +111,6 @@ class RunDescription:
         if self.program is not None:
             files.append((self.program.name, "text/x-prolog", self.program.read_bytes()))
         return files
-
-
-def _version() -> str:
-    try:
-        return importlib.metadata.version("qbo-prolog")
-    except importlib.metadata.PackageNotFoundError:  # run from a tree that is not installed
-        return "unknown"
 
 
 class FoxgloveRecorder:
