@@ -127,6 +127,11 @@ def _qbo_run(args: list[str], out: Path, env: dict[str, str] | None = None,
     watch = ProcessWatch(process)
     try:
         stdout, stderr = process.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired as late:  # what the robot and the program did
+        process.kill()
+        stdout, stderr = process.communicate()
+        raise AssertionError(f"qbo run {' '.join(args)} still ran after {timeout_s:g} s; "
+                             f"its transcript:\n{stdout[-6000:]}\n{stderr[-3000:]}") from late
     finally:
         if process.poll() is None:
             process.kill()
