@@ -5,7 +5,7 @@
     qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
              [--program FILE.pl] [--gui] [--no-mcap] [ROBOT]
     ROBOT: --robot sim|ros [--ros-sim | --no-ros-sim] [--ros-interface FILE.toml]
-           [--real-time-factor X]
+           [--real-time-factor X | --lockstep]
     qbo train [--method svm|opencv-svm ...] [--out report.json]
     qbo eval [--suite static|dynamic|all] [--n N] [--seed S] [--jobs J] [--noise SCALE ...]
              [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
@@ -13,7 +13,8 @@
     qbo bench [--out bench.json] [--part NAME ...]
     qbo scenarios                    the scenarios under data/scenarios/, one a line
     qbo --version
-    qbo sim-node SCENARIO [--real-time-factor X] [--ros-interface FILE.toml] [--parent PID]
+    qbo sim-node SCENARIO [--real-time-factor X | --lockstep] [--ros-interface FILE.toml]
+                 [--parent PID]
                  [ROS REMAPPINGS: cmd_vel:=/qbo/cmd_vel ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
@@ -81,7 +82,8 @@ def _ros_options(args: argparse.Namespace):
     if args.robot == "sim":
         given = [flag for flag, value in (("--ros-sim/--no-ros-sim", args.ros_sim),
                                           ("--ros-interface", args.ros_interface),
-                                          ("--real-time-factor", args.real_time_factor))
+                                          ("--real-time-factor", args.real_time_factor),
+                                          ("--lockstep", args.lockstep or None))
                  if value is not None]
         if given:
             raise ValueError(f"{', '.join(given)}: only with --robot ros")
@@ -98,13 +100,16 @@ def _ros_options(args: argparse.Namespace):
         raise ValueError(f"--real-time-factor must be positive, got {args.real_time_factor:g}")
     if args.real_time_factor is not None and not simulate:
         raise ValueError("--real-time-factor: a real robot runs in real time (--no-ros-sim)")
+    if args.real_time_factor is not None and args.lockstep:
+        raise ValueError("--real-time-factor and --lockstep: a lockstep world moves only "
+                         "when the server asks, as fast as it answers")
     if args.ros_interface is not None:
         from sim.ros_interface import load_interface
 
         load_interface(args.ros_interface)  # InterfaceError (a ValueError) names what is wrong
     if args.gui:
         raise ValueError("--gui: with --robot ros the world is the ROS node's (no window)")
-    return RosOptions(simulate, args.ros_interface, args.real_time_factor)
+    return RosOptions(simulate, args.ros_interface, args.real_time_factor, args.lockstep)
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -181,6 +186,8 @@ def _robot_flags(args: argparse.Namespace) -> list[str]:
         flags += ["--ros-interface", str(args.ros_interface)]
     if args.real_time_factor is not None:
         flags += ["--real-time-factor", repr(args.real_time_factor)]
+    if args.lockstep:
+        flags.append("--lockstep")
     return flags
 
 
@@ -197,6 +204,11 @@ def _add_robot_options(parser: argparse.ArgumentParser) -> None:
     robot.add_argument("--real-time-factor", type=float, default=None, metavar="X",
                        help="with --ros-sim, hold the simulation to X times real time "
                             "(default: as fast as it runs)")
+    robot.add_argument("--lockstep", action="store_true",
+                       help="the simulated node's world moves only when the server asks, "
+                            "one control tick at a time: the decisions of --robot sim, "
+                            "however busy the machine (with --no-ros-sim: a node started "
+                            "by `qbo sim-node --lockstep`)")
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -258,8 +270,9 @@ def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
     load_scenario(args.scenario)  # a bad name or file: exit 2 here, before the node starts
     from sim.ros_node import main as node_main
 
-    node_main(["--scenario", args.scenario, "--running",
-               "--real-time-factor", repr(args.real_time_factor),
+    pace = ["--lockstep"] if args.lockstep else \
+        ["--running", "--real-time-factor", repr(args.real_time_factor)]
+    node_main(["--scenario", args.scenario, *pace,
                *(["--interface", str(args.ros_interface)] if args.ros_interface else []),
                *(["--parent", str(args.parent)] if args.parent else []), *remaps])
     return 0
@@ -384,6 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     node.add_argument("scenario", help=SCENARIO_HELP)
     node.add_argument("--real-time-factor", type=float, default=1.0, metavar="X",
                       help="robot seconds per wall second at most (default 1: real time)")
+    node.add_argument("--lockstep", action="store_true",
+                      help="stand still until a controller asks for each tick (`qbo run "
+                           "--robot ros --no-ros-sim --lockstep`): reproducible runs")
     node.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
                       help="other topic names, frames or rates ([ros] table)")
     node.add_argument("--parent", type=int, default=None, metavar="PID",

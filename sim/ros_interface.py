@@ -31,6 +31,10 @@ SIM_CONTACTS = "/qbo_sim/contacts"  # std_msgs/String, JSON: a contact that bega
 SIM_WORLD = "/qbo_sim/world"  # std_msgs/String, JSON, latched: the obstacles standing
 SIM_PLACE_OBSTACLE = "/qbo_sim/place_obstacle"  # std_msgs/String, JSON: a box to add
 SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
+# Lockstep (`--lockstep`, sim/ros_node.py): the controller's requests and the node's
+# replies, std_msgs/String JSON, one reply per request; the world stands between them
+SIM_LOCKSTEP_REQUEST = "/qbo_sim/lockstep/request"
+SIM_LOCKSTEP_REPLY = "/qbo_sim/lockstep/reply"
 # The server's log of what the robot does (std_msgs/String, the action's operator): in the
 # bag for whoever reads it; the simulator draws the next action's motor gains on it.
 ACTION_TOPIC = "/qbo/action"

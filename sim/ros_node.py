@@ -21,6 +21,14 @@ as it can (or at most `--real-time-factor` times real time): a controller that i
 sees the robot move on, as on a real one.  The camera is rendered only while someone
 subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of wall time.
 
+Lockstep (`--lockstep`, as CARLA's synchronous mode): the world stands until the
+controller asks, on /qbo_sim/lockstep/request, for one control tick (1/20 s), a sonar
+reading, an image or the odometry's reset, each with the commands that hold from then on;
+the node does it, publishes what it sensed on the robot's topics and replies on
+/qbo_sim/lockstep/reply with the readings as exact numbers.  The body ticks at the
+control period and draws its noise at the same calls as `--robot sim`'s, so a run over
+ROS makes the same decisions as one in the server's own process.
+
 Also, for scoring only (a real robot has none of these): the true pose on
 /qbo_sim/ground_truth, the contacts that begin on /qbo_sim/contacts, the obstacles on the
 latched /qbo_sim/world, and the scenario's events' obstacles taken on
@@ -34,6 +42,7 @@ import argparse
 import json
 import math
 import os
+import queue
 import signal
 import sys
 import threading
@@ -60,6 +69,8 @@ from sim.ros_interface import (
     ACTION_TOPIC,
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
+    SIM_LOCKSTEP_REPLY,
+    SIM_LOCKSTEP_REQUEST,
     SIM_PLACE_OBSTACLE,
     SIM_UNPAUSE,
     SIM_WORLD,
@@ -104,24 +115,32 @@ class SimQboNode:
     """Owns the world, the body and the node's topics; `spin()` runs it until shutdown."""
 
     def __init__(self, scenario, interface: RosInterface, start_time_s: float,
-                 real_time_factor: float | None):
+                 real_time_factor: float | None, *, lockstep: bool = False):
+        """`lockstep`: the world moves only when the controller asks (the module's
+        docstring); it ticks at the control period, and the controller settles it."""
         self.interface = interface
         self.start_time_s = start_time_s
         self.real_time_factor = real_time_factor
+        self.lockstep = lockstep
+        tick_s = CONTROL_PERIOD_S if lockstep else NODE_TICK_S
         self.world = World(scenario)
         self.robot = SimQbo(self.world, scenario.robot,
-                            Disturbances(scenario.seed, scenario.noise_scale), tick_s=NODE_TICK_S)
-        for _ in range(round(SETTLE_S / NODE_TICK_S)):
-            self.robot.tick()
-        self.robot.reset_odometry()  # a Q.bo's /odom starts at 0 where its driver starts
+                            Disturbances(scenario.seed, scenario.noise_scale), tick_s=tick_s)
+        if not lockstep:  # in lockstep the controller settles it, as --robot sim does
+            for _ in range(round(SETTLE_S / NODE_TICK_S)):
+                self.robot.tick()
+            self.robot.reset_odometry()  # a Q.bo's /odom starts at 0 where its driver starts
         self.settled_s = self.robot.time_s()
         self._lock = threading.Lock()
         self._commands = Commands()
-        self._every = {name: max(1, round(1.0 / (hz * NODE_TICK_S))) for name, hz in (
+        self._every = {name: max(1, round(1.0 / (hz * tick_s))) for name, hz in (
             ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
             ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
         self._contacts_sent = 0
         self._collisions_sent = 0
+        self._replied = (0, 0)  # collisions, contacts already in a lockstep reply
+        self._ticks = 0
+        self._images_sent = 0
         self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
         topic = interface
         self.clock = advertise("/clock", Clock)
@@ -145,7 +164,13 @@ class SimQboNode:
         self.world_topic = advertise(SIM_WORLD, String, queue_size=1, latch=True)
         subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
         subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
-        subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
+        if lockstep:  # the requests carry the commands, the action's beginning too
+            self._requests: queue.Queue[str] = queue.Queue()
+            self.replies = advertise(SIM_LOCKSTEP_REPLY, String, queue_size=100)
+            subscribe(SIM_LOCKSTEP_REQUEST, String,
+                      lambda message: self._requests.put(message.data), queue_size=100)
+        else:
+            subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
         subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
         subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
@@ -207,6 +232,9 @@ class SimQboNode:
 
     def spin(self, stop: threading.Event) -> None:
         """Publish while paused, then step and publish, until `stop` is set."""
+        if self.lockstep:
+            self._spin_lockstep(stop)
+            return
         while not stop.is_set() and not rospy.is_shutdown() and not self._unpaused():
             self._publish_clock()
             self._publish_sensors(everything=True)
@@ -228,13 +256,81 @@ class SimQboNode:
     def _step(self, commands: Commands) -> None:
         if commands.new_action:
             self.robot.begin_action()
-        for box in commands.placements:
-            self.world.add_obstacle(box, placed=True)
-            self._publish_world()
+        self._place(commands.placements)
         self.robot.set_base_velocity(*commands.velocity)
         if commands.head_deg is not None:
             self.robot.set_head(*commands.head_deg)
         self.robot.tick()
+
+    def _place(self, boxes: list) -> None:
+        for box in boxes:
+            self.world.add_obstacle(box, placed=True)
+            self._publish_world()
+
+    # ---------------------------------------------------------------- lockstep
+
+    def _spin_lockstep(self, stop: threading.Event) -> None:
+        """Serve the controller's requests one by one; between them, place what was
+        sent to be placed and publish the standing world's clock and sensors (no sonar:
+        a reading draws its noise, and only the controller's requests may)."""
+        while not stop.is_set() and not rospy.is_shutdown():
+            self._place(self._take_commands().placements)
+            try:
+                request = self._requests.get(timeout=PAUSED_PERIOD_S)
+            except queue.Empty:
+                self._publish_clock()
+                self._publish_sensors(everything=True, sonars=False)
+                continue
+            self.replies.publish(String(json.dumps(self._serve(request))))
+
+    def _serve(self, text: str) -> dict:
+        """One request: {"seq", "do": tick|sonar|image|reset_odometry|sense, "velocity":
+        [m/s, rad/s], "head": [pan deg, tilt deg] or null, "begin_action": bool}; the
+        reply: {"seq", "time_s", "odometry": [x m, y m, heading deg], "head": [pan, tilt
+        deg], "truth": [x m, y m, yaw deg], "path_length_m", "collisions", "contacts"
+        (those begun since the last reply, robot time), "sonar" or "images" (the count
+        published so far) for those requests}, or {"seq", "error"} for a bad one."""
+        try:
+            request = json.loads(text)
+            seq, do = request["seq"], request["do"]
+            velocity, head = request["velocity"], request.get("head")
+        except (ValueError, KeyError, TypeError) as exc:
+            return {"seq": None, "error": f"not a lockstep request ({exc}): {text[:200]}"}
+        if do not in ("tick", "sonar", "image", "reset_odometry", "sense"):
+            return {"seq": seq, "error": f"no such lockstep request: {do!r}"}
+        robot = self.robot
+        robot.set_base_velocity(*velocity)
+        if head is not None:
+            robot.set_head(*head)
+        if request.get("begin_action"):
+            robot.begin_action()
+        reply: dict = {"seq": seq}
+        if do == "tick":
+            robot.tick()
+            self._ticks += 1
+            self._publish_clock()
+            self._publish_sensors(tick=self._ticks, sonars=False)
+            self._publish_contacts()
+        elif do == "sonar":
+            reply["sonar"] = list(robot.sonar_ranges())
+            self._publish_sonars(reply["sonar"], self._stamp())
+        elif do == "image":
+            self._publish_image(robot.camera_image(), self._stamp())
+            reply["images"] = self._images_sent
+        elif do == "reset_odometry":
+            robot.reset_odometry()
+        odo = robot.odometry()
+        collisions, contacts = self._replied
+        self._replied = (len(robot.collisions), len(robot.contacts))
+        reply.update(
+            time_s=robot.time_s(), odometry=[odo.x_m, odo.y_m, odo.heading_deg],
+            head=list(robot.head_position()), truth=list(robot.true_pose()),
+            path_length_m=robot.path_length_m,
+            collisions=[[t, self.world.body_name(body)]
+                        for t, body in robot.collisions[collisions:]],
+            contacts=[[t, part, self.world.body_name(body)]
+                      for t, part, body in robot.contacts[contacts:]])
+        return reply
 
     # ---------------------------------------------------------------- publishing
 
@@ -244,7 +340,8 @@ class SimQboNode:
     def _publish_clock(self) -> None:
         self.clock.publish(Clock(clock=self._stamp()))
 
-    def _publish_sensors(self, tick: int = 0, everything: bool = False) -> None:
+    def _publish_sensors(self, tick: int = 0, everything: bool = False,
+                         sonars: bool = True) -> None:
         def due(name: str) -> bool:
             return everything or tick % self._every[name] == 0
 
@@ -273,17 +370,24 @@ class SimQboNode:
                 (joint.parent, joint.child, joint.xyz, joint_rotation(joint, angle))
                 for joint, angle in ((self._head_joints[topic.pan_joint], pan),
                                      (self._head_joints[topic.tilt_joint], tilt))]))
-        if due("sonar"):
-            frames = (topic.sonar_left_frame, topic.sonar_right_frame)
-            for publisher, reading, frame in zip(self.sonars, self.robot.sonar_ranges(), frames,
-                                                 strict=True):
-                if reading < SONAR_MAX_M or not topic.sonars_silent_without_echo:
-                    publisher.publish(sonar_message(reading, stamp, frame))
+        if sonars and due("sonar"):
+            self._publish_sonars(self.robot.sonar_ranges(), stamp)
         if not everything and due("camera"):
             self.camera_info.publish(camera_info_message(stamp, topic.camera_frame))
-            if self.camera.get_num_connections() > 0:  # rendering costs ~12 ms of wall time
-                self.camera.publish(image_message(self.robot.camera_image(), stamp,
-                                                  topic.camera_frame))
+            # rendering costs ~12 ms of wall time; in lockstep, only when asked
+            if self.camera.get_num_connections() > 0 and not self.lockstep:
+                self._publish_image(self.robot.camera_image(), stamp)
+
+    def _publish_sonars(self, readings, stamp) -> None:
+        topic = self.interface
+        frames = (topic.sonar_left_frame, topic.sonar_right_frame)
+        for publisher, reading, frame in zip(self.sonars, readings, frames, strict=True):
+            if reading < SONAR_MAX_M or not topic.sonars_silent_without_echo:
+                publisher.publish(sonar_message(reading, stamp, frame))
+
+    def _publish_image(self, image, stamp) -> None:
+        self.camera.publish(image_message(image, stamp, self.interface.camera_frame))
+        self._images_sent += 1
 
     def _publish_contacts(self) -> None:
         robot = self.robot
@@ -323,6 +427,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="X")
     parser.add_argument("--running", action="store_true",
                         help="start unpaused: a stand-in for a real robot, whose time runs")
+    parser.add_argument("--lockstep", action="store_true",
+                        help="the world moves only at the controller's requests (reproducible)")
     args = parser.parse_args([arg for arg in argv if ":=" not in arg])
     if args.parent is not None:  # the world is in memory: nothing to save
         end_with_parent(args.parent, signal.SIGKILL)
@@ -336,7 +442,8 @@ def main(argv: list[str] | None = None) -> None:
     stop = threading.Event()  # SIGTERM (a stop by pid) and SIGINT end the loop
     for stopping in (signal.SIGTERM, signal.SIGINT):
         signal.signal(stopping, lambda *_: stop.set())
-    node = SimQboNode(scenario, interface, args.start_time, args.real_time_factor)
+    node = SimQboNode(scenario, interface, args.start_time, args.real_time_factor,
+                      lockstep=args.lockstep)
     if args.running:
         node.unpause()
     print(READY, flush=True)

@@ -8,6 +8,14 @@ must not land between "the summary is written" and "the MCAP file is renamed": c
 that finishes a record runs inside `deferred()`, and a stop that arrives there is
 raised when the block ends.
 
+Python runs a handler only in the main thread, between two bytecodes, and the kernel
+may hand a process's signal to any of its threads (rospy's, Dask's, ...): the main
+thread, blocked in a `recv` for the client's next line, then slept on with the stop
+pending (seen: `qbo serve --robot ros` ignored SIGINT until a later signal woke it).  So
+the C-level handler's wakeup file descriptor is read by a thread that then interrupts
+the main thread's system call with a signal of its own (SIGUSR2, handled by nothing);
+the pending stop's handler runs then.
+
 The command line installs the handlers (`install`, once, in the main thread); the
 library only marks the blocks.  Without the handlers (the library used from Python)
 `deferred()` does nothing and Ctrl-C is Python's usual KeyboardInterrupt.
@@ -16,6 +24,7 @@ library only marks the blocks.  Without the handlers (the library used from Pyth
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -47,14 +56,34 @@ class Stopping:
 _installed: list[Stopping] = []  # the process's one Stopping, once install() has run
 
 
+STOPS = (signal.SIGINT, signal.SIGTERM)
+NUDGE = signal.SIGUSR2  # wakes the main thread from a system call, does nothing else
+
+
 def install() -> Stopping:
     """Handle SIGINT and SIGTERM as above (SIGINT explicitly: a process that a shell
-    starts in the background inherits it ignored)."""
+    starts in the background inherits it ignored), wherever the kernel delivers them."""
     if not _installed:
         _installed.append(Stopping())
-        for stop in (signal.SIGINT, signal.SIGTERM):
+        for stop in STOPS:
             signal.signal(stop, _installed[0]._stop)
+        signal.signal(NUDGE, lambda *_: None)
+        _wake_the_main_thread_on_a_stop()
     return _installed[0]
+
+
+def _wake_the_main_thread_on_a_stop() -> None:
+    read_end, write_end = os.pipe()
+    os.set_blocking(write_end, False)
+    signal.set_wakeup_fd(write_end, warn_on_full_buffer=False)
+    main = threading.main_thread().ident
+
+    def nudge() -> None:
+        while numbers := os.read(read_end, 16):
+            if any(number in STOPS for number in numbers):
+                signal.pthread_kill(main, NUDGE)
+
+    threading.Thread(target=nudge, daemon=True, name="qbo-stop-nudge").start()
 
 
 @contextlib.contextmanager

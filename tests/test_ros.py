@@ -8,6 +8,7 @@ listen on: loopback only.
 from __future__ import annotations
 
 import contextlib
+import difflib
 import json
 import os
 import signal
@@ -45,11 +46,11 @@ ROS_TOPICS = {"/cmd_vel", "/odom", "/cmd_joints", "/joint_states",
               "/distance_sensors_state/front_right_srf10", "/stereo/left/image_raw",
               "/tf", "/tf_static", "/stereo/left/camera_info"}  # what rviz replays too
 ROS_PROCESS_MARKS = ("server.ros.master", "sim.ros_node")
-# Whole runs over ROS are capped at twice real time.  Free-running, the node's physics
+# Free-running runs over ROS are capped at twice real time.  Free, the node's physics
 # outran a server that shared a busy machine with other work: its sonar readings came
 # late, and experiment 2 drove into the placed obstacle (3 contacts, with two other test
 # workers beside it).  A real Q.bo runs at 1x; at 2x the server keeps up with a node that
-# gets a third of a core.  (Lockstep, where it cannot fall behind at all, is issue 25.)
+# gets a third of a core.  The runs that must equal --robot sim's go in lockstep.
 PACE = ["--real-time-factor", "2"]
 
 
@@ -143,6 +144,35 @@ def _events(out: Path) -> list[str]:
     return [event["kind"] for event in json.loads((out / "summary.json").read_text())["events"]]
 
 
+def _operators(out: Path) -> list[str]:
+    return [json.loads(line)["operator"]
+            for line in (out / "trace.jsonl").read_text().splitlines()]
+
+
+# what only the wall clock and the ROS plumbing change in a record
+WALL_CLOCK_KEYS = {"wall_time_s", "wall_time_split_s", "ros_timing"}
+
+
+def _assert_same_run(ros: Path, sim: Path) -> None:
+    """The transcript line for line (robot time, who, what) and the summary key for
+    key, but for the wall clock's numbers."""
+    def kept(summary: dict) -> dict:
+        return {key: value for key, value in summary.items() if key not in WALL_CLOCK_KEYS}
+
+    def lines(folder: Path) -> list[str]:  # without the first column, the wall clock's
+        return [line.split("\t", 1)[1] for line in
+                (folder / "transcript.txt").read_text().splitlines()]
+
+    ros_lines, sim_lines = lines(ros), lines(sim)
+    assert ros_lines == sim_lines, "\n".join(difflib.unified_diff(
+        sim_lines, ros_lines, "--robot sim", "--robot ros --lockstep", lineterm=""))
+    ros_summary, sim_summary = (kept(json.loads((folder / "summary.json").read_text()))
+                                for folder in (ros, sim))
+    assert ros_summary == sim_summary, {key: (ros_summary.get(key), sim_summary.get(key))
+                                        for key in ros_summary | sim_summary
+                                        if ros_summary.get(key) != sim_summary.get(key)}
+
+
 # ---------------------------------------------------------------- the interface as data
 
 def test_interface_file_overrides_names_and_rates(tmp_path):
@@ -196,27 +226,18 @@ def test_messages_carry_what_the_robot_interface_reads():
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
-def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path, shared_runs):
-    """ROS timing is not bit-identical (the node runs free of the controller): how many
-    obstacles the detour meets, and whether the target slips out of view on the way,
-    may differ (`make bench`'s ros part counts it over seeds; on a machine busy with two
-    other processes a run lost sight of the target once where --robot sim did not); how
-    it begins and ends is the simulation's."""
+def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_runs):
+    """In lockstep the node's world moves only at the server's requests: however busy
+    the machine, the run over ROS (master, node, bag) is --robot sim's, transcript and
+    summary, to the last digit."""
     sim = shared_runs("experiment1")  # --robot sim, seed 1, decide.pl
     assert sim.exit_code == 0, (sim.folder / "transcript.txt").read_text()
-    ros, watch = _qbo_run(["experiment1", "--robot", "ros", *PACE], tmp_path / "ros")
+    ros, watch = _qbo_run(["experiment1", "--robot", "ros", "--lockstep"], tmp_path / "ros")
     assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
-    events, sim_events = _events(tmp_path / "ros"), sim.event_kinds
-    assert events[:2] == sim_events[:2] == ["target_found", "obstacle_found"], events
-    assert events[-1] == sim_events[-1] == "reached", events
-    assert set(events) <= set(sim_events) | {"target_lost"}, (events, sim_events)
+    _assert_same_run(tmp_path / "ros", sim.folder)
     summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
     assert summary["reached"] and summary["collisions"] == 0
-    timing = summary["ros_timing"]
-    # every tick re-sends the base command, and each command (but the last few) met a
-    # later odom
-    assert 0.9 * timing["ticks"] <= timing["cmd_vel_to_odom_s"]["n"], timing
-    assert timing["late_ticks"] < timing["ticks"], timing
+    assert summary["ros_timing"]["ticks"] > 0, summary["ros_timing"]
     # the rosbag, read back by rosbag's own `rosbag info`
     bag = tmp_path / "ros" / "episode.bag"
     assert bag.exists() and not bag.with_name("episode.bag.active").exists()
@@ -237,9 +258,13 @@ def test_experiment1_over_ros_reaches_with_the_events_of_sim(tmp_path, shared_ru
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
-def test_experiment2_over_ros_reaches_after_the_placed_obstacle(tmp_path):
-    ros, watch = _qbo_run(["experiment2", "--robot", "ros", "--no-mcap", *PACE], tmp_path)
+def test_experiment2_in_lockstep_reaches_after_the_placed_obstacle_as_sim(tmp_path,
+                                                                          shared_runs):
+    sim = shared_runs("experiment2")
+    ros, watch = _qbo_run(["experiment2", "--robot", "ros", "--no-mcap", "--lockstep"],
+                          tmp_path)
     assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
+    _assert_same_run(tmp_path, sim.folder)
     events = _events(tmp_path)
     assert events[:2] == ["target_found", "obstacle_placed"], events
     assert events[-1] == "reached" and "obstacle_avoided" in events, events
@@ -489,24 +514,22 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
-def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
-    """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets.  The robot here is a
-    simulated node that the test starts on its own master, running (not paused), in the
-    open space: a robot that runs free of its controller takes other paths round
-    experiment 1's obstacle when the machine is busy, and on some it never met the sensed
-    end (seen three times beside the whole suite; issue 25 asks for lockstep)."""
+def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path, shared_runs):
+    """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets, no ground truth.  The
+    robot here is a simulated node that the test starts on its own master with `qbo
+    sim-node`, as a user starts one, in lockstep: free-running, the same run beside the
+    whole suite once wandered for 240 s after the target slipped out of view at 0.66 m
+    (CI, stop 29), which tests the machine, not the attachment."""
+    sim = shared_runs("open_space")
     master, env = _own_master(tmp_path)
     node = None
     try:
-        # `qbo sim-node`, as a user starts a robot of their own; at real time, not
-        # PACE's 2x: a free-running robot does not wait for a server that a busy machine
-        # slows
-        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--real-time-factor", "1",
+        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--lockstep",
                                  "--parent", str(os.getpid())], cwd=REPO, env=env,
                                 stdout=subprocess.PIPE, text=True)
         assert node.stdout.readline().startswith("qbo_sim: ready")
-        run, watch = _qbo_run(["open_space", "--robot", "ros", "--no-ros-sim", "--no-mcap"],
-                              tmp_path / "run", env=env)
+        run, watch = _qbo_run(["open_space", "--robot", "ros", "--no-ros-sim", "--no-mcap",
+                               "--lockstep"], tmp_path / "run", env=env)
     finally:
         for process in (node, master):
             if process is not None:
@@ -517,6 +540,8 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path):
     # no ground truth on a real robot: the record says so rather than guess
     assert summary["final_distance_m"] is None and summary["collisions"] is None, summary
     assert summary["events"][-1]["kind"] == "reached"
+    # the sensed end came where --robot sim's did: the same decisions, one by one
+    assert _operators(tmp_path / "run") == _operators(sim.folder)
     assert not watch.ros_processes(), "attached, the server starts no ROS process"
     watch.assert_all_gone()
 
@@ -672,6 +697,9 @@ def _await_master(port: int) -> None:
     (["--ros-sim"], "--ros-sim/--no-ros-sim: only with --robot ros"),
     (["--robot", "ros", "--real-time-factor", "0"], "--real-time-factor must be positive"),
     (["--robot", "ros", "--gui"], "--gui: with --robot ros"),
+    (["--lockstep"], "--lockstep: only with --robot ros"),
+    (["--robot", "ros", "--lockstep", "--real-time-factor", "2"],
+     "--real-time-factor and --lockstep"),
 ])
 def test_robot_options_that_do_not_fit_are_usage_errors(tmp_path, args, said):
     run = subprocess.run([*QBO, "run", "experiment1", *args, "--out", str(tmp_path)],

@@ -185,3 +185,28 @@ def test_qbo_run_killed_outright_leaves_its_server_to_finish_quietly(tmp_path):
     assert summary["status"] == "client_disconnected", summary["status"]
     assert not list(out.glob("*.partial")), sorted(p.name for p in out.iterdir())
     assert "Traceback" not in log.read_text(), log.read_text()
+
+
+# a process whose main thread waits in recv while the stop lands on another thread
+STOP_ON_ANOTHER_THREAD = """
+import signal, socket, threading, time
+from sim import stopping
+stopping.install()
+other = threading.Thread(target=time.sleep, args=(30,), daemon=True)
+other.start()
+mine, theirs = socket.socketpair()
+threading.Timer(0.5, signal.pthread_kill, (other.ident, signal.SIGTERM)).start()
+try:
+    mine.recv(1)
+except KeyboardInterrupt:
+    print("stopped", flush=True)
+"""
+
+
+def test_a_stop_that_the_kernel_hands_to_another_thread_still_stops_the_main_one():
+    """The kernel may deliver a process's SIGTERM to any thread (rospy's): the main
+    thread, asleep in recv, is woken and stops (it slept on before)."""
+    done = subprocess.run([sys.executable, "-c", STOP_ON_ANOTHER_THREAD],
+                          cwd=Path(__file__).parents[1], capture_output=True, text=True,
+                          timeout=30)
+    assert done.stdout == "stopped\n", (done.stdout, done.stderr)

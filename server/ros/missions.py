@@ -15,6 +15,7 @@ from pathlib import Path
 
 from server.ros.bag import BagRecorder
 from server.ros.bodies import RealQbo, RealWorld, SimNodeWorld, SimTruthQbo
+from server.ros.lockstep import LockstepQbo
 from server.ros.session import RosSession
 from sim.ros_interface import RosInterface, load_interface
 from sim.scenario import Scenario
@@ -24,11 +25,12 @@ BAG_NAME = "episode.bag"
 
 @dataclass(frozen=True)
 class RosOptions:
-    """`--ros-sim`, `--ros-interface`, `--real-time-factor`."""
+    """`--ros-sim`, `--ros-interface`, `--real-time-factor`, `--lockstep`."""
 
     simulate: bool = True  # start a simulated Q.bo node; False: the master's real robot
     interface_file: Path | None = None  # topic names, frames, rates; None: Q.bo's
     real_time_factor: float | None = None  # the simulation's ceiling; None: as fast as it can
+    lockstep: bool = False  # the node's world moves only at this server's requests
 
     def interface(self) -> RosInterface:
         return RosInterface() if self.interface_file is None \
@@ -52,13 +54,15 @@ def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
         record = None if out_dir is None else bag.write
         if options.simulate:
             node = session.start_sim(scenario, options.interface_file,
-                                     options.real_time_factor)
+                                     options.real_time_factor, lockstep=options.lockstep)
             releases.append(node.stop)
-            robot = SimTruthQbo(interface, record=record)
+            robot = LockstepQbo(interface, record=record) if options.lockstep \
+                else SimTruthQbo(interface, record=record)
             releases.append(robot.close)
             world = SimNodeWorld(scenario, release, record=record)
         else:
-            robot = RealQbo(interface, record=record)
+            robot = LockstepQbo(interface, record=record, truth=False) if options.lockstep \
+                else RealQbo(interface, record=record)
             releases.append(robot.close)
             world = RealWorld(release)
     except BaseException:

@@ -161,14 +161,14 @@ class RosSession:
         _node_master = self.master_uri
 
     def start_sim(self, scenario: Scenario, interface_file: Path | None = None,
-                  real_time_factor: float | None = None) -> SimNode:
+                  real_time_factor: float | None = None, *, lockstep: bool = False) -> SimNode:
         """The simulated Q.bo of `scenario`, its clock going on from this process's."""
         import rospy
 
         self.processes = [process for process in self.processes if process.alive()]
         node = SimNode(scenario, self.env, interface_file,
                        start_time_s=max(1.0, rospy.get_time()),
-                       real_time_factor=real_time_factor)
+                       real_time_factor=real_time_factor, lockstep=lockstep)
         self.processes.append(node.process)
         return node
 
@@ -185,13 +185,16 @@ class SimNode:
     """sim/ros_node.py in a process of its own; ready once it publishes."""
 
     def __init__(self, scenario: Scenario, env: dict[str, str], interface_file: Path | None,
-                 *, start_time_s: float, real_time_factor: float | None):
+                 *, start_time_s: float, real_time_factor: float | None,
+                 lockstep: bool = False):
         command = [sys.executable, "-m", "sim.ros_node", "--parent", str(os.getpid()),
                    "--start-time", repr(start_time_s)]
         if interface_file is not None:
             command += ["--interface", str(interface_file)]
         if real_time_factor is not None:
             command += ["--real-time-factor", repr(real_time_factor)]
+        if lockstep:
+            command.append("--lockstep")
         self.process = Process("qbo_sim", command, env, stdin=subprocess.PIPE,
                                stdout=subprocess.PIPE, text=True)
         self.process.popen.stdin.write(dump_scenario(scenario))
