@@ -7,6 +7,7 @@ same run).  Numbers come from this run on this machine, never from a constant.
 from __future__ import annotations
 
 import json
+import os
 import socket
 import subprocess
 import time
@@ -251,12 +252,16 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
     event sequence, decisions and robot time per run; over experiment 1's runs, the
     medians of the real-time factor (in the episode, and command to exit) and its ratio to
     --robot sim, the cmd_vel -> odom latency (robot time) against one odom period, the
-    late control ticks, and when a real robot's sensed criterion would have ended it."""
+    late control ticks, and when a real robot's sensed criterion would have ended it.
+    The same runs in lockstep (`--lockstep`): how many made --robot sim's decisions
+    (operator by operator) and events, and their real-time factor in the episode."""
     import statistics
     import tempfile
 
-    kinds = {"sim": ("--no-mcap",), "ros": ("--no-mcap", "--robot", "ros")}
+    kinds = {"sim": ("--no-mcap",), "ros": ("--no-mcap", "--robot", "ros"),
+             "lockstep": ("--no-mcap", "--robot", "ros", "--lockstep")}
     runs: dict[tuple[str, int, str], tuple[dict, float]] = {}
+    operators: dict[tuple[str, int, str], list[str]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for experiment in ("experiment1", "experiment2"):
             for i, seed in enumerate(seeds):
@@ -266,13 +271,16 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
                                             *kinds[kind], check=False)
                     summary = json.loads((Path(out) / "summary.json").read_text())
                     runs[experiment, seed, kind] = (summary, wall)
+                    operators[experiment, seed, kind] = [
+                        json.loads(line)["operator"]
+                        for line in (Path(out) / "trace.jsonl").read_text().splitlines()]
         bag_mb = (Path(tmp) / f"experiment1-{seeds[0]}-ros" / "episode.bag").stat().st_size / 1e6
 
-    def rtf(kind: str, whole: bool) -> float:
+    def rtf(kind: str, whole: bool, experiments=("experiment1",)) -> float:
         return statistics.median(
             summary["sim_time_s"] / (wall if whole else summary["wall_time_s"])
             for (experiment, _, k), (summary, wall) in runs.items()
-            if experiment == "experiment1" and k == kind)
+            if experiment in experiments and k == kind)
 
     timings = [summary["ros_timing"] for (_, _, kind), (summary, _) in runs.items()
                if kind == "ros"]
@@ -309,8 +317,102 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
             summary["sim_time_s"] / sim["sim_time_s"], "x", "reached", None,
             summary["reached"]))
     rows.append(Row("ros", "runs over ROS with the event sequence of --robot sim", same,
-                    f"of {len(timings)}", "all", None, same == len(timings)))
+                    f"of {len(seeds) * 2}", "all", None, same == len(seeds) * 2))
+    both = ("experiment1", "experiment2")
+    exact = sum(operators[key] == operators[key[0], key[1], "sim"]
+                and _kinds(runs[key][0]) == _kinds(runs[key[0], key[1], "sim"][0])
+                for key in runs if key[2] == "lockstep")
+    rows += [Row("ros", "lockstep runs with the decisions and events of --robot sim", exact,
+                 f"of {len(seeds) * 2}", "all", None, exact == len(seeds) * 2),
+             Row("ros", "lockstep, real-time factor in the episode (median, experiments 1-2)",
+                 rtf("lockstep", False, both), "x real time", ">= 10",
+                 rtf("lockstep", False, both) / rtf("sim", False, both),
+                 rtf("lockstep", False, both) >= 10)]
     return rows
+
+
+def bench_ros_viewer(pairs: int = 3) -> list[Row]:
+    """Experiment 1 over ROS, free-running (no --real-time-factor), with and without an
+    outside subscriber to the camera (`rostopic hz /stereo/left/image_raw` on the run's
+    master, as rviz or image_view would be), alternated: the median real-time factor in
+    the episode of each, their ratio, and the frames per wall second the viewer got."""
+    import statistics
+    import tempfile
+
+    factors: dict[bool, list[float]] = {False: [], True: []}
+    viewer_fps: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(pairs):
+            for watched in (False, True) if i % 2 == 0 else (True, False):
+                out = Path(tmp) / f"{i}-{watched}"
+                if watched:
+                    fps = _run_watched(out)
+                else:
+                    _run_scenario("experiment1", str(out), "--no-mcap", "--robot", "ros")
+                    fps = None
+                summary = json.loads((out / "summary.json").read_text())
+                factors[watched].append(summary["sim_time_s"] / summary["wall_time_s"])
+                if fps is not None:
+                    viewer_fps.append(fps)
+    free, watched = (statistics.median(factors[k]) for k in (False, True))
+    return [Row("ros-viewer", "experiment 1 --robot ros free-running, real-time factor in "
+                "the episode (median)", free, "x real time", ">= 15", None, free >= 15),
+            Row("ros-viewer", "  the same with `rostopic hz` on the camera", watched,
+                "x real time", ">= 0.8 of free", watched / free, watched / free >= 0.8),
+            Row("ros-viewer", "  frames the viewer got (median of its last average)",
+                statistics.median(viewer_fps) if viewer_fps else 0.0, "per wall s")]
+
+
+def _run_watched(out: Path) -> float | None:
+    """`qbo run experiment1 --robot ros` with `rostopic hz` on its camera from the moment
+    its master answers; the viewer's last reported rate (frames per wall second)."""
+    import re
+    import sys
+
+    from server.ros.session import master_answers
+
+    run = subprocess.Popen([sys.executable, "-m", "server.cli", "run", "experiment1", "--out",
+                            str(out), "--no-mcap", "--robot", "ros"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    viewer, said = None, out.with_name(out.name + "-rostopic.txt")
+    try:
+        while viewer is None and run.poll() is None:
+            ports = [line[line.index("--port") + 1] for line in _command_lines(run.pid)
+                     if "server.ros.master" in line]
+            uri = f"http://127.0.0.1:{ports[0]}/" if ports else None
+            if uri and master_answers(uri, 0.5):
+                env = {**os.environ, "ROS_MASTER_URI": uri, "ROS_IP": "127.0.0.1",
+                       "ROS_HOME": str(out.parent / "ros-home")}
+                with said.open("w") as sink:
+                    viewer = subprocess.Popen(["rostopic", "hz", "--wall-time",
+                                               "/stereo/left/image_raw"], env=env,
+                                              stdout=sink, stderr=subprocess.STDOUT)
+            time.sleep(0.05)
+        run.wait()
+    finally:
+        for process in (viewer, run):
+            if process is not None and process.poll() is None:
+                process.terminate()
+                process.wait()
+    rates = re.findall(r"average rate: ([0-9.]+)", said.read_text()) if said.exists() else []
+    return float(rates[-1]) if rates else None
+
+
+def _command_lines(pid: int) -> list[list[str]]:
+    """The command lines of a process's descendants (those that end meanwhile left out)."""
+    import psutil
+
+    lines = []
+    try:
+        children = psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+    for child in children:
+        try:
+            lines.append(child.cmdline())
+        except psutil.NoSuchProcess:
+            continue
+    return lines
 
 
 def _kinds(summary: dict) -> list[str]:
@@ -520,6 +622,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "experiment": bench_experiment,
     "mcap": bench_mcap,
     "ros": bench_ros,
+    "ros-viewer": bench_ros_viewer,
     "eval": bench_evaluation,
     "scaling": bench_scaling,
     "suite": bench_suite,

@@ -31,6 +31,9 @@ SIM_CONTACTS = "/qbo_sim/contacts"  # std_msgs/String, JSON: a contact that bega
 SIM_WORLD = "/qbo_sim/world"  # std_msgs/String, JSON, latched: the obstacles standing
 SIM_PLACE_OBSTACLE = "/qbo_sim/place_obstacle"  # std_msgs/String, JSON: a box to add
 SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
+# std_msgs/Empty: the controller wants the next frame (rendered at the next camera tick,
+# whatever the cap on frames for other subscribers; sim/ros_node.py)
+SIM_CAMERA_REQUEST = "/qbo_sim/camera_request"
 # Lockstep (`--lockstep`, sim/ros_node.py): the controller's requests and the node's
 # replies, std_msgs/String JSON, one reply per request; the world stands between them
 SIM_LOCKSTEP_REQUEST = "/qbo_sim/lockstep/request"

@@ -19,7 +19,12 @@ milliseconds at a standing clock so that a controller can connect, and runs from
 message on /qbo_sim/unpause.  Then it steps physics in ticks of 1/60 s robot time, as fast
 as it can (or at most `--real-time-factor` times real time): a controller that is slow
 sees the robot move on, as on a real one.  The camera is rendered only while someone
-subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of wall time.
+subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of wall time,
+so at 15x real time every frame of a 30 fps camera would halve the simulation's speed.  A
+frame the controller asks for (/qbo_sim/camera_request) is rendered at the next camera
+tick; other subscribers (rviz, image_view, `rostopic hz`) get at most `~viewer_fps`
+frames per wall second (a private parameter, default 10), shared by all of them, each
+stamped with the robot time it shows.
 
 Lockstep (`--lockstep`, as CARLA's synchronous mode): the world stands until the
 controller asks, on /qbo_sim/lockstep/request, for one control tick (1/20 s), a sonar
@@ -67,6 +72,7 @@ from sim.qbo import CONTROL_PERIOD_S, SimQbo
 from sim.robot import SONAR_MAX_M
 from sim.ros_interface import (
     ACTION_TOPIC,
+    SIM_CAMERA_REQUEST,
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
     SIM_LOCKSTEP_REPLY,
@@ -97,6 +103,9 @@ from sim.world import World
 NODE_TICK_S = 1.0 / 60.0  # robot time a tick: 4 physics steps; 15, 5 and 30 Hz divide it
 SETTLE_S = 5 * CONTROL_PERIOD_S  # on the floor before the odometry starts, as --robot sim
 PAUSED_PERIOD_S = 0.02  # wall seconds between the sensors' messages while paused
+# frames per wall second for subscribers other than the controller: 10 renders cost
+# about 0.12 s of each wall second (12 ms each), which the simulation can spare
+VIEWER_FPS = 10.0
 READY = "qbo_sim: ready"  # the line on stdout once the node publishes
 
 
@@ -109,6 +118,7 @@ class Commands:
     new_action: bool = False
     placements: list = field(default_factory=list)  # boxes to add to the world
     unpaused: bool = False
+    frame_asked: bool = False  # the controller wants the next frame
 
 
 class SimQboNode:
@@ -141,6 +151,8 @@ class SimQboNode:
         self._replied = (0, 0)  # collisions, contacts already in a lockstep reply
         self._ticks = 0
         self._images_sent = 0
+        self.viewer_fps = float(rospy.get_param("~viewer_fps", VIEWER_FPS))
+        self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
         self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
         topic = interface
         self.clock = advertise("/clock", Clock)
@@ -173,6 +185,7 @@ class SimQboNode:
             subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
         subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
         subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)
+        subscribe(SIM_CAMERA_REQUEST, Empty, self._on_frame_asked, queue_size=1)
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
         # zero now, until the next: the real node has no command timeout either)
         self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)
@@ -207,6 +220,10 @@ class SimQboNode:
     def _on_unpause(self, _message) -> None:
         self.unpause()
 
+    def _on_frame_asked(self, _message) -> None:
+        with self._lock:
+            self._commands.frame_asked = True
+
     def unpause(self) -> None:
         with self._lock:
             self._commands.unpaused = True
@@ -218,7 +235,8 @@ class SimQboNode:
     def _take_commands(self) -> Commands:
         with self._lock:
             taken, self._commands = self._commands, Commands(
-                velocity=self._commands.velocity, unpaused=self._commands.unpaused)
+                velocity=self._commands.velocity, unpaused=self._commands.unpaused,
+                frame_asked=self._commands.frame_asked)  # until a frame is sent
         return taken
 
     # ---------------------------------------------------------------- time
@@ -373,10 +391,30 @@ class SimQboNode:
         if sonars and due("sonar"):
             self._publish_sonars(self.robot.sonar_ranges(), stamp)
         if not everything and due("camera"):
-            self.camera_info.publish(camera_info_message(stamp, topic.camera_frame))
-            # rendering costs ~12 ms of wall time; in lockstep, only when asked
-            if self.camera.get_num_connections() > 0 and not self.lockstep:
+            if self._frame_wanted():
                 self._publish_image(self.robot.camera_image(), stamp)
+            elif self._viewer_due("info", self.camera_info):  # for the bag, `rostopic echo`
+                self.camera_info.publish(camera_info_message(stamp, topic.camera_frame))
+
+    def _frame_wanted(self) -> bool:
+        """A frame at this camera tick: asked for by the controller, or due to the
+        other subscribers by the wall-clock cap (in lockstep only by a request)."""
+        if self.lockstep or self.camera.get_num_connections() == 0:
+            return False
+        with self._lock:
+            asked, self._commands.frame_asked = self._commands.frame_asked, False
+        return self._viewer_due("frame", self.camera, asked)
+
+    def _viewer_due(self, what: str, publisher, asked: bool = False) -> bool:
+        """`what` (a frame, camera_info alone) is due to `publisher`'s subscribers:
+        asked for, or 1/viewer_fps wall seconds after the last one."""
+        if publisher.get_num_connections() == 0:
+            return False
+        now = time.perf_counter()
+        if asked or now - self._last_sent_wall[what] >= 1.0 / self.viewer_fps:
+            self._last_sent_wall[what] = now
+            return True
+        return False
 
     def _publish_sonars(self, readings, stamp) -> None:
         topic = self.interface
@@ -386,7 +424,11 @@ class SimQboNode:
                 publisher.publish(sonar_message(reading, stamp, frame))
 
     def _publish_image(self, image, stamp) -> None:
-        self.camera.publish(image_message(image, stamp, self.interface.camera_frame))
+        """The frame and its camera_info, as image_transport's CameraPublisher pairs
+        them (rviz's Camera display matches the two by stamp)."""
+        frame = self.interface.camera_frame
+        self.camera.publish(image_message(image, stamp, frame))
+        self.camera_info.publish(camera_info_message(stamp, frame))
         self._images_sent += 1
 
     def _publish_contacts(self) -> None:

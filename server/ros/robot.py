@@ -26,7 +26,7 @@ import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry as OdometryMsg
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
-from std_msgs.msg import String
+from std_msgs.msg import Empty, String
 from tf2_msgs.msg import TFMessage
 
 from server.ros.errors import RobotLost, RosSetupError
@@ -42,6 +42,7 @@ from sim.robot import (
 )
 from sim.ros_interface import (
     ACTION_TOPIC,
+    SIM_CAMERA_REQUEST,
     RosInterface,
     advertise,
     image_of,
@@ -96,6 +97,9 @@ class RosQbo:
         self._cmd_vel = advertise(interface.cmd_vel, Twist)
         self._cmd_joints = advertise(interface.cmd_joints, JointState)
         self._actions = advertise(ACTION_TOPIC, String, queue_size=100)
+        # a simulated camera renders a frame asked for here at once, others at a capped
+        # rate (sim/ros_node.py); a real camera streams, and nobody hears this
+        self._frame_request = advertise(SIM_CAMERA_REQUEST, Empty, queue_size=1)
         self._subscribers = [
             subscribe(interface.odom, OdometryMsg, self._on_odom),
             subscribe(interface.joint_states, JointState, self._on_joints),
@@ -299,6 +303,7 @@ class RosQbo:
         if self._camera is None:
             self._camera = subscribe(self.interface.image, Image, self._on_image,
                                      queue_size=1, buff_size=IMAGE_BUFF_BYTES)
+        self._frame_request.publish(Empty())
         give_up = time.monotonic() + self.silence_s
         with self._lock:
             while self._image is None or self._image.header.stamp < asked:
@@ -338,5 +343,5 @@ class RosQbo:
         for subscriber in [*self._subscribers, *([self._camera] if self._camera else [])]:
             subscriber.unregister()
         self._camera = None
-        for publisher in (self._cmd_vel, self._cmd_joints, self._actions):
+        for publisher in (self._cmd_vel, self._cmd_joints, self._actions, self._frame_request):
             publisher.unregister()
