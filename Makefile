@@ -14,7 +14,7 @@ QBO    := $(VENV)/bin/qbo
 STAMP  := $(VENV)/.setup-done
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup test check test-loaded lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
+.PHONY: setup test check test-loaded docs lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
 
 setup: $(STAMP)
 
@@ -57,6 +57,12 @@ check: setup
 test-loaded: setup
 	$(VENV)/bin/ruff check .
 	$(PY) -m tests.busy --burners 2 -- $(PYTEST)
+
+# the documentation site in site/ (open site/index.html): the generated pages first
+# (server/docs_pages.py), then a strict build (a broken link or a page out of the nav fails)
+docs: setup
+	$(PY) -m server.docs_pages
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
 lint: setup
 	$(VENV)/bin/ruff check .

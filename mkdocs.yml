@@ -1,0 +1,58 @@
+# The documentation site: `make docs` (a strict build: a broken link or a page left out
+# of the navigation fails it), then open site/index.html.  Pages under docs/reference/
+# cli.md, scenarios.md and docs/results/tables.md are generated (server/docs_pages.py).
+site_name: qbo-prolog
+site_description: Q.bo reaches a visual target, driven by a SWI-Prolog decision program over TCP
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Tutorials:
+      - Write your own decision program: tutorials/own-program.md
+      - Run a mission: tutorials/missions.md
+      - Evaluate programs: tutorials/evaluate.md
+      - Evaluate on a Dask cluster: tutorials/cluster.md
+      - Look at a run in Foxglove: tutorials/foxglove.md
+      - The simulated Q.bo over ROS: tutorials/ros.md
+      - Drive a real Q.bo: tutorials/real-qbo.md
+  - Concepts:
+      - Atomic actions and the behaviour: concepts/behaviour.md
+      - Decision programs and beliefs: concepts/decision-programs.md
+      - The protocol: concepts/protocol.md
+      - The body: concepts/body.md
+      - The eye: concepts/eye.md
+  - Reference:
+      - The qbo command line: reference/cli.md
+      - Scenarios: reference/scenarios.md
+      - The Prolog API: reference/prolog.md
+      - Layout of the code: reference/layout.md
+      - Tests: reference/tests.md
+  - Results:
+      - At a glance: results/overview.md
+      - Evaluation tables: results/tables.md
+      - Evaluation: results/evaluation.md
+      - Missions: results/missions.md
+      - Over ROS: results/ros.md
+  - Benchmarks: benchmarks.md

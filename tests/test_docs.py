@@ -1,0 +1,46 @@
+"""The documentation: the README short, the site built strictly, the generated pages
+what their sources generate (server/docs_pages.py)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from server import docs_pages
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_the_readme_is_at_most_250_lines():
+    lines = (REPO / "README.md").read_text().splitlines()
+    assert len(lines) <= 250, f"README.md has {len(lines)} lines"
+
+
+def test_every_generated_page_is_what_its_sources_generate():
+    for name, generate in docs_pages.PAGES.items():
+        committed = (REPO / "docs" / name).read_text()
+        assert committed == generate(), f"docs/{name}: run python -m server.docs_pages"
+
+
+def test_the_site_builds_strictly(tmp_path):
+    """mkdocs --strict: a broken link, a missing snippet (the tutorials include the files
+    the tests run) or a page left out of the navigation fails the build."""
+    built = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet",
+                            "--site-dir", str(tmp_path / "site")], cwd=REPO,
+                           env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+                           capture_output=True, text=True, timeout=300)
+    assert built.returncode == 0, built.stderr[-5000:]
+    assert (tmp_path / "site" / "tutorials" / "own-program" / "index.html").exists()
+    tutorial = (tmp_path / "site" / "tutorials" / "own-program" / "index.html").read_text()
+    assert "qbo_episode" in tutorial, "the tutorial includes prolog/examples/last_seen.pl"
+
+
+def test_every_cli_option_is_in_the_reference():
+    from server.cli import build_parser
+
+    page = (REPO / "docs" / "reference" / "cli.md").read_text()
+    for action in build_parser()._subparsers._group_actions[0].choices["run"]._actions:
+        for flag in action.option_strings:
+            assert f"`{flag}" in page or f", {flag}" in page, flag
