@@ -46,8 +46,9 @@ def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
           ros: RosOptions | None = None, program: Path | None = None) -> None:
     """With `out`, each episode's record, episode.mcap included unless not `mcap`; with
     `live`, a Foxglove WebSocket server streams every episode while it runs; with `ros`,
-    the robot is driven over ROS 1 (server/ros): a simulated Q.bo node started for each
-    mission, or the real robot of ROS_MASTER_URI.  `program`: the decision program that
+    the robot is driven over ROS 1 (server/ros): a simulated Q.bo node that stays up
+    from the start, its world reset for each mission, or the real robot of
+    ROS_MASTER_URI.  `program`: the decision program that
     will connect, when known (`qbo run` says which), for the records' metadata."""
     from classifier.recognizer import load_or_train
 
@@ -81,6 +82,9 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
 
     if ros is not None:
         from server.ros.missions import mission_body
+        if ros.simulate:  # up before the first client: /clock runs, its topics are there
+            session.standing_sim(scenario, ros.interface_file, ros.real_time_factor,
+                                 lockstep=ros.lockstep)
     server = ActionServer(host, port, allow_remote=allow_remote)
     print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
           f"(scenario {scenario.name}, seed {scenario.seed}"
@@ -128,6 +132,8 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
                   f"{'node' if ros.simulate else 'connection to the robot'}", file=sys.stderr,
                   flush=True)
             current = None
+            if ros.simulate:
+                session.drop_sim()
             if episodes is not None and missions >= episodes:
                 server.close()
             return

@@ -31,6 +31,8 @@ SIM_CONTACTS = "/qbo_sim/contacts"  # std_msgs/String, JSON: a contact that bega
 SIM_WORLD = "/qbo_sim/world"  # std_msgs/String, JSON, latched: the obstacles standing
 SIM_PLACE_OBSTACLE = "/qbo_sim/place_obstacle"  # std_msgs/String, JSON: a box to add
 SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
+# std_srvs/Empty, as Gazebo's: the scenario's world anew, paused (sim/ros_node.py)
+SIM_RESET_WORLD = "/qbo_sim/reset_world"
 # std_msgs/Empty: the controller wants the next frame (rendered at the next camera tick,
 # whatever the cap on frames for other subscribers; sim/ros_node.py)
 SIM_CAMERA_REQUEST = "/qbo_sim/camera_request"

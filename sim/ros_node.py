@@ -78,6 +78,7 @@ from sim.ros_interface import (
     SIM_LOCKSTEP_REPLY,
     SIM_LOCKSTEP_REQUEST,
     SIM_PLACE_OBSTACLE,
+    SIM_RESET_WORLD,
     SIM_UNPAUSE,
     SIM_WORLD,
     WORLD_FRAME,
@@ -106,6 +107,7 @@ PAUSED_PERIOD_S = 0.02  # wall seconds between the sensors' messages while pause
 # frames per wall second for subscribers other than the controller: 10 renders cost
 # about 0.12 s of each wall second (12 ms each), which the simulation can spare
 VIEWER_FPS = 10.0
+RESET_WITHIN_S = 30.0  # wall seconds a reset_world call waits for the new world
 READY = "qbo_sim: ready"  # the line on stdout once the node publishes
 
 
@@ -129,31 +131,20 @@ class SimQboNode:
         """`lockstep`: the world moves only when the controller asks (the module's
         docstring); it ticks at the control period, and the controller settles it."""
         self.interface = interface
+        self.scenario = scenario
         self.start_time_s = start_time_s
         self.real_time_factor = real_time_factor
         self.lockstep = lockstep
-        tick_s = CONTROL_PERIOD_S if lockstep else NODE_TICK_S
-        self.world = World(scenario)
-        self.robot = SimQbo(self.world, scenario.robot,
-                            Disturbances(scenario.seed, scenario.noise_scale), tick_s=tick_s)
-        if not lockstep:  # in lockstep the controller settles it, as --robot sim does
-            for _ in range(round(SETTLE_S / NODE_TICK_S)):
-                self.robot.tick()
-            self.robot.reset_odometry()  # a Q.bo's /odom starts at 0 where its driver starts
-        self.settled_s = self.robot.time_s()
+        self.tick_s = CONTROL_PERIOD_S if lockstep else NODE_TICK_S
         self._lock = threading.Lock()
-        self._commands = Commands()
-        self._every = {name: max(1, round(1.0 / (hz * tick_s))) for name, hz in (
+        self._reset_asked = threading.Event()
+        self._reset_done = threading.Event()
+        self._build()
+        self._every = {name: max(1, round(1.0 / (hz * self.tick_s))) for name, hz in (
             ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
             ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
-        self._contacts_sent = 0
-        self._collisions_sent = 0
-        self._replied = (0, 0)  # collisions, contacts already in a lockstep reply
-        self._ticks = 0
-        self._images_sent = 0
         self.viewer_fps = float(rospy.get_param("~viewer_fps", VIEWER_FPS))
         self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
-        self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
         topic = interface
         self.clock = advertise("/clock", Clock)
         self.odom = advertise(topic.odom, Odometry)
@@ -186,12 +177,57 @@ class SimQboNode:
         subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
         subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)
         subscribe(SIM_CAMERA_REQUEST, Empty, self._on_frame_asked, queue_size=1)
+        self.reset_world = rospy.Service(SIM_RESET_WORLD, EmptyService, self._on_reset_world)
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
         # zero now, until the next: the real node has no command timeout either)
         self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)
         self._publish_world()
 
+    def _build(self) -> None:
+        """The scenario's world and body as at the start, paused; ROS time goes on from
+        where it stood (a clock never runs back)."""
+        scenario = self.scenario
+        self.world = World(scenario)
+        self.robot = SimQbo(self.world, scenario.robot,
+                            Disturbances(scenario.seed, scenario.noise_scale), tick_s=self.tick_s)
+        if not self.lockstep:  # in lockstep the controller settles it, as --robot sim does
+            for _ in range(round(SETTLE_S / NODE_TICK_S)):
+                self.robot.tick()
+            self.robot.reset_odometry()  # a Q.bo's /odom starts at 0 where its driver starts
+        self.settled_s = self.robot.time_s()
+        with self._lock:
+            self._commands = Commands()
+        self._contacts_sent = 0
+        self._collisions_sent = 0
+        self._replied = (0, 0)  # collisions, contacts already in a lockstep reply
+        self._ticks = 0
+        self._images_sent = 0  # a lockstep controller counts them from its start
+        self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
+
+    def _reset_if_asked(self) -> bool:
+        """In the physics loop's thread (PyBullet is not thread-safe): a new world if
+        `reset_world` was called; True when it was."""
+        if not self._reset_asked.is_set():
+            return False
+        self._reset_asked.clear()
+        time_went_on_to = self.now_s() + self.tick_s
+        self.world.close()
+        self.start_time_s = time_went_on_to
+        self._build()
+        self._publish_world()
+        self._reset_done.set()
+        return True
+
     # ---------------------------------------------------------------- callbacks
+
+    def _on_reset_world(self, _request) -> EmptyResponse:
+        """Gazebo's reset_world: the scenario's world anew, paused until the next
+        unpause (a lockstep world until the next request); returns once it stands."""
+        self._reset_done.clear()
+        self._reset_asked.set()
+        if not self._reset_done.wait(RESET_WITHIN_S):
+            raise rospy.ServiceException(f"the world was not rebuilt within {RESET_WITHIN_S} s")
+        return EmptyResponse()
 
     def _on_cmd_vel(self, message) -> None:
         with self._lock:
@@ -249,17 +285,27 @@ class SimQboNode:
         return self.start_time_s + robot_time_s - self.settled_s
 
     def spin(self, stop: threading.Event) -> None:
-        """Publish while paused, then step and publish, until `stop` is set."""
+        """Publish while paused, then step and publish, until `stop` is set; a reset
+        makes a new world, paused again."""
         if self.lockstep:
             self._spin_lockstep(stop)
             return
+        while not stop.is_set() and not rospy.is_shutdown():
+            self._spin_once(stop)
+
+    def _spin_once(self, stop: threading.Event) -> None:
+        """One world's run: paused until unpaused, then free until a reset or the end."""
         while not stop.is_set() and not rospy.is_shutdown() and not self._unpaused():
+            if self._reset_if_asked():
+                continue
             self._publish_clock()
             self._publish_sensors(everything=True)
             time.sleep(PAUSED_PERIOD_S)
         started_wall, started_s = time.perf_counter(), self.now_s()
         tick = 0
         while not stop.is_set() and not rospy.is_shutdown():
+            if self._reset_if_asked():
+                return
             self._step(self._take_commands())
             tick += 1
             self._publish_clock()
@@ -292,6 +338,7 @@ class SimQboNode:
         sent to be placed and publish the standing world's clock and sensors (no sonar:
         a reading draws its noise, and only the controller's requests may)."""
         while not stop.is_set() and not rospy.is_shutdown():
+            self._reset_if_asked()
             self._place(self._take_commands().placements)
             try:
                 request = self._requests.get(timeout=PAUSED_PERIOD_S)

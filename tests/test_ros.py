@@ -443,6 +443,49 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
     watch.assert_all_gone()
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path):
+    """The simulated Q.bo is up before the first client (its topics and /clock are there
+    for rostopic) and stays up: one node for two episodes, its world reset between them
+    (/qbo_sim/reset_world, as Gazebo's), so that the second episode is the first again,
+    line for line in lockstep."""
+    errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
+    server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--lockstep",
+                               "--port", "0", "--out", str(tmp_path), "--episodes", "2",
+                               "--no-mcap"], cwd=REPO, env=_env(), stdout=subprocess.PIPE,
+                              stderr=errors, text=True)
+    watch = ProcessWatch(server)
+    try:
+        line = server.stdout.readline()
+        assert line.startswith("qbo serve: listening on"), line
+        threading.Thread(target=server.stdout.read, daemon=True).start()
+        host, port = line.split()[4].rsplit(":", 1)
+        master = next(c for c in watch.ros_processes().values() if "server.ros.master" in c)
+        env = _env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
+        clock = subprocess.run(["rostopic", "echo", "-n", "1", "/clock"], env=env,
+                               capture_output=True, text=True, timeout=60)
+        cmd_vel = subprocess.run(["rostopic", "info", "/cmd_vel"], env=env,
+                                 capture_output=True, text=True, timeout=60)
+        for _ in range(2):
+            program = subprocess.run(["swipl", "-g", f"top('{host}',{port})", "-t", "halt",
+                                      str(REPO / "prolog" / "decide.pl")], cwd=REPO,
+                                     capture_output=True, text=True, timeout=240)
+            assert program.returncode == 0, program.stderr[-3000:]
+        server.wait(60)
+    finally:
+        if server.poll() is None:
+            server.kill()
+        watch.stop()
+    assert "secs:" in clock.stdout, clock.stderr  # published while no program drives it
+    assert "/qbo_sim" in cmd_vel.stdout.split("Subscribers:")[1], cmd_vel.stdout
+    assert len([c for c in watch.ros_processes().values() if "sim.ros_node" in c]) == 1, \
+        watch.seen
+    _assert_same_run(tmp_path / "episode2", tmp_path / "episode1")
+    watch.assert_all_gone()
+
+
 def test_the_ros_model_is_a_urdf_check_urdf_accepts_rooted_at_base_footprint(tmp_path):
     from sim.ros_model import robot_description
 

@@ -2,10 +2,10 @@
 
 `RosOptions` is what the command line says; `mission_body` makes, for one mission, the
 world and robot that actions/mission.py's SimMission takes as its `body`: with `simulate`,
-a simulated Q.bo node of the scenario started for the mission (its world is new, as
-`--robot sim` builds a new one), else the real robot on the session's master.  With a
+the session's standing simulated Q.bo node, its world reset to the scenario's start (new,
+as `--robot sim` builds a new one), else the real robot on the session's master.  With a
 record folder, the mission's rosbag goes beside the rest of the record.  Closing the world
-(the mission's end) stops the base, closes the bag and stops the node.
+(the mission's end) stops the base and closes the bag; the node stays up for the next.
 """
 
 from __future__ import annotations
@@ -53,9 +53,9 @@ def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
             releases.append(bag.close)
         record = None if out_dir is None else bag.write
         if options.simulate:
-            node = session.start_sim(scenario, options.interface_file,
-                                     options.real_time_factor, lockstep=options.lockstep)
-            releases.append(node.stop)
+            # the standing node, its world reset: it stays up between missions
+            session.sim_for_mission(scenario, options.interface_file,
+                                    options.real_time_factor, lockstep=options.lockstep)
             robot = LockstepQbo(interface, record=record) if options.lockstep \
                 else SimTruthQbo(interface, record=record)
             releases.append(robot.close)

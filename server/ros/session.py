@@ -25,7 +25,7 @@ import time
 import xmlrpc.client
 from pathlib import Path
 
-from server.ros.errors import RosError, RosSetupError
+from server.ros.errors import RobotLost, RosError, RosSetupError
 from sim.scenario import Scenario, dump_scenario
 
 MASTER_START_S = 15.0  # wall seconds a master or node may take to come up
@@ -96,6 +96,8 @@ class RosSession:
     def __init__(self, *, own_master: bool):
         self.own_master = own_master
         self.processes: list[Process] = []
+        self._standing: SimNode | None = None  # the simulated Q.bo kept between missions
+        self._standing_used = False  # it ran a mission since its world was new
         self._home = Path(tempfile.mkdtemp(prefix="qbo-ros-")) if own_master else None
         if own_master:
             port = free_port()
@@ -172,6 +174,35 @@ class RosSession:
         self.processes.append(node.process)
         return node
 
+    def standing_sim(self, scenario: Scenario, interface_file: Path | None = None,
+                     real_time_factor: float | None = None, *,
+                     lockstep: bool = False) -> SimNode:
+        """The simulated Q.bo that stays up between missions (its /clock runs, its
+        topics are there for `rostopic` while no program drives it): started if there is
+        none or it died."""
+        if self._standing is None or not self._standing.process.alive():
+            self._standing = self.start_sim(scenario, interface_file, real_time_factor,
+                                            lockstep=lockstep)
+            self._standing_used = False
+        return self._standing
+
+    def sim_for_mission(self, scenario: Scenario, interface_file: Path | None = None,
+                        real_time_factor: float | None = None, *,
+                        lockstep: bool = False) -> SimNode:
+        """The standing node for a new mission, its world reset to the scenario's start
+        when an earlier mission ran in it (as Gazebo's reset_world)."""
+        node = self.standing_sim(scenario, interface_file, real_time_factor, lockstep=lockstep)
+        if self._standing_used:
+            node.reset_world()
+        self._standing_used = True
+        return node
+
+    def drop_sim(self) -> None:
+        """Stop the standing node (it lost its robot): the next mission gets a new one."""
+        if self._standing is not None:
+            self._standing.stop()
+            self._standing = None
+
     def close(self) -> None:
         """Stop every process started here, the newest first (the master last)."""
         for process in reversed(self.processes):
@@ -223,6 +254,19 @@ class SimNode:
                 self.process.stop()
                 raise RosError(f"the simulated Q.bo node was not ready within "
                                f"{MASTER_START_S:g} s")
+
+    def reset_world(self) -> None:
+        """The node's world anew (sim/ros_node.py's reset_world service), paused."""
+        import rospy
+        from std_srvs.srv import Empty
+
+        from sim.ros_interface import SIM_RESET_WORLD
+
+        try:
+            rospy.wait_for_service(SIM_RESET_WORLD, timeout=MASTER_START_S)
+            rospy.ServiceProxy(SIM_RESET_WORLD, Empty)()
+        except (rospy.ROSException, rospy.ServiceException) as exc:
+            raise RobotLost(f"the simulated Q.bo did not reset its world: {exc}") from exc
 
     def stop(self) -> None:
         self.process.stop()
