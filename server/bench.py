@@ -363,6 +363,38 @@ def bench_ros_viewer(pairs: int = 3) -> list[Row]:
                 statistics.median(viewer_fps) if viewer_fps else 0.0, "per wall s")]
 
 
+def bench_ros_loaded(runs: int = 2, burners: int = 2) -> list[Row]:
+    """Experiment 1 over ROS, free-running, with `burners` CPU-burning processes beside
+    it (started and stopped by their pids): how many of the /odom messages the node's
+    ticks published the server heard, so wrote to the bag (the node counts them), and
+    whether it still reached."""
+    import sys
+    import tempfile
+
+    burning = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+               for _ in range(burners)]
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            summaries = []
+            for i in range(runs):
+                out = Path(tmp) / str(i)
+                _run_scenario("experiment1", str(out), "--no-mcap", "--robot", "ros",
+                              check=False)
+                summaries.append(json.loads((out / "summary.json").read_text()))
+    finally:
+        for process in burning:
+            process.kill()
+            process.wait()
+    odom = [summary["ros_timing"]["odom"] for summary in summaries]
+    published = sum(o["published"] or 0 for o in odom)
+    heard = sum(o["heard"] for o in odom)
+    reached = sum(summary["reached"] for summary in summaries)
+    return [Row("ros-loaded", f"experiment 1 --robot ros beside {burners} CPU burners: /odom "
+                "heard (in the bag) of those the node published", heard, f"of {published}",
+                "all", None, heard == published),
+            Row("ros-loaded", "  runs reached", reached, f"of {runs}", "", None)]
+
+
 def _run_watched(out: Path) -> float | None:
     """`qbo run experiment1 --robot ros` with `rostopic hz` on its camera from the moment
     its master answers; the viewer's last reported rate (frames per wall second)."""
@@ -623,6 +655,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "mcap": bench_mcap,
     "ros": bench_ros,
     "ros-viewer": bench_ros_viewer,
+    "ros-loaded": bench_ros_loaded,
     "eval": bench_evaluation,
     "scaling": bench_scaling,
     "suite": bench_suite,

@@ -33,6 +33,9 @@ SIM_PLACE_OBSTACLE = "/qbo_sim/place_obstacle"  # std_msgs/String, JSON: a box t
 SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
 # std_srvs/Empty, as Gazebo's: the scenario's world anew, paused (sim/ros_node.py)
 SIM_RESET_WORLD = "/qbo_sim/reset_world"
+# std_srvs/Trigger: what the node published since its world was new, JSON in `message`
+# ({"odom": the /odom messages its ticks published}): the server checks none was lost
+SIM_PUBLISHED = "/qbo_sim/published"
 # std_msgs/Empty: the controller wants the next frame (rendered at the next camera tick,
 # whatever the cap on frames for other subscribers; sim/ros_node.py)
 SIM_CAMERA_REQUEST = "/qbo_sim/camera_request"
@@ -122,12 +125,18 @@ def subscribe(topic: str, message_type, callback, *, queue_size: int = 10, **opt
                             tcp_nodelay=True, **options)
 
 
-def advertise(topic: str, message_type, *, queue_size: int = 10, **options):
-    """rospy.Publisher without Nagle's algorithm (see `subscribe`)."""
+def advertise(topic: str, message_type, *, queue_size: int | None = 10, **options):
+    """rospy.Publisher without Nagle's algorithm (see `subscribe`).  `queue_size` None:
+    each message written in the publishing thread at once (rospy warns of that choice
+    with a SyntaxWarning; here it is made on purpose)."""
+    import warnings
+
     import rospy
 
-    return rospy.Publisher(topic, message_type, queue_size=queue_size, tcp_nodelay=True,
-                           **options)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SyntaxWarning)
+        return rospy.Publisher(topic, message_type, queue_size=queue_size, tcp_nodelay=True,
+                               **options)
 
 
 # ---------------------------------------------------------------- poses

@@ -63,7 +63,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
 from std_msgs.msg import Empty, String
 from std_srvs.srv import Empty as EmptyService
-from std_srvs.srv import EmptyResponse
+from std_srvs.srv import EmptyResponse, Trigger, TriggerResponse
 from tf2_msgs.msg import TFMessage
 
 from sim.disturbances import Disturbances
@@ -78,6 +78,7 @@ from sim.ros_interface import (
     SIM_LOCKSTEP_REPLY,
     SIM_LOCKSTEP_REQUEST,
     SIM_PLACE_OBSTACLE,
+    SIM_PUBLISHED,
     SIM_RESET_WORLD,
     SIM_UNPAUSE,
     SIM_WORLD,
@@ -146,13 +147,18 @@ class SimQboNode:
         self.viewer_fps = float(rospy.get_param("~viewer_fps", VIEWER_FPS))
         self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
         topic = interface
-        self.clock = advertise("/clock", Clock)
-        self.odom = advertise(topic.odom, Odometry)
-        self.joints = advertise(topic.joint_states, JointState)
-        self.sonars = [advertise(name, PointCloud) for name in topic.sonars]
+        # in lockstep the small messages are written at once, in this thread (rospy's
+        # queues hand each to a thread of its own: 1.9 ms a sonar request instead of
+        # 0.6); the world waits for the controller anyway.  The image keeps its queue: a
+        # slow viewer must not hold the world
+        at_once = {"queue_size": None} if lockstep else {}
+        self.clock = advertise("/clock", Clock, **at_once)
+        self.odom = advertise(topic.odom, Odometry, **at_once)
+        self.joints = advertise(topic.joint_states, JointState, **at_once)
+        self.sonars = [advertise(name, PointCloud, **at_once) for name in topic.sonars]
         self.camera = advertise(topic.image, Image, queue_size=1)
         self.camera_info = advertise(topic.camera_info, CameraInfo, queue_size=1)
-        self.tf = advertise("/tf", TFMessage, queue_size=100)
+        self.tf = advertise("/tf", TFMessage, **(at_once or {"queue_size": 100}))
         # the model and its joints' frames, as a robot's bring-up gives them (sim/ros_model.py)
         description = robot_description(interface)
         rospy.set_param("/robot_description", description)
@@ -162,14 +168,14 @@ class SimQboNode:
         self.tf_static = advertise("/tf_static", TFMessage, queue_size=1, latch=True)
         self.tf_static.publish(transforms_message(self._stamp(), [
             (j.parent, j.child, j.xyz, joint_rotation(j)) for j in model if j.kind == "fixed"]))
-        self.truth = advertise(SIM_GROUND_TRUTH, Odometry)
+        self.truth = advertise(SIM_GROUND_TRUTH, Odometry, **at_once)
         self.contacts = advertise(SIM_CONTACTS, String, queue_size=100)
         self.world_topic = advertise(SIM_WORLD, String, queue_size=1, latch=True)
         subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
         subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
         if lockstep:  # the requests carry the commands, the action's beginning too
             self._requests: queue.Queue[str] = queue.Queue()
-            self.replies = advertise(SIM_LOCKSTEP_REPLY, String, queue_size=100)
+            self.replies = advertise(SIM_LOCKSTEP_REPLY, String, queue_size=None)
             subscribe(SIM_LOCKSTEP_REQUEST, String,
                       lambda message: self._requests.put(message.data), queue_size=100)
         else:
@@ -178,6 +184,8 @@ class SimQboNode:
         subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)
         subscribe(SIM_CAMERA_REQUEST, Empty, self._on_frame_asked, queue_size=1)
         self.reset_world = rospy.Service(SIM_RESET_WORLD, EmptyService, self._on_reset_world)
+        self.published = rospy.Service(SIM_PUBLISHED, Trigger, lambda _request: TriggerResponse(
+            success=True, message=json.dumps({"odom": self._tick_odoms})))
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
         # zero now, until the next: the real node has no command timeout either)
         self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)
@@ -202,6 +210,7 @@ class SimQboNode:
         self._replied = (0, 0)  # collisions, contacts already in a lockstep reply
         self._ticks = 0
         self._images_sent = 0  # a lockstep controller counts them from its start
+        self._tick_odoms = 0  # /odom messages of ticks (not of a standing world's repeats)
         self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
 
     def _reset_if_asked(self) -> bool:
@@ -422,6 +431,8 @@ class SimQboNode:
             self._last_odometry = (odo.x_m, odo.y_m, yaw, self.now_s())
             self.odom.publish(odometry_message(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
                                                topic.base_frame, linear, angular))
+            if not everything:
+                self._tick_odoms += 1
             self.tf.publish(odometry_transform(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
                                                topic.base_frame))
             x, y, true_yaw = self.robot.true_pose()

@@ -237,7 +237,8 @@ def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_run
     _assert_same_run(tmp_path / "ros", sim.folder)
     summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
     assert summary["reached"] and summary["collisions"] == 0
-    assert summary["ros_timing"]["ticks"] > 0, summary["ros_timing"]
+    odom = summary["ros_timing"]["odom"]  # every /odom of the node's ticks in the bag
+    assert odom["heard"] == odom["published"] > 1000, odom
     # the rosbag, read back by rosbag's own `rosbag info`
     bag = tmp_path / "ros" / "episode.bag"
     assert bag.exists() and not bag.with_name("episode.bag.active").exists()
@@ -300,6 +301,8 @@ def test_an_empty_room_with_the_driver_s_silent_sonars_starts_and_reaches(tmp_pa
     trace = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
     assert actions == [d["operator"] for d in trace if d["operator"] != "none"], \
         "/qbo/action names each action's operator"
+    odom = summary["ros_timing"]["odom"]  # free-running, beside the other test workers
+    assert odom["heard"] == odom["published"] > 100, odom
     periods = summary["sim_time_s"] * 5  # the SRF10s' 5 Hz
     assert 0 < sonar < 0.9 * periods, (sonar, periods)  # silent while nothing echoed
     assert frames == {"front_left_addon"}, frames  # the driver's frame

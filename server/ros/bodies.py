@@ -27,6 +27,7 @@ from sim.ros_interface import (
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
     SIM_PLACE_OBSTACLE,
+    SIM_PUBLISHED,
     SIM_UNPAUSE,
     SIM_WORLD,
     RosInterface,
@@ -87,6 +88,9 @@ class SimTruthQbo(RosQbo):
                               for c in record["contacts"]]
         if self._record_truth is not None:
             self._record_truth(SIM_CONTACTS, message, rospy.Time.now())
+
+    def timing(self) -> dict:
+        return {**super().timing(), "odom": odom_delivery(self)}
 
     def true_pose(self) -> tuple[float, float, float]:
         """World (x, y, yaw_deg) from the simulator: for scoring, never for deciding."""
@@ -189,6 +193,23 @@ class SimNodeWorld:
         self._world.unregister()
         self._place.unregister()
         self._on_close()
+
+
+def odom_delivery(robot: RosQbo, within_s: float = 5.0) -> dict:
+    """How many /odom messages a simulated node's ticks published and how many of them
+    this process heard (and so wrote to the bag): asked of the node (/qbo_sim/published),
+    then the ones still on the way awaited (at most `within_s` wall seconds)."""
+    from std_srvs.srv import Trigger
+
+    try:
+        rospy.wait_for_service(SIM_PUBLISHED, timeout=within_s)
+        published = json.loads(rospy.ServiceProxy(SIM_PUBLISHED, Trigger)().message)["odom"]
+    except (rospy.ROSException, rospy.ServiceException) as exc:
+        return {"published": None, "heard": len(robot.odom_stamps), "error": str(exc)}
+    give_up = time.monotonic() + within_s
+    while len(robot.odom_stamps) < published and time.monotonic() < give_up:
+        time.sleep(0.01)
+    return {"published": published, "heard": len(robot.odom_stamps)}
 
 
 def _await(condition: Callable[[], bool], within_s: float, failure: str) -> None:

@@ -25,6 +25,7 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
+from server.ros.bodies import odom_delivery
 from server.ros.errors import RobotLost, RosError
 from server.ros.robot import IMAGE_BUFF_BYTES, Record, RosQbo
 from sim.robot import Odometry
@@ -50,7 +51,7 @@ class LockstepChannel:
         self._lock = threading.Condition()
         self._replies: dict[int, dict] = {}
         self._seq = 0
-        self._requests = advertise(SIM_LOCKSTEP_REQUEST, String, queue_size=100)
+        self._requests = advertise(SIM_LOCKSTEP_REQUEST, String, queue_size=None)
         self._subscriber = subscribe(SIM_LOCKSTEP_REPLY, String, self._on_reply, queue_size=100)
         give_up = time.monotonic() + silence_s
         while self._requests.get_num_connections() == 0 \
@@ -225,6 +226,9 @@ class LockstepQbo(RosQbo):
     @property
     def path_length_m(self) -> float | None:
         return self._state["path_length_m"] if self._truth else None
+
+    def timing(self) -> dict:
+        return {**super().timing(), "odom": odom_delivery(self)}
 
     def close(self) -> None:
         super().close()

@@ -93,6 +93,10 @@ class RosQbo:
         # cmd_vel -> odom: from a command's publication to the arrival of the first /odom
         # stamped at or after it (ROS seconds): the odom period plus the transport
         self.command_latencies_s: list[float] = []
+        # the stamps of the /odom messages heard after the start: a simulated node's
+        # ticks each stamp one anew (a standing world repeats its last)
+        self.odom_stamps: set[float] = set()
+        self._odom_after_s = float("inf")  # until the start is known
         self._commands_sent: deque[float] = deque()
         self._cmd_vel = advertise(interface.cmd_vel, Twist)
         self._cmd_joints = advertise(interface.cmd_joints, JointState)
@@ -113,6 +117,7 @@ class RosQbo:
         self._camera: rospy.Subscriber | None = None  # only while an image is awaited
         self._await_robot()
         self._t0 = rospy.get_time()
+        self._odom_after_s = self._t0
         self._next_tick_s = self._t0 + self.control_period_s
         self._origin = pose_of(self._odom)
 
@@ -124,6 +129,8 @@ class RosQbo:
             self._odom = message
             while self._commands_sent and self._commands_sent[0] <= stamp:
                 self.command_latencies_s.append(arrived - self._commands_sent.popleft())
+            if stamp > self._odom_after_s:
+                self.odom_stamps.add(stamp)
             self._lock.notify_all()
         self._write(self.interface.odom, message, message.header.stamp)
 
