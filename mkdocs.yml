@@ -55,4 +55,5 @@ nav:
       - Evaluation: results/evaluation.md
       - Missions: results/missions.md
       - Over ROS: results/ros.md
+      - Benchmark results: results/bench.md
   - Benchmarks: benchmarks.md

@@ -395,6 +395,69 @@ def bench_ros_loaded(runs: int = 2, burners: int = 2) -> list[Row]:
             Row("ros-loaded", "  runs reached", reached, f"of {runs}", "", None)]
 
 
+def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
+                       scenarios: tuple[str, ...] = ("open_space", "experiment1",
+                                                     "experiment2")) -> list[Row]:
+    """What a real Q.bo gets: for each scenario and seed, a master of its own and `qbo
+    sim-node` on it with the real driver's profile (silent sonars without an echo), its
+    time running at 1x as a robot's, then `qbo run --robot ros --no-ros-sim` attached to
+    it (no ground truth: the episode ends by what the robot senses).  Each run's status
+    and decisions against `--robot sim`'s on the same world."""
+    import sys
+    import tempfile
+
+    from server.ros.session import free_port, master_answers
+
+    rows, reached = [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for scenario in scenarios:
+            for seed in seeds:
+                out = Path(tmp) / f"{scenario}-{seed}"
+                _run_scenario(scenario, str(out) + "-sim", "--no-mcap", "--seed", str(seed),
+                              check=False)
+                sim = json.loads((Path(str(out) + "-sim") / "summary.json").read_text())
+                port = free_port()
+                env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{port}/",
+                       "ROS_IP": "127.0.0.1", "ROS_HOME": str(Path(tmp) / "ros-home")}
+                started = []
+                try:
+                    started.append(subprocess.Popen(
+                        [sys.executable, "-m", "server.ros.master", "--parent",
+                         str(os.getpid()), "--port", str(port)], env=env,
+                        stdout=subprocess.DEVNULL))
+                    give_up = time.monotonic() + 30
+                    while not master_answers(env["ROS_MASTER_URI"], 0.5):
+                        if time.monotonic() > give_up:
+                            raise RuntimeError("the bench's ROS master did not come up")
+                        time.sleep(0.1)
+                    node = subprocess.Popen(
+                        [sys.executable, "-m", "server.cli", "sim-node", scenario, "--seed",
+                         str(seed), "--parent", str(os.getpid())], env=env,
+                        stdout=subprocess.PIPE, text=True)
+                    started.append(node)
+                    node.stdout.readline()  # "qbo_sim: ready"
+                    subprocess.run([sys.executable, "-m", "server.cli", "run", scenario,
+                                    "--seed", str(seed), "--robot", "ros", "--no-ros-sim",
+                                    "--no-mcap", "--out", str(out)], env=env,
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                   timeout=900)
+                finally:
+                    for process in reversed(started):
+                        process.terminate()
+                        process.wait()
+                summary = json.loads((out / "summary.json").read_text())
+                reached += summary["reached"]
+                rows.append(Row(
+                    "ros-attached", f"{scenario} seed {seed}: {summary['status']} in "
+                    f"{summary['decisions']} decisions by what it sensed (sim: "
+                    f"{sim['status']} in {sim['decisions']}), robot time attached / sim",
+                    summary["sim_time_s"] / sim["sim_time_s"], "x", "reached", None,
+                    summary["reached"]))
+    total = len(seeds) * len(scenarios)
+    return [*rows, Row("ros-attached", "attached runs that reached (silent sonars, 1x)",
+                       reached, f"of {total}", "all", None, reached == total)]
+
+
 def _run_watched(out: Path) -> float | None:
     """`qbo run experiment1 --robot ros` with `rostopic hz` on its camera from the moment
     its master answers; the viewer's last reported rate (frames per wall second)."""
@@ -656,6 +719,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "ros": bench_ros,
     "ros-viewer": bench_ros_viewer,
     "ros-loaded": bench_ros_loaded,
+    "ros-attached": bench_ros_attached,
     "eval": bench_evaluation,
     "scaling": bench_scaling,
     "suite": bench_suite,
@@ -684,8 +748,9 @@ def run_benchmarks(out: Path, parts: list[str] | None = None) -> int:
         rows += part_rows
     print()
     print(format_table(rows))
-    record = {"date": datetime.now(UTC).isoformat(timespec="seconds"), "machine": machine,
-              "rows": [asdict(row) for row in rows]}
+    command = "qbo bench" + (f" --part {' '.join(parts)}" if parts else "")
+    record = {"command": command, "date": datetime.now(UTC).isoformat(timespec="seconds"),
+              "machine": machine, "rows": [asdict(row) for row in rows]}
     write_atomically(out, json.dumps(record, indent=2) + "\n")
     print(f"\nwritten: {out}")
     return 0

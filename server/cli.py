@@ -14,7 +14,7 @@
     qbo scenarios                    the scenarios under data/scenarios/, one a line
     qbo --version
     qbo sim-node SCENARIO [--real-time-factor X | --lockstep] [--ros-interface FILE.toml]
-                 [--parent PID]
+                 [--seed N] [--parent PID]
                  [ROS REMAPPINGS: cmd_vel:=/qbo/cmd_vel ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
@@ -274,7 +274,8 @@ def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
         ["--running", "--real-time-factor", repr(args.real_time_factor)]
     node_main(["--scenario", args.scenario, *pace,
                *(["--interface", str(args.ros_interface)] if args.ros_interface else []),
-               *(["--parent", str(args.parent)] if args.parent else []), *remaps])
+               *(["--parent", str(args.parent)] if args.parent else []),
+               *(["--seed", str(args.seed)] if args.seed is not None else []), *remaps])
     return 0
 
 
@@ -402,6 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "--robot ros --no-ros-sim --lockstep`): reproducible runs")
     node.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
                       help="other topic names, frames or rates ([ros] table)")
+    node.add_argument("--seed", type=int, default=None,
+                      help="the disturbances' seed (default: the scenario's)")
     node.add_argument("--parent", type=int, default=None, metavar="PID",
                       help="end when this process ends, even killed outright (for scripts)")
     node.set_defaults(handler=_sim_node)

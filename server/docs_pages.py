@@ -9,7 +9,9 @@
 - docs/reference/prolog.md: the decision programs' public predicates, from their PlDoc
   comments;
 - docs/results/tables.md: the evaluation tables, from the summaries committed under
-  docs/eval*/ (`qbo eval` wrote them), each with the command that reproduces it.
+  docs/eval*/ (`qbo eval` wrote them), each with the command that reproduces it;
+- docs/results/bench.md: the benchmark results committed under docs/bench/ (`qbo bench
+  --out`), each with its command, date and machine.
 
 `make docs` runs it before `mkdocs build --strict`; tests/test_docs.py fails when a
 committed page differs from what its sources generate.
@@ -188,10 +190,41 @@ def _number(value) -> str:
     return "-" if value is None else f"{value:g}"
 
 
+# ---------------------------------------------------------------- the benchmarks
+
+BENCH_DIR = DOCS / "bench"  # `qbo bench --out docs/bench/NAME.json` results, committed
+
+
+def bench_tables() -> str:
+    lines = [GENERATED_BY, "# Benchmark results", "",
+             "Each table is a `qbo bench` result committed under `docs/bench/`, shown whole, "
+             "with the command, the date and the machine it ran on.  A ratio is to the "
+             "ceiling or the reference measured in the same run; `met` or `MISSED` is the "
+             "goal's verdict, published either way.  [Benchmarks](../benchmarks.md) says "
+             "what each part measures and how.", ""]
+    for path in sorted(BENCH_DIR.glob("*.json")):
+        record = json.loads(path.read_text())
+        machine = record["machine"]
+        lines += [f"## `docs/bench/{path.name}`", "",
+                  f"`{record['command']}` on {record['date'][:10]}: {machine['cpu']}, "
+                  f"{machine['cores']} cores, {machine['memory']}, {machine['os']}, Python "
+                  f"{machine['python']}, {machine['swipl']}.", "",
+                  "| part | what | value | unit | ratio | goal | verdict |",
+                  "|---|---|---|---|---|---|---|"]
+        for row in record["rows"]:
+            verdict = "" if row["met"] is None else ("met" if row["met"] else "MISSED")
+            ratio = "" if row["ratio"] is None else f"{row['ratio']:.2f}"
+            lines.append(f"| {row['part']} | {_cell(row['what'])} | {row['value']:.4g} | "
+                         f"{_cell(row['unit'])} | {ratio} | {_cell(row['goal'])} | {verdict} |")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
 # ---------------------------------------------------------------- writing
 
 PAGES = {"reference/cli.md": cli_reference, "reference/scenarios.md": scenarios_reference,
-         "reference/prolog.md": prolog_reference, "results/tables.md": evaluation_tables}
+         "reference/prolog.md": prolog_reference, "results/tables.md": evaluation_tables,
+         "results/bench.md": bench_tables}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,7 +34,8 @@ SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
 # std_srvs/Empty, as Gazebo's: the scenario's world anew, paused (sim/ros_node.py)
 SIM_RESET_WORLD = "/qbo_sim/reset_world"
 # std_srvs/Trigger: what the node published since its world was new, JSON in `message`
-# ({"odom": the /odom messages its ticks published}): the server checks none was lost
+# ({"odom": the /odom messages its ticks published, "last_stamp_s": the last one's
+# stamp}): the server checks that it heard each of them
 SIM_PUBLISHED = "/qbo_sim/published"
 # std_msgs/Empty: the controller wants the next frame (rendered at the next camera tick,
 # whatever the cap on frames for other subscribers; sim/ros_node.py)

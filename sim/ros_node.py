@@ -23,7 +23,7 @@ subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of w
 so at 15x real time every frame of a 30 fps camera would halve the simulation's speed.  A
 frame the controller asks for (/qbo_sim/camera_request) is rendered at the next camera
 tick; other subscribers (rviz, image_view, `rostopic hz`) get at most `~viewer_fps`
-frames per wall second (a private parameter, default 10), shared by all of them, each
+frames per wall second (a private parameter, default 5), shared by all of them, each
 stamped with the robot time it shows.
 
 Lockstep (`--lockstep`, as CARLA's synchronous mode): the world stands until the
@@ -44,6 +44,7 @@ floor friction, as `--robot sim` draws them per action.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -105,9 +106,11 @@ from sim.world import World
 NODE_TICK_S = 1.0 / 60.0  # robot time a tick: 4 physics steps; 15, 5 and 30 Hz divide it
 SETTLE_S = 5 * CONTROL_PERIOD_S  # on the floor before the odometry starts, as --robot sim
 PAUSED_PERIOD_S = 0.02  # wall seconds between the sensors' messages while paused
-# frames per wall second for subscribers other than the controller: 10 renders cost
-# about 0.12 s of each wall second (12 ms each), which the simulation can spare
-VIEWER_FPS = 10.0
+# frames per wall second for subscribers other than the controller: each costs the node
+# some 12 ms to render and more to send (230 kB), and the viewer as much to take in on a
+# machine of two cores; at 10 a `rostopic hz` held experiment 1 to 0.62-0.81 of its
+# speed without (`qbo bench --part ros-viewer`), so 5
+VIEWER_FPS = 5.0
 RESET_WITHIN_S = 30.0  # wall seconds a reset_world call waits for the new world
 READY = "qbo_sim: ready"  # the line on stdout once the node publishes
 
@@ -185,7 +188,8 @@ class SimQboNode:
         subscribe(SIM_CAMERA_REQUEST, Empty, self._on_frame_asked, queue_size=1)
         self.reset_world = rospy.Service(SIM_RESET_WORLD, EmptyService, self._on_reset_world)
         self.published = rospy.Service(SIM_PUBLISHED, Trigger, lambda _request: TriggerResponse(
-            success=True, message=json.dumps({"odom": self._tick_odoms})))
+            success=True, message=json.dumps({"odom": self._tick_odoms,
+                                              "last_stamp_s": self._last_tick_odom_s})))
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
         # zero now, until the next: the real node has no command timeout either)
         self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)
@@ -211,6 +215,7 @@ class SimQboNode:
         self._ticks = 0
         self._images_sent = 0  # a lockstep controller counts them from its start
         self._tick_odoms = 0  # /odom messages of ticks (not of a standing world's repeats)
+        self._last_tick_odom_s = 0.0  # the last one's stamp
         self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
 
     def _reset_if_asked(self) -> bool:
@@ -433,6 +438,7 @@ class SimQboNode:
                                                topic.base_frame, linear, angular))
             if not everything:
                 self._tick_odoms += 1
+                self._last_tick_odom_s = stamp.to_sec()
             self.tf.publish(odometry_transform(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
                                                topic.base_frame))
             x, y, true_yaw = self.robot.true_pose()
@@ -522,6 +528,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenario", default=None, metavar="NAME|FILE.toml",
                         help="the world (default: a scenario's TOML on standard input)")
     parser.add_argument("--interface", type=Path, default=None, metavar="FILE.toml")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="the disturbances' seed instead of the scenario's")
     parser.add_argument("--start-time", type=float, default=1.0, metavar="S",
                         help="ROS time (s) at the start; 0 means 'no clock yet' to rospy")
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="X")
@@ -535,6 +543,8 @@ def main(argv: list[str] | None = None) -> None:
     interface = RosInterface() if args.interface is None else load_interface(args.interface)
     scenario = parse_scenario(sys.stdin.read(), "<standard input>") if args.scenario is None \
         else load_scenario(args.scenario)
+    if args.seed is not None:
+        scenario = dataclasses.replace(scenario, seed=args.seed)
     # every node started after this follows /clock (those already up read it at their start)
     rosgraph.Master("/qbo_sim").setParam("/use_sim_time", True)
     rospy.init_node("qbo_sim", argv=["qbo_sim", *remaps], anonymous=False,

@@ -203,13 +203,17 @@ def odom_delivery(robot: RosQbo, within_s: float = 5.0) -> dict:
 
     try:
         rospy.wait_for_service(SIM_PUBLISHED, timeout=within_s)
-        published = json.loads(rospy.ServiceProxy(SIM_PUBLISHED, Trigger)().message)["odom"]
+        said = json.loads(rospy.ServiceProxy(SIM_PUBLISHED, Trigger)().message)
     except (rospy.ROSException, rospy.ServiceException) as exc:
         return {"published": None, "heard": len(robot.odom_stamps), "error": str(exc)}
+
+    def heard() -> int:  # a free-running node publishes on: up to the count's last
+        return sum(stamp <= said["last_stamp_s"] for stamp in list(robot.odom_stamps))
+
     give_up = time.monotonic() + within_s
-    while len(robot.odom_stamps) < published and time.monotonic() < give_up:
+    while heard() < said["odom"] and time.monotonic() < give_up:
         time.sleep(0.01)
-    return {"published": published, "heard": len(robot.odom_stamps)}
+    return {"published": said["odom"], "heard": heard()}
 
 
 def _await(condition: Callable[[], bool], within_s: float, failure: str) -> None:
