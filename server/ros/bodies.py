@@ -22,7 +22,7 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from std_msgs.msg import Empty, String
 
 from server.ros.errors import RobotLost
-from server.ros.robot import Record, RosQbo
+from server.ros.robot import SENSOR_QUEUE, Record, RosQbo
 from sim.ros_interface import (
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
@@ -57,7 +57,7 @@ class SimTruthQbo(RosQbo):
         self._started = False  # the odometry origin and the clock's start are known
         self._unpause = advertise(SIM_UNPAUSE, Empty, queue_size=1)
         self._truth_subscribers = [
-            subscribe(SIM_GROUND_TRUTH, OdometryMsg, self._on_truth),
+            subscribe(SIM_GROUND_TRUTH, OdometryMsg, self._on_truth, queue_size=SENSOR_QUEUE),
             subscribe(SIM_CONTACTS, String, self._on_contacts, queue_size=100)]
         super().__init__(interface, record=record, silence_s=silence_s)
         self._started = True

@@ -56,6 +56,11 @@ from sim.ros_interface import (
 
 Record = Callable[[str, object, rospy.Time], None]  # (topic, message, time): the bag
 IMAGE_BUFF_BYTES = 2 ** 24  # rospy's receive buffer: several 320x240 rgb8 images
+# messages a sensor subscription holds while its callback (the bag's writer) is busy:
+# rospy drops the oldest beyond it.  At 10 (its usual size) the server lost 36 of 2,700
+# /odom beside two CPU burners (`qbo bench --part ros-loaded`); 1,000 /odom are a minute
+# of robot time and under 1 MB
+SENSOR_QUEUE = 1000
 # a sonar that has said nothing for this many of its periods heard no echo: the real
 # driver publishes only echoes (srf10_controller.cpp); 2.5 periods, so that one reading
 # lost on the way is not taken for no echo (0.5 s at the SRF10s' 5 Hz)
@@ -105,13 +110,16 @@ class RosQbo:
         # rate (sim/ros_node.py); a real camera streams, and nobody hears this
         self._frame_request = advertise(SIM_CAMERA_REQUEST, Empty, queue_size=1)
         self._subscribers = [
-            subscribe(interface.odom, OdometryMsg, self._on_odom),
-            subscribe(interface.joint_states, JointState, self._on_joints),
-            *(subscribe(name, PointCloud, self._on_sonar, callback_args=index)
+            subscribe(interface.odom, OdometryMsg, self._on_odom, queue_size=SENSOR_QUEUE),
+            subscribe(interface.joint_states, JointState, self._on_joints,
+                      queue_size=SENSOR_QUEUE),
+            *(subscribe(name, PointCloud, self._on_sonar, callback_args=index,
+                        queue_size=SENSOR_QUEUE)
               for index, name in enumerate(interface.sonars))]
         if record is not None:  # for the bag only: what rviz needs to replay the run
             self._subscribers += [
-                subscribe(name, kind, self._on_recorded, callback_args=name)
+                subscribe(name, kind, self._on_recorded, callback_args=name,
+                          queue_size=SENSOR_QUEUE)
                 for name, kind in (("/tf", TFMessage), ("/tf_static", TFMessage),
                                    (interface.camera_info, CameraInfo))]
         self._camera: rospy.Subscriber | None = None  # only while an image is awaited
