@@ -34,6 +34,11 @@ the node does it, publishes what it sensed on the robot's topics and replies on
 control period and draws its noise at the same calls as `--robot sim`'s, so a run over
 ROS makes the same decisions as one in the server's own process.
 
+Its services: `stop_base` (the real base's), `/qbo_sim/reset_world` (std_srvs/Empty, as
+Gazebo's: the scenario's world anew, paused, ROS time going on; `qbo serve --robot ros`
+calls it before each mission but the first) and `/qbo_sim/published` (std_srvs/Trigger:
+how many /odom messages its ticks published, for the server to check it heard them all).
+
 Also, for scoring only (a real robot has none of these): the true pose on
 /qbo_sim/ground_truth, the contacts that begin on /qbo_sim/contacts, the obstacles on the
 latched /qbo_sim/world, and the scenario's events' obstacles taken on
