@@ -225,7 +225,8 @@ def test_messages_carry_what_the_robot_interface_reads():
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
 def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_runs):
     """In lockstep the node's world moves only at the server's requests: however busy
     the machine, the run over ROS (master, node, bag) is --robot sim's, transcript and
@@ -258,7 +259,8 @@ def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_run
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
 def test_experiment2_in_lockstep_reaches_after_the_placed_obstacle_as_sim(tmp_path,
                                                                           shared_runs):
     sim = shared_runs("experiment2")
@@ -448,7 +450,8 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
 def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path):
     """The simulated Q.bo is up before the first client (its topics and /clock are there
     for rostopic) and stays up: one node for two episodes, its world reset between them
@@ -559,7 +562,8 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
 def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path, shared_runs):
     """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets, no ground truth.  The
     robot here is a simulated node that the test starts on its own master with `qbo
