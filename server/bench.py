@@ -406,7 +406,7 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
     import sys
     import tempfile
 
-    from server.ros.session import free_port, master_answers
+    from server.ros.session import Process, free_port, master_answers
 
     rows, reached = [], 0
     with tempfile.TemporaryDirectory() as tmp:
@@ -419,23 +419,23 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
                 port = free_port()
                 env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{port}/",
                        "ROS_IP": "127.0.0.1", "ROS_HOME": str(Path(tmp) / "ros-home")}
-                started = []
+                started: list[Process] = []  # stopped by their pids, newest first
                 try:
-                    started.append(subprocess.Popen(
-                        [sys.executable, "-m", "server.ros.master", "--parent",
-                         str(os.getpid()), "--port", str(port)], env=env,
+                    started.append(Process(
+                        "rosmaster", [sys.executable, "-m", "server.ros.master", "--parent",
+                                      str(os.getpid()), "--port", str(port)], env,
                         stdout=subprocess.DEVNULL))
                     give_up = time.monotonic() + 30
                     while not master_answers(env["ROS_MASTER_URI"], 0.5):
                         if time.monotonic() > give_up:
                             raise RuntimeError("the bench's ROS master did not come up")
                         time.sleep(0.1)
-                    node = subprocess.Popen(
-                        [sys.executable, "-m", "server.cli", "sim-node", scenario, "--seed",
-                         str(seed), "--parent", str(os.getpid())], env=env,
+                    node = Process(
+                        "qbo_sim", [sys.executable, "-m", "server.cli", "sim-node", scenario,
+                                    "--seed", str(seed), "--parent", str(os.getpid())], env,
                         stdout=subprocess.PIPE, text=True)
                     started.append(node)
-                    node.stdout.readline()  # "qbo_sim: ready"
+                    node.popen.stdout.readline()  # "qbo_sim: ready"
                     subprocess.run([sys.executable, "-m", "server.cli", "run", scenario,
                                     "--seed", str(seed), "--robot", "ros", "--no-ros-sim",
                                     "--no-mcap", "--out", str(out)], env=env,
@@ -443,8 +443,7 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
                                    timeout=900)
                 finally:
                     for process in reversed(started):
-                        process.terminate()
-                        process.wait()
+                        process.stop()
                 summary = json.loads((out / "summary.json").read_text())
                 reached += summary["reached"]
                 rows.append(Row(
@@ -464,14 +463,14 @@ def _run_watched(out: Path) -> float | None:
     import re
     import sys
 
-    from server.ros.session import master_answers
+    from server.ros.session import Process, master_answers
 
-    run = subprocess.Popen([sys.executable, "-m", "server.cli", "run", "experiment1", "--out",
-                            str(out), "--no-mcap", "--robot", "ros"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    run = Process("qbo run", [sys.executable, "-m", "server.cli", "run", "experiment1", "--out",
+                              str(out), "--no-mcap", "--robot", "ros"], dict(os.environ),
+                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     viewer, said = None, out.with_name(out.name + "-rostopic.txt")
     try:
-        while viewer is None and run.poll() is None:
+        while viewer is None and run.alive():
             ports = [line[line.index("--port") + 1] for line in _command_lines(run.pid)
                      if "server.ros.master" in line]
             uri = f"http://127.0.0.1:{ports[0]}/" if ports else None
@@ -479,16 +478,15 @@ def _run_watched(out: Path) -> float | None:
                 env = {**os.environ, "ROS_MASTER_URI": uri, "ROS_IP": "127.0.0.1",
                        "ROS_HOME": str(out.parent / "ros-home")}
                 with said.open("w") as sink:
-                    viewer = subprocess.Popen(["rostopic", "hz", "--wall-time",
-                                               "/stereo/left/image_raw"], env=env,
-                                              stdout=sink, stderr=subprocess.STDOUT)
+                    viewer = Process("rostopic hz", ["rostopic", "hz", "--wall-time",
+                                                     "/stereo/left/image_raw"], env,
+                                     stdout=sink, stderr=subprocess.STDOUT)
             time.sleep(0.05)
-        run.wait()
-    finally:
+        run.popen.wait()
+    finally:  # by their pids: SIGTERM, then SIGKILL if one does not end
         for process in (viewer, run):
-            if process is not None and process.poll() is None:
-                process.terminate()
-                process.wait()
+            if process is not None:
+                process.stop()
     rates = re.findall(r"average rate: ([0-9.]+)", said.read_text()) if said.exists() else []
     return float(rates[-1]) if rates else None
 
