@@ -91,13 +91,24 @@ LINES = st.one_of(
 ).map(lambda line: line.replace(b"\n", b""))
 
 
+# 10,000 lines in 200 examples of 50: Hypothesis's own work is some 3 ms an example
+# (60 s for one line an example, 2026-12-17), the server's a fraction of a millisecond
+LINES_PER_EXAMPLE = 50
+
+
 @pytest.mark.slow
-@settings(max_examples=10_000, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-@given(line=LINES)
-def test_fuzzed_operator_lines(fuzz_server, line):
+@settings(max_examples=10_000 // LINES_PER_EXAMPLE, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                 HealthCheck.data_too_large])
+@given(lines=st.lists(LINES, min_size=LINES_PER_EXAMPLE, max_size=LINES_PER_EXAMPLE))
+def test_fuzzed_operator_lines(fuzz_server, lines):
     """10,000 generated lines: the server answers each as PROTOCOL.md says, a bad one
     never moves the robot and is logged with the line and the reason."""
+    for line in lines:
+        _answered_as_the_protocol_says(fuzz_server, line)
+
+
+def _answered_as_the_protocol_says(fuzz_server, line: bytes) -> None:
     conn, reader, executor, transcript = fuzz_server
     answered, errors_before = len(executor.operators), len(transcript.entries)
     conn.sendall(line + b"\n")
