@@ -21,7 +21,7 @@ import numpy as np
 
 from classifier.dataset import Sample, Seen, load_image, load_manifest
 from classifier.recognizer import CLASSES, METHODS, NONE, Detection, Recognizer, model_path, train
-from sim.files import write_atomically
+from sim.host.files import write_atomically
 from sim.looks import TARGET_NAMES
 
 

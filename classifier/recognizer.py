@@ -42,7 +42,7 @@ from classifier.features import (
     proposals,
     range_m,
 )
-from sim.files import write_atomically
+from sim.host.files import write_atomically
 from sim.looks import TARGET_NAMES
 
 REPO = Path(__file__).resolve().parents[1]

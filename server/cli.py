@@ -33,19 +33,19 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from server.cli_robot import USAGE_ERROR, add_robot_options, robot_flags, ros_options, sim_node
 from sim.version import version
 
 if TYPE_CHECKING:
-    from sim.stopping import Stopping
+    from sim.host.stopping import Stopping
 
-USAGE_ERROR = 2
 SCENARIO_HELP = "a name under data/scenarios/ (qbo scenarios lists them) or a TOML file"
 
 
 def _stop_on_signals() -> Stopping:
     """SIGINT and SIGTERM stop the command once, never while it writes its record
-    (sim/stopping.py); the command then exits with the Stopping's exit_code."""
-    from sim.stopping import install
+    (sim/host/stopping.py); the command then exits with the Stopping's exit_code."""
+    from sim.host.stopping import install
 
     return install()
 
@@ -69,56 +69,19 @@ def _bench(args: argparse.Namespace) -> int:
 def _scenario(args: argparse.Namespace):
     from dataclasses import replace
 
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     return scenario if args.seed is None else replace(scenario, seed=args.seed)
 
 
-def _ros_options(args: argparse.Namespace):
-    """The RosOptions of --robot ros, None for --robot sim; ValueError names a bad one."""
-    import os
-
-    if args.robot == "sim":
-        given = [flag for flag, value in (("--ros-sim/--no-ros-sim", args.ros_sim),
-                                          ("--ros-interface", args.ros_interface),
-                                          ("--real-time-factor", args.real_time_factor),
-                                          ("--lockstep", args.lockstep or None))
-                 if value is not None]
-        if given:
-            raise ValueError(f"{', '.join(given)}: only with --robot ros")
-        return None
-    from server.ros.session import ros_available
-
-    missing = ros_available()
-    if missing is not None:  # before server.ros.missions, which imports rosbag
-        raise ValueError(missing)
-    from server.ros.missions import RosOptions
-
-    simulate = args.ros_sim if args.ros_sim is not None else "ROS_MASTER_URI" not in os.environ
-    if args.real_time_factor is not None and args.real_time_factor <= 0:
-        raise ValueError(f"--real-time-factor must be positive, got {args.real_time_factor:g}")
-    if args.real_time_factor is not None and not simulate:
-        raise ValueError("--real-time-factor: a real robot runs in real time (--no-ros-sim)")
-    if args.real_time_factor is not None and args.lockstep:
-        raise ValueError("--real-time-factor and --lockstep: a lockstep world moves only "
-                         "when the server asks, as fast as it answers")
-    if args.ros_interface is not None:
-        from sim.ros_interface import load_interface
-
-        load_interface(args.ros_interface)  # InterfaceError (a ValueError) names what is wrong
-    if args.gui:
-        raise ValueError("--gui: with --robot ros the world is the ROS node's (no window)")
-    return RosOptions(simulate, args.ros_interface, args.real_time_factor, args.lockstep)
-
-
 def _serve(args: argparse.Namespace) -> int:
     from server.ros.errors import RosError, RosSetupError
-    from server.run import LiveOptions, serve
+    from server.run import LiveOptions, ServeOptions, serve
     from server.wire.listener import ServerError
 
     try:
-        ros = _ros_options(args)
+        ros = ros_options(args)
     except ValueError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -134,9 +97,10 @@ def _serve(args: argparse.Namespace) -> int:
     live = LiveOptions(args.host, args.live_port, pace) if args.live else None
     stopping = _stop_on_signals()  # the episode under way ends `interrupted`
     try:
-        serve(_scenario(args), args.host, args.port, args.out, episodes=args.episodes,
-              gui=args.gui, idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
-              mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program)
+        serve(_scenario(args), ServeOptions(
+            args.host, args.port, args.out, episodes=args.episodes, gui=args.gui,
+            idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
+            mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program))
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -153,7 +117,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from server.run import run
+    from server.run import RunOptions, run
     from server.wire.decision_client import DECIDE_PL, check_program
 
     scenario = _scenario(args)  # checked here, so that a bad file is exit 2 at once
@@ -163,57 +127,29 @@ def _run(args: argparse.Namespace) -> int:
         print(f"qbo run: --program: {error}", file=sys.stderr)
         return USAGE_ERROR
     try:
-        _ros_options(args)
+        ros_options(args)
     except ValueError as error:
         print(f"qbo run: {error}", file=sys.stderr)
         return USAGE_ERROR
     client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
     stopping = _stop_on_signals()  # run() passes it on to the server, which ends the record
     try:
-        return run(args.scenario, scenario, args.out, port=args.port, seed=args.seed,
-                   client=client, gui=args.gui, program=program, mcap=not args.no_mcap,
-                   robot_options=_robot_flags(args))
+        return run(args.scenario, scenario, args.out, RunOptions(
+            port=args.port, seed=args.seed, client=client, gui=args.gui, program=program,
+            mcap=not args.no_mcap, robot_options=tuple(robot_flags(args))))
     except KeyboardInterrupt:
         return stopping.exit_code
 
 
-def _robot_flags(args: argparse.Namespace) -> list[str]:
-    """The robot's options again, for the `qbo serve` that `qbo run` starts."""
-    flags = ["--robot", args.robot]
-    if args.ros_sim is not None:
-        flags.append("--ros-sim" if args.ros_sim else "--no-ros-sim")
-    if args.ros_interface is not None:
-        flags += ["--ros-interface", str(args.ros_interface)]
-    if args.real_time_factor is not None:
-        flags += ["--real-time-factor", repr(args.real_time_factor)]
-    if args.lockstep:
-        flags.append("--lockstep")
-    return flags
-
-
-def _add_robot_options(parser: argparse.ArgumentParser) -> None:
-    robot = parser.add_argument_group("the robot")
-    robot.add_argument("--robot", choices=("sim", "ros"), default="sim",
-                       help="sim: PyBullet in this process (default); ros: over ROS 1 topics")
-    robot.add_argument("--ros-sim", action=argparse.BooleanOptionalAction, default=None,
-                       help="start a ROS master on 127.0.0.1 and a simulated Q.bo node "
-                            "(default unless ROS_MASTER_URI is set); --no-ros-sim: drive "
-                            "the robot of ROS_MASTER_URI (README: On a real Q.bo)")
-    robot.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
-                       help="topic names, frames and rates ([ros] table); default Q.bo's")
-    robot.add_argument("--real-time-factor", type=float, default=None, metavar="X",
-                       help="with --ros-sim, hold the simulation to X times real time "
-                            "(default: as fast as it runs)")
-    robot.add_argument("--lockstep", action="store_true",
-                       help="the simulated node's world moves only when the server asks, "
-                            "one control tick at a time: the decisions of --robot sim, "
-                            "however busy the machine (with --no-ros-sim: a node started "
-                            "by `qbo sim-node --lockstep`)")
-
-
 def _eval(args: argparse.Namespace) -> int:
     from server.evaluation.cluster import check_engine
-    from server.evaluation.harness import evaluate, format_goal_table, format_table, plan_jobs
+    from server.evaluation.harness import (
+        EvalOptions,
+        evaluate,
+        format_goal_table,
+        format_table,
+        plan_jobs,
+    )
     from server.evaluation.methods import get_method, method_names
 
     suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
@@ -236,8 +172,8 @@ def _eval(args: argparse.Namespace) -> int:
     print(f"qbo eval: {len(jobs_list)} episodes on {where}; record in {args.out}",
           file=sys.stderr)
     stopping = _stop_on_signals()  # the evaluation stops its workers, keeps a consistent record
-    summary = evaluate(jobs_list, args.out, jobs=args.jobs, timeout_s=args.timeout,
-                       engine=args.executor, address=args.address)
+    summary = evaluate(jobs_list, args.out, EvalOptions(
+        jobs=args.jobs, timeout_s=args.timeout, engine=args.executor, address=args.address))
     print(format_table(summary))
     if "mission" in suites:
         print(format_goal_table(summary))
@@ -250,37 +186,8 @@ def _eval(args: argparse.Namespace) -> int:
     return stopping.exit_code if summary["interrupted"] else 0
 
 
-def _sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
-    """The simulated Q.bo as a ROS node of its own on ROS_MASTER_URI's master, its time
-    running, until Ctrl-C or SIGTERM (sim/ros_node.py)."""
-    import os
-
-    from server.ros.session import master_answers, ros_available
-
-    missing = ros_available()
-    uri = os.environ.get("ROS_MASTER_URI", "")
-    why = missing or ("" if uri else "ROS_MASTER_URI is not set: start a master (roscore) "
-                                     "and point it there") or \
-        ("" if master_answers(uri) else f"no ROS master answers at ROS_MASTER_URI={uri}")
-    if why:
-        print(f"qbo sim-node: {why}", file=sys.stderr)
-        return USAGE_ERROR
-    from sim.scenario import load_scenario
-
-    load_scenario(args.scenario)  # a bad name or file: exit 2 here, before the node starts
-    from sim.ros_node import main as node_main
-
-    pace = ["--lockstep"] if args.lockstep else \
-        ["--running", "--real-time-factor", repr(args.real_time_factor)]
-    node_main(["--scenario", args.scenario, *pace,
-               *(["--interface", str(args.ros_interface)] if args.ros_interface else []),
-               *(["--parent", str(args.parent)] if args.parent else []),
-               *(["--seed", str(args.seed)] if args.seed is not None else []), *remaps])
-    return 0
-
-
 def _scenarios(_args: argparse.Namespace) -> int:
-    from sim.scenario import SCENARIO_DIR, load_scenario
+    from sim.scenario_file import SCENARIO_DIR, load_scenario
 
     for path in sorted(SCENARIO_DIR.glob("*.toml")):
         scenario = load_scenario(path)
@@ -332,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--live-speed", type=float, default=None, metavar="FACTOR",
                        help="with --live, hold episodes to robot time x FACTOR (default 1; "
                             "not with --robot ros, whose clock is the robot's)")
-    _add_robot_options(serve)
+    add_robot_options(serve)
     serve.set_defaults(handler=_serve)
 
     run = commands.add_parser("run", help="one episode: server and decide.pl; exit 0 if reached")
@@ -349,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true", help="open the PyBullet window")
     run.add_argument("--no-mcap", action="store_true", help="do not write episode.mcap")
-    _add_robot_options(run)
+    add_robot_options(run)
     run.set_defaults(handler=_run)
 
     train = commands.add_parser("train", help="train the recognisers, report them side by side")
@@ -407,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the disturbances' seed (default: the scenario's)")
     node.add_argument("--parent", type=int, default=None, metavar="PID",
                       help="end when this process ends, even killed outright (for scripts)")
-    node.set_defaults(handler=_sim_node)
+    node.set_defaults(handler=sim_node)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
     bench.add_argument("--out", type=Path, default=Path("bench.json"),
@@ -419,10 +326,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim.cores import limit_to_one_core
+    from sim.host.cores import limit_to_one_core
 
     stopping = _stop_on_signals()  # first: a Ctrl-C while the modules load is a clean stop
-    limit_to_one_core()  # before numpy loads (sim/cores.py: why)
+    limit_to_one_core()  # before numpy loads (sim/host/cores.py: why)
     # `kill -USR1 PID`: every thread's stack on stderr, for a run that seems stuck
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     argv = sys.argv[1:] if argv is None else argv

@@ -74,7 +74,7 @@ def _cell(text: str) -> str:
 # ---------------------------------------------------------------- the scenarios
 
 def scenarios_reference() -> str:
-    from sim.scenario import SCENARIO_DIR, load_scenario
+    from sim.scenario_file import SCENARIO_DIR, load_scenario
 
     lines = [GENERATED_BY, "# Scenarios", "",
              "`qbo run NAME` and `qbo serve NAME` take a name from this list or a path to a "

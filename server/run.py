@@ -28,11 +28,11 @@ from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pys
 from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript, transcript_name
+from sim.host.stopping import deferred
 from sim.scenario import Scenario
-from sim.stopping import deferred
 
 if TYPE_CHECKING:  # the simulation (and ROS) load only where they run
-    from server.actions.sim_executor import SimExecutor
+    from server.actions.goal_executor import GoalExecutor
     from server.ros.missions import RosOptions
 
 LISTENING = "qbo serve: listening on"
@@ -40,24 +40,36 @@ SETUP_ERROR = 2  # qbo serve's exit for a usage, scenario, robot or ROS set-up e
 LIVE = "qbo serve: live view on"
 
 
-def serve(scenario: Scenario, host: str, port: int, out: Path | None, *,
-          episodes: int | None = None, gui: bool = False, idle_timeout_s: float = 300.0,
-          allow_remote: bool = False, mcap: bool = True, live: LiveOptions | None = None,
-          ros: RosOptions | None = None, program: Path | None = None) -> None:
-    """With `out`, each episode's record, episode.mcap included unless not `mcap`; with
-    `live`, a Foxglove WebSocket server streams every episode while it runs; with `ros`,
-    the robot is driven over ROS 1 (server/ros): a simulated Q.bo node that stays up
-    from the start, its world reset for each mission, or the real robot of
-    ROS_MASTER_URI.  `program`: the decision program that
-    will connect, when known (`qbo run` says which), for the records' metadata."""
+@dataclass(frozen=True)
+class ServeOptions:
+    """How `qbo serve` serves: where it listens, what it records, what it drives."""
+
+    host: str = "127.0.0.1"
+    port: int = 0  # 0: a free port, said on stdout (LISTENING)
+    out: Path | None = None  # each episode's record, when given
+    episodes: int | None = None  # missions to serve before it exits; None: until stopped
+    gui: bool = False  # PyBullet's window
+    idle_timeout_s: float = 300.0  # a silent client is dropped after this
+    allow_remote: bool = False  # listen on an address that is not loopback
+    mcap: bool = True  # episode.mcap in each record
+    live: LiveOptions | None = None  # a Foxglove WebSocket server streams every episode
+    ros: RosOptions | None = None  # the robot over ROS 1 (server/ros)
+    program: Path | None = None  # the decision program that will connect, when known
+
+
+def serve(scenario: Scenario, options: ServeOptions) -> None:
+    """One mission per connection, until `options.episodes` are over or a stop.  With
+    `options.ros`, the robot is driven over ROS 1 (server/ros): a simulated Q.bo node
+    that stays up from the start, its world reset for each mission, or the real robot of
+    ROS_MASTER_URI.  `options.program` goes into the records' metadata (`qbo run` says
+    which program it starts)."""
     from classifier.recognizer import load_or_train
 
     recognizer = load_or_train("svm")
     with contextlib.ExitStack() as stack:
+        ros = options.ros
         session = None if ros is None else stack.enter_context(ros_session(ros))
-        _serve(scenario, recognizer, host, port, out, episodes=episodes, gui=gui,
-               idle_timeout_s=idle_timeout_s, allow_remote=allow_remote, mcap=mcap, live=live,
-               ros=ros, session=session, program=program)
+        _serve(scenario, recognizer, options, session)
 
 
 def ros_session(ros: RosOptions):
@@ -71,37 +83,36 @@ def ros_session(ros: RosOptions):
     return RosSession(own_master=ros.simulate)
 
 
-def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | None, *,
-           episodes: int | None, gui: bool, idle_timeout_s: float, allow_remote: bool,
-           mcap: bool, live: LiveOptions | None, ros: RosOptions | None, session,
-           program: Path | None) -> None:
+def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> None:
+    from server.actions.goal_executor import GoalExecutor
     from server.actions.pictures import PictureQueue
-    from server.actions.sim_executor import SimExecutor
     from server.foxglove.recorder import RunDescription, mcap_recorder
     from server.ros.errors import RobotLost  # imports no ROS
 
+    out, episodes, ros = options.out, options.episodes, options.ros
     if ros is not None:
         from server.ros.missions import mission_body
         if ros.simulate:  # up before the first client: /clock runs, its topics are there
             session.standing_sim(scenario, ros.interface_file, ros.real_time_factor,
                                  lockstep=ros.lockstep)
-    server = ActionServer(host, port, allow_remote=allow_remote)
+    server = ActionServer(options.host, options.port, allow_remote=options.allow_remote)
     print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
           f"(scenario {scenario.name}, seed {scenario.seed}"
           f"{'' if ros is None else ', robot over ROS at ' + session.master_uri})", flush=True)
     missions = 0
     pictures = PictureQueue()
-    view = None if live is None else start_live_view(live, allow_remote)
-    current: SimExecutor | None = None  # the goal just served, while its mission goes on
+    view = None if options.live is None else start_live_view(options.live,
+                                                              options.allow_remote)
+    current: GoalExecutor | None = None  # the goal just served, while its mission goes on
 
-    def new_mission() -> SimExecutor:
+    def new_mission() -> GoalExecutor:
         """The first goal's executor of a new mission, in a fresh world."""
         nonlocal missions
         missions += 1
         folder = None if out is None else (out if episodes == 1 else
                                            out / f"episode{missions}")
-        mcap_path = None if folder is None or not mcap else folder / "episode.mcap"
-        about = RunDescription(scenario, program, robot="sim" if ros is None else "ros")
+        mcap_path = None if folder is None or not options.mcap else folder / "episode.mcap"
+        about = RunDescription(scenario, options.program, robot="sim" if ros is None else "ros")
         if view is not None:
             recorder = view.recorder(mcap_path, about)
         else:
@@ -109,7 +120,7 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
         body = None if ros is None else mission_body(session, scenario, ros, folder)
         # a real robot's record has no truth to draw
         drawn = pictures if ros is None or ros.simulate else None
-        return SimExecutor(scenario, recognizer, folder, gui=gui, pictures=drawn,
+        return GoalExecutor(scenario, recognizer, folder, gui=options.gui, pictures=drawn,
                           observer=recorder, body=body)
 
     def episode(conn) -> None:
@@ -122,11 +133,11 @@ def _serve(scenario: Scenario, recognizer, host: str, port: int, out: Path | Non
                 recorder = executor.observer
                 name = transcript_name(scenario.goals, executor.goal_index)
                 transcript = Transcript(None if folder is None else folder / name,
-                                        executor.sim_time_s,
+                                        executor.robot_time_s,
                                         listener=None if recorder is None else recorder.wire)
             result = serve_episode(conn, executor, transcript,
                                    max_decisions=scenario.limits.max_decisions,
-                                   idle_timeout_s=idle_timeout_s)
+                                   idle_timeout_s=options.idle_timeout_s)
         except RobotLost as lost:  # recorded as server_error; the next client, a fresh robot
             print(f"qbo serve: episode {missions}: {lost}; the next client gets a fresh "
                   f"{'node' if ros.simulate else 'connection to the robot'}", file=sys.stderr,
@@ -217,11 +228,24 @@ def tee_stdout(path: Path) -> Iterator[None]:
         os.close(saved)
 
 
-def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
-        seed: int | None = None, client: str = "pyswip", gui: bool = False,
-        program: Path = DECIDE_PL, mcap: bool = True,
-        robot_options: list[str] | None = None) -> int:
-    """`robot_options`: `qbo serve`'s robot flags (--robot ros ...), passed on."""
+@dataclass(frozen=True)
+class RunOptions:
+    """How `qbo run` runs its episode: the server's flags and the decision program."""
+
+    port: int = 0  # the server's; 0: a free one
+    seed: int | None = None  # the disturbances' seed instead of the scenario's
+    client: str = "pyswip"  # how the program runs: pyswip in this process, or swipl
+    gui: bool = False
+    program: Path = DECIDE_PL
+    mcap: bool = True
+    robot_options: tuple[str, ...] = ()  # `qbo serve`'s robot flags (--robot ros ...)
+
+
+def run(scenario_arg: str, scenario: Scenario, out: Path,
+        options: RunOptions = RunOptions()) -> int:
+    """`qbo serve SCENARIO_ARG` in a process of its own and the decision program against
+    it; the record in `out`; the exit code `qbo run` returns."""
+    port, seed, client, program = options.port, options.seed, options.client, options.program
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
@@ -229,11 +253,11 @@ def run(scenario_arg: str, scenario: Scenario, out: Path, *, port: int = 0,
                "--out", str(out), "--episodes", "1", "--record-program", str(program)]
     if seed is not None:
         command += ["--seed", str(seed)]
-    if gui:
+    if options.gui:
         command.append("--gui")
-    if not mcap:
+    if not options.mcap:
         command.append("--no-mcap")
-    command += robot_options or []
+    command += options.robot_options
     server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
     interrupted = False
     try:

@@ -28,10 +28,9 @@ from sim.scenario import (
     Pose,
     Scenario,
     Target,
-    dump_scenario,
     footprint_distance,
-    parse_scenario,
 )
+from sim.scenario_file import dump_scenario, parse_scenario
 
 TARGET_KEEP_OUT_M = 0.45  # so that the reach distance (0.5 m) stays reachable
 START_KEEP_OUT_M = ROBOT_CLEARANCE_M + 0.15  # room to turn in place at the start

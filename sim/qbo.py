@@ -18,7 +18,7 @@ import numpy as np
 
 from sim.disturbances import Disturbances
 from sim.geometry import normalize_degrees
-from sim.quiet import silenced
+from sim.host.quiet import silenced
 from sim.robot import (
     BODY_RADIUS_M,
     CAMERA_HEIGHT,
@@ -74,7 +74,7 @@ class SimQbo:
     def __init__(self, world: World, start: Pose, disturbances: Disturbances, *,
                  tick_s: float = CONTROL_PERIOD_S):
         """`tick_s`: the robot time one tick() lets pass, a whole number of physics
-        steps (the ROS node, sim/ros_node.py, ticks finer than the control period to
+        steps (the ROS node, server/ros/sim_node.py, ticks finer than the control period to
         publish at the real robot's rates)."""
         steps = round(tick_s / PHYSICS_STEP_S)
         if steps < 1 or abs(steps * PHYSICS_STEP_S - tick_s) > 1e-9:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.host.quiet import import_pybullet, silenced
 from sim.looks import (
     FLOOR,
     OBSTACLE_COLOURS,
@@ -21,7 +22,6 @@ from sim.looks import (
     TARGET_COLOURS,
     WHITE,
 )
-from sim.quiet import import_pybullet, silenced
 from sim.scenario import Box, Distractor, Scenario, Target
 
 p = import_pybullet()

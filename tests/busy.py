@@ -18,7 +18,7 @@ import subprocess
 import sys
 
 # a core's worth of pure-Python work that ends with its parent
-BURNER = ("import signal, sys; from sim.lifetime import end_with_parent; "
+BURNER = ("import signal, sys; from sim.host.lifetime import end_with_parent; "
           "end_with_parent(int(sys.argv[1]), signal.SIGKILL)\n"
           "while True: pass")
 

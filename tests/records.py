@@ -15,9 +15,9 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from server.run import run
+from server.run import RunOptions, run
 from server.wire.decision_client import BELIEFS_PL, DECIDE_PL
-from sim.scenario import load_scenario
+from sim.scenario_file import load_scenario
 
 PROGRAMS = {"decide": DECIDE_PL, "beliefs": BELIEFS_PL}
 # decide.pl through pyswip and beliefs.pl through the swipl executable: both clients run
@@ -48,8 +48,8 @@ class Record:
 
 def record_run(scenario: str, seed: int, program: str, out: Path) -> Record:
     """`qbo run SCENARIO --seed SEED` with `program` into `out`, now."""
-    code = run(scenario, load_scenario(scenario), out, seed=seed, client=CLIENTS[program],
-               program=PROGRAMS[program])
+    code = run(scenario, load_scenario(scenario), out,
+               RunOptions(seed=seed, client=CLIENTS[program], program=PROGRAMS[program]))
     return Record(out, code)
 
 

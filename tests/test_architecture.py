@@ -23,7 +23,16 @@ ALLOWED = {
     "server.ros": {"server.ros", "sim"},
     "classifier": {"classifier", "sim"},
     "sim": {"sim"},
+    # the machine's helpers (atomic files, process lifetime, stops, quiet, cores)
+    "sim.host": set(),
 }
+for _allowed in ALLOWED.values():  # every layer may use the machine's helpers
+    _allowed.add("sim.host")
+# ROS 1's Python packages (Debian's): only server/ros may import them
+ROS_MODULES = ("rospy", "rosgraph", "rosbag", "rosmaster", "roslaunch", "rosservice",
+               "rostopic", "rosnode", "tf2_ros", "tf2_msgs", "std_msgs", "std_srvs",
+               "geometry_msgs", "nav_msgs", "sensor_msgs", "rosgraph_msgs")
+MAX_LINES = 400  # a Python file a newcomer reads in one sitting
 
 
 def _modules() -> dict[str, Path]:
@@ -36,8 +45,8 @@ def _modules() -> dict[str, Path]:
     return found
 
 
-def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
-    """The project modules `path` imports (a `from package import module` counts)."""
+def _imported_names(path: Path) -> set[str]:
+    """Every module name `path` imports (a `from package import module` counts)."""
     names = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
@@ -45,7 +54,12 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module)
             names.update(f"{node.module}.{alias.name}" for alias in node.names)
-    return {name for name in names if name in modules}
+    return names
+
+
+def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+    """The project modules `path` imports."""
+    return {name for name in _imported_names(path) if name in modules}
 
 
 def _graph() -> dict[str, set[str]]:
@@ -108,3 +122,18 @@ def test_no_test_module_imports_another():
             wrong += [f"{path.name} imports {name}" for name in names
                       if name.split(".")[-1].startswith("test_")]
     assert not wrong, "\n".join(wrong)
+
+
+def test_only_server_ros_imports_ros():
+    """The PyBullet body (sim/) and everything else run without ROS installed."""
+    wrong = [f"{module} imports {name}" for module, path in sorted(_modules().items())
+             if not module.startswith("server.ros")
+             for name in sorted(_imported_names(path)) if name.split(".")[0] in ROS_MODULES]
+    assert not wrong, "\n".join(wrong)
+
+
+def test_no_python_file_is_longer_than_a_sitting():
+    files = [p for package in (*PACKAGES, "tests") for p in (REPO / package).rglob("*.py")]
+    long = [f"{p.relative_to(REPO)}: {n} lines" for p in sorted(files)
+            if (n := len(p.read_text().splitlines())) > MAX_LINES]
+    assert not long, f"over {MAX_LINES} lines:\n" + "\n".join(long)

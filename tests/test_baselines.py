@@ -8,17 +8,18 @@ from dataclasses import replace
 import pytest
 
 from server.actions.executor import EndStatus
-from server.actions.sim_executor import SimExecutor
+from server.actions.goal_executor import GoalExecutor
 from server.baselines import bug2, paper_python, planner
 from server.baselines.bug2 import Bug2, _on_line
 from server.baselines.decider import run_decider
 from server.baselines.navigation import distance_to_segment
 from server.baselines.planner import MAX_MOVE_M, Planner, _cut
-from sim.scenario import Box, load_scenario
+from sim.scenario import Box
+from sim.scenario_file import load_scenario
 
 
 def _run(decide, scenario, recognizer) -> tuple[dict, list[str]]:
-    executor = SimExecutor(scenario, recognizer, None)
+    executor = GoalExecutor(scenario, recognizer, None)
     run_decider(executor, scenario.limits.max_decisions, decide)
     return executor.final_summary, executor.operators
 

@@ -5,7 +5,7 @@ reached, and its log shows the belief that made the difference where decide.pl's
 import pytest
 
 from server.evaluation.methods import run_method
-from sim.scenario import load_scenario
+from sim.scenario_file import load_scenario
 
 pytestmark = pytest.mark.slow  # whole episodes, read back
 

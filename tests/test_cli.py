@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from server.cli import build_parser
-from sim.scenario import SCENARIO_DIR
+from sim.scenario_file import SCENARIO_DIR
 
 QBO = [sys.executable, "-m", "server.cli"]
 REPO = Path(__file__).resolve().parents[1]

@@ -20,7 +20,7 @@ from distributed import LocalCluster
 
 from server.actions.executor import EndStatus
 from server.evaluation.cluster import DASK_CONFIG, run_on_dask
-from server.evaluation.harness import evaluate, plan_jobs
+from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from tests.workloads import fake_episode, flaky_work
 
 # a real cluster each (its scheduler, workers and nanny processes): one at a time
@@ -79,8 +79,9 @@ def test_an_evaluation_attaches_to_a_running_cluster(tmp_path):
     with dask.config.set(DASK_CONFIG), LocalCluster(
             n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
             worker_dashboard_address=None) as cluster:
-        summary = evaluate(jobs, tmp_path, jobs=1, work=fake_episode, progress=None,
-                           engine="dask", address=cluster.scheduler_address, pictures=False)
+        summary = evaluate(jobs, tmp_path, EvalOptions(
+            jobs=1, engine="dask", address=cluster.scheduler_address, pictures=False),
+            work=fake_episode, progress=None)
         assert len(cluster.workers) == 1  # still there
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     assert [(r["seed"], r["status"]) for r in rows] == [("1", "reached"), ("2", "crashed"),

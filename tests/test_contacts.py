@@ -6,7 +6,7 @@ import json
 import pytest
 
 from server.evaluation.methods import run_method
-from sim.scenario import parse_scenario
+from sim.scenario_file import parse_scenario
 from sim.world import World
 
 PARTS = {"shell", "tyres", "caster", "left_wheel", "right_wheel", "head_pan_link",

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from server.actions.executor import EndStatus
-from server.evaluation.harness import evaluate, format_table, plan_jobs
+from server.evaluation.harness import EvalOptions, evaluate, format_table, plan_jobs
 from server.evaluation.stats import wilson_interval
 from server.evaluation.workers import run_supervised
 from tests.workloads import fake_episode, flaky_work
@@ -30,7 +30,7 @@ def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
 
 def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):
     jobs = plan_jobs(["static"], 3, 1, ["bug2"], [1.0])
-    summary = evaluate(jobs, tmp_path, jobs=2, work=fake_episode, progress=None)
+    summary = evaluate(jobs, tmp_path, EvalOptions(jobs=2), work=fake_episode, progress=None)
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     assert [(r["seed"], r["status"]) for r in rows] == [("1", "reached"), ("2", "crashed"),
                                                         ("3", "reached")], rows
@@ -68,9 +68,9 @@ def test_a_short_real_evaluation_agrees_and_repeats_on_dask(tmp_path):
     gives the same results, also when Dask schedules the episodes."""
     jobs = plan_jobs(["static"], 1, 3, ["paper", "paper-python"], [1.0]) \
         + plan_jobs(["dynamic"], 1, 5, ["bug2"], [1.0])
-    first = evaluate(jobs, tmp_path / "a", jobs=2, pictures=False, progress=None)
-    again = evaluate([jobs[0], jobs[-1]], tmp_path / "b", jobs=2, pictures=False,
-                     progress=None, engine="dask")
+    first = evaluate(jobs, tmp_path / "a", EvalOptions(jobs=2, pictures=False), progress=None)
+    again = evaluate([jobs[0], jobs[-1]], tmp_path / "b",
+                     EvalOptions(jobs=2, pictures=False, engine="dask"), progress=None)
     assert again["engine"] == "dask"
     table = format_table(first)
     assert first["paper_vs_paper_python"] == {"compared": 1, "equal": 1, "different": []}, table

@@ -18,7 +18,7 @@ import pytest
 from server.foxglove.live import LiveView
 from server.foxglove.topics import TOPIC_NAMES
 from server.wire.decision_client import DECIDE_PL, run_pyswip
-from sim.scenario import load_scenario, parse_scenario
+from sim.scenario_file import load_scenario, parse_scenario
 from tests.mcap_files import raw_messages, read_mcap
 from tests.viewers import LiveClient, serve_live
 
@@ -198,13 +198,13 @@ def _listening(process: psutil.Process) -> list[tuple[str, int]]:
 
 def test_a_late_viewer_gets_the_scene_and_then_the_run(recognizer):
     from server.actions.executor import EndStatus, EpisodeResult
-    from server.actions.sim_executor import SimExecutor
+    from server.actions.goal_executor import GoalExecutor
 
     view = LiveView("127.0.0.1", 0, pace=20.0)
     try:
         assert ("127.0.0.1", view.address[1]) in _listening(psutil.Process())
         assert all(host == "127.0.0.1" for host, _ in _listening(psutil.Process()))
-        executor = SimExecutor(load_scenario("experiment1"), recognizer, None,
+        executor = GoalExecutor(load_scenario("experiment1"), recognizer, None,
                                observer=view.recorder(None))
         with LiveClient(view.address[1]) as client:  # joins after the scene was logged
             client.await_channels(["/world", "/tf"])
@@ -231,11 +231,11 @@ def test_viewers_that_subscribe_unsubscribe_and_leave_cause_no_error(caplog, rec
     logs through Python's logging: on stderr outside pytest)."""
     caplog.set_level(logging.WARNING)
     from server.actions.executor import EndStatus, EpisodeResult
-    from server.actions.sim_executor import SimExecutor
+    from server.actions.goal_executor import GoalExecutor
 
     view = LiveView("127.0.0.1", 0, pace=20.0)
     try:
-        executor = SimExecutor(load_scenario("experiment1"), recognizer, None,
+        executor = GoalExecutor(load_scenario("experiment1"), recognizer, None,
                                observer=view.recorder(None))
         with LiveClient(view.address[1]) as first, LiveClient(view.address[1]) as second:
             for client in (first, second):

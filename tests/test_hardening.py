@@ -31,8 +31,8 @@ from server.actions.atomic import (
 )
 from server.actions.echoes import EchoMemory
 from server.actions.executor import DIRECTED_OPERATORS, SensorBlock, Sighting
-from server.bench import LineClient
 from server.evaluation.workers import process_alive
+from server.wire.line_client import LineClient
 from server.wire.protocol import (
     BARE_OPERATORS,
     MAX_LINE_BYTES,

@@ -17,9 +17,10 @@ from pathlib import Path
 import pytest
 
 from server.evaluation.goals import goal_success
-from server.evaluation.harness import evaluate, plan_jobs
+from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from sim.generator import random_scenario
-from sim.scenario import ScenarioError, dump_scenario, load_scenario, parse_scenario
+from sim.scenario import ScenarioError
+from sim.scenario_file import dump_scenario, load_scenario, parse_scenario
 from tests.mcap_files import read_mcap
 
 REPO = Path(__file__).resolve().parents[1]
@@ -266,7 +267,7 @@ def test_goal_success_counts_reached_tried_and_planned():
 @pytest.mark.slow
 def test_a_short_mission_evaluation_records_per_goal_success(tmp_path):
     jobs = plan_jobs(["mission"], 1, 2, ["beliefs"], [1.0])
-    summary = evaluate(jobs, tmp_path, jobs=1, progress=None)
+    summary = evaluate(jobs, tmp_path, EvalOptions(jobs=1), progress=None)
     row = summary["table"][0]
     assert row["suite"] == "mission" and row["episodes"] == 1
     places = row["goal_success"]["by_place"]

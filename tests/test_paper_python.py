@@ -2,12 +2,12 @@
 
 import pytest
 
-from server.actions.sim_executor import SimExecutor
+from server.actions.goal_executor import GoalExecutor
 from server.baselines.paper_python import run_in_process
 from server.run import run
 from server.wire.transcript import read_transcript
 from sim.generator import random_scenario
-from sim.scenario import dump_scenario, load_scenario
+from sim.scenario_file import dump_scenario, load_scenario
 
 pytestmark = pytest.mark.slow  # whole episodes, read back
 
@@ -28,7 +28,7 @@ def test_python_rules_send_the_prolog_programs_operators(tmp_path, shared_runs, 
         run(str(source), scenario, paper)
     prolog = [text for _, side, text in read_transcript(paper / "transcript.txt")
               if side == "client"]
-    executor = SimExecutor(scenario, recognizer, None)
+    executor = GoalExecutor(scenario, recognizer, None)
     status, operators = run_in_process(executor, scenario.limits.max_decisions)
     python = [str(op) for op in operators]
     first = next((i for i, pair in enumerate(zip(python, prolog, strict=False))

@@ -11,11 +11,11 @@ import sys
 
 import pytest
 
-from server.actions.sim_executor import SimExecutor
-from server.evaluation.harness import evaluate, plan_jobs
+from server.actions.goal_executor import GoalExecutor
+from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from server.evaluation.methods import run_program
 from server.wire.decision_client import REPO
-from sim.scenario import load_scenario
+from sim.scenario_file import load_scenario
 
 EXAMPLE = REPO / "prolog" / "examples" / "last_seen.pl"
 
@@ -62,7 +62,7 @@ def test_a_missing_program_is_a_usage_error(tmp_path):
 def test_an_evaluation_records_bad_programs_and_goes_on(tmp_path):
     programs = [_write(tmp_path, name, text) for name, (text, _, _) in BAD_PROGRAMS.items()]
     jobs = plan_jobs(["static"], 1, 3, [], [1.0], programs=[*map(str, programs), str(EXAMPLE)])
-    summary = evaluate(jobs, tmp_path / "eval", jobs=2, pictures=False, progress=None)
+    summary = evaluate(jobs, tmp_path / "eval", EvalOptions(jobs=2, pictures=False), progress=None)
     rows = {r["method"]: r for r in csv.DictReader((tmp_path / "eval" / "results.csv").open())}
     assert set(rows) == {*BAD_PROGRAMS, "last_seen"}, rows
     for name, (_, status, words) in BAD_PROGRAMS.items():
@@ -76,7 +76,7 @@ def test_an_evaluation_records_bad_programs_and_goes_on(tmp_path):
 def test_a_silent_program_is_stopped_and_named(tmp_path, recognizer):
     silent = _write(tmp_path, "silent", ":- use_module('{wire}').\n"
                     "top(H, P) :- qbo_episode(H, P, [_, _]>>sleep(600)).\n")
-    executor = SimExecutor(load_scenario("experiment1"), recognizer, None)
+    executor = GoalExecutor(load_scenario("experiment1"), recognizer, None)
     decided = run_program(silent, executor, 200, None, idle_timeout_s=1.0)
     assert executor.final_summary["status"] == "client_disconnected"
     assert "still running" in decided.error and "killed" in decided.error, decided.error

@@ -1,6 +1,6 @@
 """Ctrl-C as a terminal sends it (SIGINT to the whole process group) and SIGTERM, at
 different moments of a run: every command leaves a whole record and exits 128 + the
-signal's number (sim/stopping.py, server/run.py's signals_passed_on)."""
+signal's number (sim/host/stopping.py, server/run.py's signals_passed_on)."""
 
 from __future__ import annotations
 
@@ -190,7 +190,7 @@ def test_qbo_run_killed_outright_leaves_its_server_to_finish_quietly(tmp_path):
 # a process whose main thread waits in recv while the stop lands on another thread
 STOP_ON_ANOTHER_THREAD = """
 import signal, socket, threading, time
-from sim import stopping
+from sim.host import stopping
 stopping.install()
 other = threading.Thread(target=time.sleep, args=(30,), daemon=True)
 other.start()

@@ -30,8 +30,8 @@ class DecisionBudget:
     def body(self) -> Robot:
         return self.inner.body
 
-    def sim_time_s(self) -> float:
-        return self.inner.sim_time_s()
+    def robot_time_s(self) -> float:
+        return self.inner.robot_time_s()
 
     def sense(self) -> SensorBlock:
         return self.inner.sense()

@@ -3,7 +3,7 @@
 A decider is whatever chooses the next action: the decision program over the wire
 (server/wire/episode.py), its rules in Python (baselines/paper_python.py), the planners
 and Bug2 (baselines/).  An executor is the body side: the atomic actions on a robot
-(actions/sim_executor.py on the simulated Q.bo), or a recorded episode played back
+(actions/goal_executor.py on the simulated Q.bo), or a recorded episode played back
 (server/wire/replay.py).  Every decider talks to every executor through `Executor`.
 
 The vocabulary is the paper's: an `Operator` names an atomic action, a `SensorBlock`
@@ -161,7 +161,7 @@ class Executor(Protocol):
     ground truth), for deciders that compose moves of their own from the primitives
     of actions/atomic.py.  It is read between decisions; it moves only in `perform`."""
 
-    def sim_time_s(self) -> float:
+    def robot_time_s(self) -> float:
         """The robot's clock in seconds since the episode (or mission) began, for records.
         Any time."""
 

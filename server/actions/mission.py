@@ -1,11 +1,11 @@
 """A mission on the simulated Q.bo: one world for every goal of a scenario.
 
 PROTOCOL.md, Missions: the goals of a scenario in order, each one episode (one
-connection), in a world that is not reset between them.  `SimMission` is what outlives
+connection), in a world that is not reset between them.  `Mission` is what outlives
 a goal: the world and the robot (its odometry runs on), the echo memory and the scan
 direction of the atomic actions, the scenario's events (each fires once a mission),
 the record (trace.jsonl, summary.json with a row per goal, the pictures, the observer).
-actions/sim_executor.py's SimExecutor is one goal of it.
+actions/goal_executor.py's GoalExecutor is one goal of it.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from classifier.recognizer import Recognizer
 from server.actions.echoes import EchoMemory
 from server.actions.watch import EpisodeObserver, WatchedRobot
 from sim.disturbances import Disturbances
-from sim.files import write_atomically
 from sim.geometry import normalize_degrees
+from sim.host.files import write_atomically
 from sim.qbo import SimQbo
 from sim.robot import Robot
 from sim.scenario import Scenario
@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads 
     from server.actions.pictures import PictureQueue
 
 
-class SimMission:
+class Mission:
     """One world for all the goals of a scenario: built once, kept across its goals.
     The record folder (`out_dir`) is the mission's; summary.json holds a row per goal.
 
@@ -163,7 +163,7 @@ class SimMission:
                 self.snapshots.append((key, picture))
 
 
-# A mission's world and robot given from outside (SimMission's `body`): an object with
+# A mission's world and robot given from outside (Mission's `body`): an object with
 # World's obstacles, body_name, add_obstacle, snapshot and close, and a robot with SimQbo's
 # record keeping (true_pose, path, path_length_m, collisions, contacts, wall_s,
 # begin_action, reset_odometry) beside the Robot interface.
@@ -179,7 +179,7 @@ def rounded(value: float | None, digits: int) -> float | None:
     return None if value is None else round(value, digits)
 
 
-def odometry_heading_error_deg(mission: SimMission) -> float | None:
+def odometry_heading_error_deg(mission: Mission) -> float | None:
     """How far the odometry heading is from the truth (slip, scrapes, drift)."""
     truth = mission.robot.true_pose()
     if truth is None:
@@ -189,7 +189,7 @@ def odometry_heading_error_deg(mission: SimMission) -> float | None:
     return normalize_degrees(yaw - believed)
 
 
-def contact_counts(mission: SimMission) -> dict | None:
+def contact_counts(mission: Mission) -> dict | None:
     """How many contacts began, per part of the body and per thing touched (None: no
     simulator tells)."""
     if not mission.has_truth:

@@ -25,8 +25,8 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
-from sim.files import write_atomically
-from sim.lifetime import ignore_ctrl_c_and_end_with_parent
+from sim.host.files import write_atomically
+from sim.host.lifetime import ignore_ctrl_c_and_end_with_parent
 from sim.looks import HOME, TARGET_COLOURS
 from sim.scenario import Box, Scenario
 
@@ -149,7 +149,7 @@ def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, ob
 
 
 def save_figure(figure, path: Path, **savefig_options) -> None:
-    """A figure as a PNG file, written whole (sim/files.py); the figure is closed."""
+    """A figure as a PNG file, written whole (sim/host/files.py); the figure is closed."""
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", **savefig_options)
     plt.close(figure)

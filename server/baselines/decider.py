@@ -28,11 +28,11 @@ def demo(name: str, decide: Callable[[Executor], EndStatus],
     experiment 1 by default), print one line, return the episode's summary: what each
     baseline's `main()` does, so that any of them can be tried in one command."""
     from classifier.recognizer import load_or_train
-    from server.actions.sim_executor import SimExecutor
-    from sim.scenario import load_scenario
+    from server.actions.goal_executor import GoalExecutor
+    from sim.scenario_file import load_scenario
 
     scenario = load_scenario(scenario_name)
-    executor = SimExecutor(scenario, load_or_train("svm"), None)
+    executor = GoalExecutor(scenario, load_or_train("svm"), None)
     run_decider(executor, scenario.limits.max_decisions, decide)
     s = executor.final_summary
     print(f"{name} in {scenario.name} (seed {scenario.seed}): {s['status']} after "

@@ -40,8 +40,8 @@ from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
-from sim.files import write_atomically
 from sim.generator import SUITES
+from sim.host.files import write_atomically
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
@@ -152,11 +152,22 @@ def _job_fields(job: Job) -> dict:
 
 # ------------------------------------------------------------------ the supervisor
 
-def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
-             timeout_s: float = EPISODE_TIMEOUT_S, work=run_job, pictures: bool = True,
-             progress=sys.stderr, engine: str = "local", address: str | None = None) -> dict:
-    """Run every job on `engine` (cluster.ENGINES; `address`: a running Dask scheduler);
+@dataclass(frozen=True)
+class EvalOptions:
+    """Where and how an evaluation runs."""
+
+    jobs: int = 2  # workers
+    timeout_s: float = EPISODE_TIMEOUT_S  # an episode's bound (wall), then it is `hung`
+    pictures: bool = True  # the plots of the record
+    engine: str = "local"  # cluster.ENGINES
+    address: str | None = None  # a running Dask scheduler's (engine dask)
+
+
+def evaluate(jobs_list: list[Job], out: Path, options: EvalOptions = EvalOptions(), *,
+             work=run_job, progress=sys.stderr) -> dict:
+    """Run every job (`work(job, out)`, run_job unless a test says) as `options` say;
     write the record in `out`; return summary.json's content."""
+    jobs, engine, address = options.jobs, options.engine, options.address
     check_engine(engine, address)  # before the record folder is made
     out.mkdir(parents=True, exist_ok=True)
     results_path, paths_path = out / "results.csv", out / "paths.jsonl"
@@ -187,7 +198,7 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
         interrupted = False
         try:
             run_tasks(engine, [(job, str(out)) for job in jobs_list], work, jobs=jobs,
-                      timeout_s=timeout_s, on_end=on_end, address=address)
+                      timeout_s=options.timeout_s, on_end=on_end, address=address)
         except KeyboardInterrupt:
             interrupted = True
     bar.close()
@@ -197,7 +208,7 @@ def evaluate(jobs_list: list[Job], out: Path, *, jobs: int = 2,
     summary = summarize(rows, jobs_list, time.perf_counter() - started, jobs, interrupted)
     summary["engine"] = engine if address is None else f"{engine} at {address}"
     write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
-    if pictures and rows:
+    if options.pictures and rows:
         from server.evaluation.plots import draw_all
         draw_all(out, rows, [json.loads(line) for line in paths_path.open()])
     return summary

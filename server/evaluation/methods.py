@@ -1,6 +1,6 @@
 """The methods an evaluation compares, registered by name.
 
-Every method drives the same SimExecutor (the same robot, recogniser, events and
+Every method drives the same GoalExecutor (the same robot, recogniser, events and
 judge), so that only the deciding differs.  A method is a function that runs one
 episode on a fresh executor and returns what it decided; a new method is one
 `register(...)` call, and a name registered twice is an error.
@@ -26,7 +26,7 @@ from pathlib import Path
 
 from classifier.recognizer import Recognizer
 from server.actions.executor import EndStatus, EpisodeResult
-from server.actions.sim_executor import SimExecutor
+from server.actions.goal_executor import GoalExecutor
 from server.baselines.bug2 import Bug2
 from server.baselines.decider import run_decider
 from server.baselines.paper_python import run_in_process
@@ -56,7 +56,7 @@ class Decided:
 
 # A method runs one episode: (executor, max_decisions, record folder or None) -> Decided.
 # It must end with executor.finish called exactly once.
-MethodRun = Callable[[SimExecutor, int, "Path | None"], Decided]
+MethodRun = Callable[[GoalExecutor, int, "Path | None"], Decided]
 
 
 @dataclass(frozen=True)
@@ -137,19 +137,19 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
 
         observer = mcap_recorder(out_dir / "episode.mcap", RunDescription(
             scenario, method.program, method=method.name))
-    executor = SimExecutor(scenario, recognizer, out_dir, observer=observer)
+    executor = GoalExecutor(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
     return EpisodeRun(executor.mission.final_summary, decided.operators, path, decided.error)
 
 
 def _program_over_tcp(program: Path) -> MethodRun:
-    def run(executor: SimExecutor, max_decisions: int, out_dir: Path | None) -> Decided:
+    def run(executor: GoalExecutor, max_decisions: int, out_dir: Path | None) -> Decided:
         return run_program(program, executor, max_decisions, out_dir)
     return run
 
 
-def run_program(program: Path, executor: SimExecutor, max_decisions: int,
+def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
                 out_dir: Path | None, *, idle_timeout_s: float = IDLE_TIMEOUT_S) -> Decided:
     """One episode of a decision program (swipl, a free port of its own, so that parallel
     runs never meet); for a mission, its goals one connection each.  A program that
@@ -194,13 +194,13 @@ def run_program(program: Path, executor: SimExecutor, max_decisions: int,
     return Decided(operators, error)
 
 
-def _paper_python(executor: SimExecutor, max_decisions: int, _out: Path | None) -> Decided:
+def _paper_python(executor: GoalExecutor, max_decisions: int, _out: Path | None) -> Decided:
     _, operators = run_in_process(executor, max_decisions)
     return Decided([str(operator) for operator in operators])
 
 
 def _navigator(make: Callable) -> MethodRun:
-    def run(executor: SimExecutor, max_decisions: int, _out: Path | None) -> Decided:
+    def run(executor: GoalExecutor, max_decisions: int, _out: Path | None) -> Decided:
         run_decider(executor, max_decisions, lambda budgeted: make(budgeted).run())
         return Decided(executor.operators)
     return run

@@ -3,7 +3,7 @@ crashes or hangs costs that task only.
 
 Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that
 runs `work(task)` for one task at a time, in a session of its own, with one BLAS
-thread (sim/cores.py).  Each task's end is reported exactly once: the value when it
+thread (sim/host/cores.py).  Each task's end is reported exactly once: the value when it
 returned, else how it failed as an EndStatus: ERROR with the traceback of an
 exception, CRASHED with the exit code when the process died, HUNG when it ran past the
 timeout.  A dead or hung worker is killed with its whole process group (a decision
@@ -52,7 +52,7 @@ def _serve_tasks(conn: Connection, work: Callable, parent_pid: int) -> None:
     """The worker's loop: a task in, its result out, until told to stop (None)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the supervisor's to handle
     os.setsid()  # a process group of its own: killed whole, with what it started
-    from sim.cores import limit_to_one_core
+    from sim.host.cores import limit_to_one_core
 
     limit_to_one_core()
     threading.Thread(target=_end_when_orphaned, args=(parent_pid,), daemon=True).start()

@@ -55,7 +55,8 @@ from server.foxglove.topics import CAMERA_OPTICAL_FRAME, SONAR_FRAMES, Channels
 from sim.geometry import normalize_degrees
 from sim.qbo import SONAR_FAN_DEG, camera_intrinsics
 from sim.robot import Odometry
-from sim.scenario import Box, Scenario, dump_scenario
+from sim.scenario import Box, Scenario
+from sim.scenario_file import dump_scenario
 from sim.version import version
 
 # robot seconds between two chunks written out to the file: a process killed outright
@@ -129,7 +130,7 @@ class FoxgloveRecorder:
         self._writer = None
         if mcap_path is not None:
             mcap_path.parent.mkdir(parents=True, exist_ok=True)
-            # one compression thread: an episode process uses one core (sim/cores.py)
+            # one compression thread: an episode process uses one core (sim/host/cores.py)
             self._writer = foxglove.open_mcap(
                 self._partial_path(), allow_overwrite=True, context=channels.context,
                 writer_options=MCAPWriteOptions(compression_threads=0))

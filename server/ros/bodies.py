@@ -1,8 +1,8 @@
 """A mission's body over ROS (actions/mission.py's MissionBody): a world and a robot.
 
-On a simulated Q.bo node (sim/ros_node.py), which publishes its ground truth, contacts and
-obstacles on topics of its own (sim/ros_interface.py's SIM_*): `SimTruthQbo` is a RosQbo
-with that truth beside it, in the shape SimMission reads from a simulated body (true_pose,
+On a simulated Q.bo node (server/ros/sim_node.py), which publishes its ground truth, contacts and
+obstacles on topics of its own (server/ros/interface.py's SIM_*): `SimTruthQbo` is a RosQbo
+with that truth beside it, in the shape Mission reads from a simulated body (true_pose,
 path, path_length_m, contacts, collisions), and `SimNodeWorld` the world as it reads it
 (its obstacles, an event's obstacle placed, body names).  On a real robot: `RealQbo` and
 `RealWorld`, which know no truth (None), so the episode ends by what the robot senses.
@@ -22,8 +22,7 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from std_msgs.msg import Empty, String
 
 from server.ros.errors import RobotLost
-from server.ros.robot import SENSOR_QUEUE, Record, RosQbo
-from sim.ros_interface import (
+from server.ros.interface import (
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
     SIM_PLACE_OBSTACLE,
@@ -37,6 +36,7 @@ from sim.ros_interface import (
     pose_of,
     subscribe,
 )
+from server.ros.robot import SENSOR_QUEUE, Record, RosQbo
 from sim.scenario import Box
 
 

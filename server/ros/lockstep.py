@@ -1,4 +1,4 @@
-"""Lockstep over ROS: the controller's side of sim/ros_node.py's `--lockstep`.
+"""Lockstep over ROS: the controller's side of server/ros/sim_node.py's `--lockstep`.
 
 A free-running robot moves on while its controller thinks, so a run over ROS depends on
 how busy the machine is.  In lockstep (as CARLA's synchronous mode) the simulated node's
@@ -27,9 +27,7 @@ from std_msgs.msg import String
 
 from server.ros.bodies import odom_delivery
 from server.ros.errors import RobotLost, RosError
-from server.ros.robot import IMAGE_BUFF_BYTES, Record, RosQbo
-from sim.robot import Odometry
-from sim.ros_interface import (
+from server.ros.interface import (
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
     SIM_LOCKSTEP_REPLY,
@@ -39,6 +37,8 @@ from sim.ros_interface import (
     image_of,
     subscribe,
 )
+from server.ros.robot import IMAGE_BUFF_BYTES, Record, RosQbo
+from sim.robot import Odometry
 
 
 class LockstepChannel:

@@ -1,7 +1,7 @@
 """A ROS master for one run: `python -m server.ros.master --parent PID --port N`.
 
 rosmaster itself (Debian's python3-rosmaster), in a process that ends with the run that
-started it (sim/lifetime.py): a bare rosmaster ignores SIGINT and outlives a killed
+started it (sim/host/lifetime.py): a bare rosmaster ignores SIGINT and outlives a killed
 parent.  It listens where ROS_IP says (server/ros/session.py sets 127.0.0.1).
 """
 
@@ -11,7 +11,7 @@ import argparse
 import signal
 import sys
 
-from sim.lifetime import end_with_parent
+from sim.host.lifetime import end_with_parent
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,7 +1,7 @@
 """A mission's body over ROS, made for `qbo serve --robot ros` (server/run.py).
 
 `RosOptions` is what the command line says; `mission_body` makes, for one mission, the
-world and robot that actions/mission.py's SimMission takes as its `body`: with `simulate`,
+world and robot that actions/mission.py's Mission takes as its `body`: with `simulate`,
 the session's standing simulated Q.bo node, its world reset to the scenario's start (new,
 as `--robot sim` builds a new one), else the real robot on the session's master.  With a
 record folder, the mission's rosbag goes beside the rest of the record.  Closing the world
@@ -15,9 +15,9 @@ from pathlib import Path
 
 from server.ros.bag import BagRecorder
 from server.ros.bodies import RealQbo, RealWorld, SimNodeWorld, SimTruthQbo
+from server.ros.interface import RosInterface, load_interface
 from server.ros.lockstep import LockstepQbo
 from server.ros.session import RosSession
-from sim.ros_interface import RosInterface, load_interface
 from sim.scenario import Scenario
 
 BAG_NAME = "episode.bag"

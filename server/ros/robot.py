@@ -30,17 +30,7 @@ from std_msgs.msg import Empty, String
 from tf2_msgs.msg import TFMessage
 
 from server.ros.errors import RobotLost, RosSetupError
-from sim.geometry import normalize_degrees
-from sim.qbo import CONTROL_PERIOD_S
-from sim.robot import (
-    HEAD_PAN_LIMIT_DEG,
-    HEAD_SPEED_RADPS,
-    HEAD_TILT_MAX_DEG,
-    HEAD_TILT_MIN_DEG,
-    SONAR_MAX_M,
-    Odometry,
-)
-from sim.ros_interface import (
+from server.ros.interface import (
     ACTION_TOPIC,
     SIM_CAMERA_REQUEST,
     RosInterface,
@@ -52,6 +42,16 @@ from sim.ros_interface import (
     sonar_range_of,
     subscribe,
     twist_message,
+)
+from sim.geometry import normalize_degrees
+from sim.qbo import CONTROL_PERIOD_S
+from sim.robot import (
+    HEAD_PAN_LIMIT_DEG,
+    HEAD_SPEED_RADPS,
+    HEAD_TILT_MAX_DEG,
+    HEAD_TILT_MIN_DEG,
+    SONAR_MAX_M,
+    Odometry,
 )
 
 Record = Callable[[str, object, rospy.Time], None]  # (topic, message, time): the bag
@@ -107,7 +107,7 @@ class RosQbo:
         self._cmd_joints = advertise(interface.cmd_joints, JointState)
         self._actions = advertise(ACTION_TOPIC, String, queue_size=100)
         # a simulated camera renders a frame asked for here at once, others at a capped
-        # rate (sim/ros_node.py); a real camera streams, and nobody hears this
+        # rate (server/ros/sim_node.py); a real camera streams, and nobody hears this
         self._frame_request = advertise(SIM_CAMERA_REQUEST, Empty, queue_size=1)
         self._subscribers = [
             subscribe(interface.odom, OdometryMsg, self._on_odom, queue_size=SENSOR_QUEUE),

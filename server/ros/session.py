@@ -4,11 +4,11 @@
 (server/ros/master.py) on a free 127.0.0.1 port with /use_sim_time set, else it attaches
 to the master of ROS_MASTER_URI (a real robot's).  Either way it makes this process's one
 node (`rospy.init_node`, which would retry for ever without a master, so the master is
-asked first).  `SimNode` is the simulated Q.bo (sim/ros_node.py) in a process of its own.
+asked first).  `SimNode` is the simulated Q.bo (server/ros/sim_node.py) in a process of its own.
 
 Every process started here runs in a session of its own (a terminal's Ctrl-C reaches the
 run only, which stops them in order), ends with its parent if the parent is killed
-outright (sim/lifetime.py), and is stopped by its pid: SIGTERM, then SIGKILL.
+outright (sim/host/lifetime.py), and is stopped by its pid: SIGTERM, then SIGKILL.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ import xmlrpc.client
 from pathlib import Path
 
 from server.ros.errors import RobotLost, RosError, RosSetupError
-from sim.scenario import Scenario, dump_scenario
+from sim.scenario import Scenario
+from sim.scenario_file import dump_scenario
 
 MASTER_START_S = 15.0  # wall seconds a master or node may take to come up
 STOP_S = 5.0  # wall seconds between SIGTERM and SIGKILL
@@ -213,12 +214,12 @@ class RosSession:
 
 
 class SimNode:
-    """sim/ros_node.py in a process of its own; ready once it publishes."""
+    """server/ros/sim_node.py in a process of its own; ready once it publishes."""
 
     def __init__(self, scenario: Scenario, env: dict[str, str], interface_file: Path | None,
                  *, start_time_s: float, real_time_factor: float | None,
                  lockstep: bool = False):
-        command = [sys.executable, "-m", "sim.ros_node", "--parent", str(os.getpid()),
+        command = [sys.executable, "-m", "server.ros.sim_node", "--parent", str(os.getpid()),
                    "--start-time", repr(start_time_s)]
         if interface_file is not None:
             command += ["--interface", str(interface_file)]
@@ -233,7 +234,7 @@ class SimNode:
         self._await_ready()
 
     def _await_ready(self) -> None:
-        from sim.ros_node import READY
+        from server.ros.sim_node import READY
 
         ready = threading.Event()
 
@@ -256,11 +257,11 @@ class SimNode:
                                f"{MASTER_START_S:g} s")
 
     def reset_world(self) -> None:
-        """The node's world anew (sim/ros_node.py's reset_world service), paused."""
+        """The node's world anew (server/ros/sim_node.py's reset_world service), paused."""
         import rospy
         from std_srvs.srv import Empty
 
-        from sim.ros_interface import SIM_RESET_WORLD
+        from server.ros.interface import SIM_RESET_WORLD
 
         try:
             rospy.wait_for_service(SIM_RESET_WORLD, timeout=MASTER_START_S)

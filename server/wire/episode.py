@@ -39,7 +39,7 @@ from server.wire.protocol import (
     quote,
 )
 from server.wire.transcript import Transcript
-from sim.stopping import deferred
+from sim.host.stopping import deferred
 
 log = logging.getLogger("qbo.server")
 

@@ -47,7 +47,7 @@ class ReplayExecutor:
         self.first_sensed_s: float | None = None  # perf_counter at sense(), for benchmarks
         self.finished_s: float | None = None  # perf_counter at finish()
 
-    def sim_time_s(self) -> float:
+    def robot_time_s(self) -> float:
         return float(len(self.operators))  # one "second" an operator: a readable clock
 
     def sense(self) -> SensorBlock:

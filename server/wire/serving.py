@@ -33,7 +33,7 @@ def serve_episode(conn: socket.socket, executor: Executor, transcript: Transcrip
 
 
 class MissionExecutor(Executor, Protocol):
-    """An executor of one goal of a mission (actions/sim_executor.py's SimExecutor)."""
+    """An executor of one goal of a mission (actions/goal_executor.py's GoalExecutor)."""
 
     @property
     def mission_over(self) -> bool:
@@ -120,7 +120,7 @@ class EpisodeThread:
         if executor is None:  # a mission ended before its last goal: nobody to serve
             self.server.close()
             return
-        transcript = Transcript(self._paths.popleft(), executor.sim_time_s,
+        transcript = Transcript(self._paths.popleft(), executor.robot_time_s,
                                 listener=self._listeners.popleft())
         self.transcripts.append(transcript)
         self.results.append(serve_episode(conn, executor, transcript, **self._options))

@@ -2,7 +2,7 @@
 
 The one writer of every package's records (episode summaries, evaluation rows,
 pictures, trained models, reports): an interrupted run leaves the old file or the new
-one, never half of one.  It lives in sim/ because every other package imports sim.
+one, never half of one.  (sim/host/: the machine's helpers)
 """
 
 from __future__ import annotations

@@ -8,8 +8,8 @@ interrupted run leaves no half file; the pictures are drawn off the episode's pa
 (actions/pictures.py's PictureQueue).
 
 A scenario is a mission (PROTOCOL.md, Missions): its goals in order, each one episode.
-actions/mission.py's `SimMission` holds what outlives a goal (the world, the robot and
-its odometry, the echo memory, the events, the record); a `SimExecutor` is one goal of
+actions/mission.py's `Mission` holds what outlives a goal (the world, the robot and
+its odometry, the echo memory, the events, the record); a `GoalExecutor` is one goal of
 it, and `next_goal()` continues the mission from where the robot stands.  A
 single-target scenario is a mission of one goal, and its record is what it always was.
 """
@@ -35,27 +35,21 @@ from server.actions.executor import (
     Sighting,
 )
 from server.actions.mission import (
+    Mission,
     MissionBody,
-    SimMission,
     contact_counts,
     odometry_heading_error_deg,
     rounded,
 )
+from server.actions.sensed_end import sensed_reached
 from server.actions.watch import EpisodeObserver
-from sim.geometry import normalize_degrees
+from sim.host.stopping import deferred
 from sim.looks import HOME
-from sim.robot import SONAR_HALF_CONE_DEG, SONAR_MOUNTS, Robot
+from sim.robot import Robot
 from sim.scenario import Box, Scenario
-from sim.stopping import deferred
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
     from server.actions.pictures import PictureQueue
-
-
-# How far a sonar's echo may be from where the camera put the target, for the echo to be
-# taken as the target's (m): the eye's range estimates near the target are off by up to
-# some 0.2 m (experiment 1's last looks over ROS, seed 1: 0.52-0.56 m at 0.68-0.71 m).
-SENSED_RANGE_AGREEMENT_M = 0.25
 
 
 def _robot_timing(robot) -> dict:
@@ -64,15 +58,15 @@ def _robot_timing(robot) -> dict:
     return {} if timing is None else {"ros_timing": timing()}
 
 
-class SimExecutor:
+class GoalExecutor:
     """The Executor of actions/executor.py for one goal of a mission on a simulated Q.bo:
     built on a scenario, it is its first goal; `next_goal()` gives the next."""
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
                  observer: EpisodeObserver | None = None, body: MissionBody | None = None):
-        """`body`: SimMission's (a world and robot over ROS); None, this process's PyBullet."""
-        self._begin(SimMission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
+        """`body`: Mission's (a world and robot over ROS); None, this process's PyBullet."""
+        self._begin(Mission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
                                observer=observer, body=body), 0)
 
     @property
@@ -80,16 +74,16 @@ class SimExecutor:
         """After finish(): no goal follows this one (the last, or this one unreached)."""
         return self.mission.over
 
-    def next_goal(self) -> SimExecutor | None:
+    def next_goal(self) -> GoalExecutor | None:
         """After finish(): the executor of the mission's next goal, starting where the
         robot stands with the odometry running on; None once the mission is over."""
         if self.mission.over:
             return None
-        following = SimExecutor.__new__(SimExecutor)
+        following = GoalExecutor.__new__(GoalExecutor)
         following._begin(self.mission, self.goal_index + 1)
         return following
 
-    def _begin(self, mission: SimMission, goal_index: int) -> None:
+    def _begin(self, mission: Mission, goal_index: int) -> None:
         self.mission = mission
         self.scenario = mission.scenario
         self.recognizer = mission.recognizer
@@ -126,7 +120,7 @@ class SimExecutor:
 
     # ----------------------------------------------------------- the Executor protocol
 
-    def sim_time_s(self) -> float:
+    def robot_time_s(self) -> float:
         return self.robot.time_s()
 
     def sense(self) -> SensorBlock:
@@ -211,26 +205,11 @@ class SimExecutor:
         self.mission.goal_ended(self.final_summary)
 
     def _sensed_reached(self) -> bool:
-        """A real robot's criterion, with no ground truth (README, "On a real Q.bo"): home
-        is reached when the odometry is within the reach distance of the start; a target,
-        when a front sonar's echo is within the reach distance from the axle, the last
-        look having seen the target in that sonar's cone (the robot has since only driven
-        toward it, with forward_Qbo) at the range the camera estimated, less the way
-        driven since: the echo is the target's, not an obstacle's before it.  The camera's
-        range alone is not enough: near the target it is off by up to some 0.2 m."""
-        reach = self.scenario.limits.reach_distance_m
+        """A real robot's criterion, with no ground truth (actions/sensed_end.py)."""
         odo = self.robot.odometry()
-        if self.goal == HOME:
-            return math.hypot(odo.x_m, odo.y_m) <= reach
-        if self._sighting is None or not self._sighting.found \
-                or self._sighting.range_m is None:
-            return False
-        bearing = normalize_degrees(self._sighting.direction_deg - odo.heading_deg)
-        expected = self._sighting.range_m - math.dist((odo.x_m, odo.y_m), self._sighted_at)
-        # the last sensor block's reading (the robot stands still while it looks)
-        echo = min(self._sonar) + SONAR_MOUNTS[0][0]  # from the axle
-        return abs(bearing) <= SONAR_HALF_CONE_DEG and echo <= reach \
-            and abs(echo - expected) <= SENSED_RANGE_AGREEMENT_M
+        return sensed_reached(self.goal, self._sighting, self._sighted_at,
+                              (odo.x_m, odo.y_m, odo.heading_deg), self._sonar,
+                              self.scenario.limits.reach_distance_m)
 
     # ----------------------------------------------------------- record
 

@@ -1,6 +1,6 @@
 """The simulated Q.bo as a ROS 1 node: sim/qbo.py's body behind the real robot's topics.
 
-    python -m sim.ros_node --parent PID [--interface FILE] [--start-time S]
+    python -m server.ros.sim_node --parent PID [--interface FILE] [--start-time S]
                            [--real-time-factor X]  < scenario.toml
     qbo sim-node SCENARIO [--real-time-factor X] [REMAPPINGS]   # on its own, time running
     roslaunch qbo_prolog qbo_sim.launch scenario:=experiment1    # the same, by roslaunch
@@ -10,7 +10,7 @@ input.  On its own it runs until stopped: /clock all along, `/use_sim_time` set 
 master, the last /cmd_vel kept (as the real base does) and its `stop_base` service.
 
 It obeys /cmd_vel and /cmd_joints and publishes what a Q.bo publishes, at its rates
-(sim/ros_interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz when they hear
+(server/ros/interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz when they hear
 an echo, the left eye 30 Hz; /tf, /tf_static, camera_info, /robot_description),
 stamped in robot time, and /clock, which every node started with /use_sim_time follows.
 
@@ -26,13 +26,8 @@ tick; other subscribers (rviz, image_view, `rostopic hz`) get at most `~viewer_f
 frames per wall second (a private parameter, default 5), shared by all of them, each
 stamped with the robot time it shows.
 
-Lockstep (`--lockstep`, as CARLA's synchronous mode): the world stands until the
-controller asks, on /qbo_sim/lockstep/request, for one control tick (1/20 s), a sonar
-reading, an image or the odometry's reset, each with the commands that hold from then on;
-the node does it, publishes what it sensed on the robot's topics and replies on
-/qbo_sim/lockstep/reply with the readings as exact numbers.  The body ticks at the
-control period and draws its noise at the same calls as `--robot sim`'s, so a run over
-ROS makes the same decisions as one in the server's own process.
+Lockstep (`--lockstep`): the world moves only at the controller's requests
+(server/ros/node_lockstep.py).
 
 Its services: `stop_base` (the real base's), `/qbo_sim/reset_world` (std_srvs/Empty, as
 Gazebo's: the scenario's world anew, paused, ROS time going on; `qbo serve --robot ros`
@@ -64,48 +59,33 @@ from pathlib import Path
 import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
-from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty, String
 from std_srvs.srv import Empty as EmptyService
 from std_srvs.srv import EmptyResponse, Trigger, TriggerResponse
-from tf2_msgs.msg import TFMessage
 
-from sim.disturbances import Disturbances
-from sim.lifetime import end_with_parent
-from sim.qbo import CONTROL_PERIOD_S, SimQbo
-from sim.robot import SONAR_MAX_M
-from sim.ros_interface import (
+from server.ros.interface import (
     ACTION_TOPIC,
     SIM_CAMERA_REQUEST,
-    SIM_CONTACTS,
-    SIM_GROUND_TRUTH,
     SIM_LOCKSTEP_REPLY,
     SIM_LOCKSTEP_REQUEST,
     SIM_PLACE_OBSTACLE,
     SIM_PUBLISHED,
     SIM_RESET_WORLD,
     SIM_UNPAUSE,
-    SIM_WORLD,
-    WORLD_FRAME,
     RosInterface,
     advertise,
-    box_fields,
     box_from,
-    camera_info_message,
-    image_message,
-    joint_message,
     joint_positions_of,
     load_interface,
-    odometry_message,
-    odometry_transform,
-    sonar_message,
     subscribe,
-    transforms_message,
 )
-from sim.ros_model import joint_rotation, joints, robot_description
-from sim.scenario import load_scenario, parse_scenario
+from server.ros.node_lockstep import LockstepReplies
+from server.ros.node_topics import NodeTopics
+from sim.disturbances import Disturbances
+from sim.host.lifetime import end_with_parent
+from sim.qbo import CONTROL_PERIOD_S, SimQbo
+from sim.scenario_file import load_scenario, parse_scenario
 from sim.world import World
 
 NODE_TICK_S = 1.0 / 60.0  # robot time a tick: 4 physics steps; 15, 5 and 30 Hz divide it
@@ -148,37 +128,11 @@ class SimQboNode:
         self._lock = threading.Lock()
         self._reset_asked = threading.Event()
         self._reset_done = threading.Event()
+        self.topics = NodeTopics(interface, self.tick_s, lockstep=lockstep,
+                                 viewer_fps=float(rospy.get_param("~viewer_fps", VIEWER_FPS)))
         self._build()
-        self._every = {name: max(1, round(1.0 / (hz * self.tick_s))) for name, hz in (
-            ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
-            ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
-        self.viewer_fps = float(rospy.get_param("~viewer_fps", VIEWER_FPS))
-        self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
+        self.topics.publish_static(self.stamp())
         topic = interface
-        # in lockstep the small messages are written at once, in this thread (rospy's
-        # queues hand each to a thread of its own: 1.9 ms a sonar request instead of
-        # 0.6); the world waits for the controller anyway.  The image keeps its queue: a
-        # slow viewer must not hold the world
-        at_once = {"queue_size": None} if lockstep else {}
-        self.clock = advertise("/clock", Clock, **at_once)
-        self.odom = advertise(topic.odom, Odometry, **at_once)
-        self.joints = advertise(topic.joint_states, JointState, **at_once)
-        self.sonars = [advertise(name, PointCloud, **at_once) for name in topic.sonars]
-        self.camera = advertise(topic.image, Image, queue_size=1)
-        self.camera_info = advertise(topic.camera_info, CameraInfo, queue_size=1)
-        self.tf = advertise("/tf", TFMessage, **(at_once or {"queue_size": 100}))
-        # the model and its joints' frames, as a robot's bring-up gives them (sim/ros_model.py)
-        description = robot_description(interface)
-        rospy.set_param("/robot_description", description)
-        model = joints(description)
-        self._head_joints = {j.name: j for j in model if j.name in (topic.pan_joint,
-                                                                  topic.tilt_joint)}
-        self.tf_static = advertise("/tf_static", TFMessage, queue_size=1, latch=True)
-        self.tf_static.publish(transforms_message(self._stamp(), [
-            (j.parent, j.child, j.xyz, joint_rotation(j)) for j in model if j.kind == "fixed"]))
-        self.truth = advertise(SIM_GROUND_TRUTH, Odometry, **at_once)
-        self.contacts = advertise(SIM_CONTACTS, String, queue_size=100)
-        self.world_topic = advertise(SIM_WORLD, String, queue_size=1, latch=True)
         subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
         subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
         if lockstep:  # the requests carry the commands, the action's beginning too
@@ -193,12 +147,12 @@ class SimQboNode:
         subscribe(SIM_CAMERA_REQUEST, Empty, self._on_frame_asked, queue_size=1)
         self.reset_world = rospy.Service(SIM_RESET_WORLD, EmptyService, self._on_reset_world)
         self.published = rospy.Service(SIM_PUBLISHED, Trigger, lambda _request: TriggerResponse(
-            success=True, message=json.dumps({"odom": self._tick_odoms,
-                                              "last_stamp_s": self._last_tick_odom_s})))
+            success=True, message=json.dumps({"odom": self.topics.tick_odoms,
+                                              "last_stamp_s": self.topics.last_tick_odom_s})))
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
         # zero now, until the next: the real node has no command timeout either)
         self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)
-        self._publish_world()
+        self.topics.world(self.world)
 
     def _build(self) -> None:
         """The scenario's world and body as at the start, paused; ROS time goes on from
@@ -214,14 +168,8 @@ class SimQboNode:
         self.settled_s = self.robot.time_s()
         with self._lock:
             self._commands = Commands()
-        self._contacts_sent = 0
-        self._collisions_sent = 0
-        self._replied = (0, 0)  # collisions, contacts already in a lockstep reply
-        self._ticks = 0
-        self._images_sent = 0  # a lockstep controller counts them from its start
-        self._tick_odoms = 0  # /odom messages of ticks (not of a standing world's repeats)
-        self._last_tick_odom_s = 0.0  # the last one's stamp
-        self._last_odometry = (0.0, 0.0, 0.0, self.now_s())
+        self._lockstep = LockstepReplies(self)
+        self.topics.restart(self.now_s())
 
     def _reset_if_asked(self) -> bool:
         """In the physics loop's thread (PyBullet is not thread-safe): a new world if
@@ -233,7 +181,7 @@ class SimQboNode:
         self.world.close()
         self.start_time_s = time_went_on_to
         self._build()
-        self._publish_world()
+        self.topics.world(self.world)
         self._reset_done.set()
         return True
 
@@ -329,7 +277,7 @@ class SimQboNode:
             tick += 1
             self._publish_clock()
             self._publish_sensors(tick=tick)
-            self._publish_contacts()
+            self.topics.contacts(self.robot, self.world, self._ros_time)
             if self.real_time_factor is not None:
                 ahead = (self.now_s() - started_s) / self.real_time_factor \
                     - (time.perf_counter() - started_wall)
@@ -348,7 +296,7 @@ class SimQboNode:
     def _place(self, boxes: list) -> None:
         for box in boxes:
             self.world.add_obstacle(box, placed=True)
-            self._publish_world()
+            self.topics.world(self.world)
 
     # ---------------------------------------------------------------- lockstep
 
@@ -365,159 +313,32 @@ class SimQboNode:
                 self._publish_clock()
                 self._publish_sensors(everything=True, sonars=False)
                 continue
-            self.replies.publish(String(json.dumps(self._serve(request))))
-
-    def _serve(self, text: str) -> dict:
-        """One request: {"seq", "do": tick|sonar|image|reset_odometry|sense, "velocity":
-        [m/s, rad/s], "head": [pan deg, tilt deg] or null, "begin_action": bool}; the
-        reply: {"seq", "time_s", "odometry": [x m, y m, heading deg], "head": [pan, tilt
-        deg], "truth": [x m, y m, yaw deg], "path_length_m", "collisions", "contacts"
-        (those begun since the last reply, robot time), "sonar" or "images" (the count
-        published so far) for those requests}, or {"seq", "error"} for a bad one."""
-        try:
-            request = json.loads(text)
-            seq, do = request["seq"], request["do"]
-            velocity, head = request["velocity"], request.get("head")
-        except (ValueError, KeyError, TypeError) as exc:
-            return {"seq": None, "error": f"not a lockstep request ({exc}): {text[:200]}"}
-        if do not in ("tick", "sonar", "image", "reset_odometry", "sense"):
-            return {"seq": seq, "error": f"no such lockstep request: {do!r}"}
-        robot = self.robot
-        robot.set_base_velocity(*velocity)
-        if head is not None:
-            robot.set_head(*head)
-        if request.get("begin_action"):
-            robot.begin_action()
-        reply: dict = {"seq": seq}
-        if do == "tick":
-            robot.tick()
-            self._ticks += 1
-            self._publish_clock()
-            self._publish_sensors(tick=self._ticks, sonars=False)
-            self._publish_contacts()
-        elif do == "sonar":
-            reply["sonar"] = list(robot.sonar_ranges())
-            self._publish_sonars(reply["sonar"], self._stamp())
-        elif do == "image":
-            self._publish_image(robot.camera_image(), self._stamp())
-            reply["images"] = self._images_sent
-        elif do == "reset_odometry":
-            robot.reset_odometry()
-        odo = robot.odometry()
-        collisions, contacts = self._replied
-        self._replied = (len(robot.collisions), len(robot.contacts))
-        reply.update(
-            time_s=robot.time_s(), odometry=[odo.x_m, odo.y_m, odo.heading_deg],
-            head=list(robot.head_position()), truth=list(robot.true_pose()),
-            path_length_m=robot.path_length_m,
-            collisions=[[t, self.world.body_name(body)]
-                        for t, body in robot.collisions[collisions:]],
-            contacts=[[t, part, self.world.body_name(body)]
-                      for t, part, body in robot.contacts[contacts:]])
-        return reply
+            self.replies.publish(String(json.dumps(self._lockstep.serve(request))))
 
     # ---------------------------------------------------------------- publishing
 
-    def _stamp(self):
+    def stamp(self):
+        """The ROS time now, as a message's stamp."""
         return rospy.Time.from_sec(self.now_s())
 
+    def tick_published(self, tick: int) -> None:
+        """After a lockstep tick: its clock, its sensors but the sonars, its contacts."""
+        self._publish_clock()
+        self._publish_sensors(tick=tick, sonars=False)
+        self.topics.contacts(self.robot, self.world, self._ros_time)
+
     def _publish_clock(self) -> None:
-        self.clock.publish(Clock(clock=self._stamp()))
+        self.topics.clock(self.stamp())
 
     def _publish_sensors(self, tick: int = 0, everything: bool = False,
                          sonars: bool = True) -> None:
-        def due(name: str) -> bool:
-            return everything or tick % self._every[name] == 0
+        self.topics.sensors(self.robot, self.now_s(), tick=tick, everything=everything,
+                            sonars=sonars, frame_asked=self._take_frame_asked)
 
-        stamp = self._stamp()
-        topic = self.interface
-        if due("odom"):
-            odo = self.robot.odometry()
-            x0, y0, yaw0, t0 = self._last_odometry
-            yaw = math.radians(odo.heading_deg)
-            dt = self.now_s() - t0
-            linear = math.dist((odo.x_m, odo.y_m), (x0, y0)) / dt if dt > 0 else 0.0
-            angular = math.remainder(yaw - yaw0, 2 * math.pi) / dt if dt > 0 else 0.0
-            self._last_odometry = (odo.x_m, odo.y_m, yaw, self.now_s())
-            self.odom.publish(odometry_message(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
-                                               topic.base_frame, linear, angular))
-            if not everything:
-                self._tick_odoms += 1
-                self._last_tick_odom_s = stamp.to_sec()
-            self.tf.publish(odometry_transform(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
-                                               topic.base_frame))
-            x, y, true_yaw = self.robot.true_pose()
-            self.truth.publish(odometry_message(x, y, math.radians(true_yaw), stamp,
-                                                WORLD_FRAME, topic.base_frame))
-        if due("joints"):
-            pan, tilt = (math.radians(a) for a in self.robot.head_position())
-            self.joints.publish(joint_message((topic.pan_joint, topic.tilt_joint), (pan, tilt),
-                                              stamp))
-            self.tf.publish(transforms_message(stamp, [
-                (joint.parent, joint.child, joint.xyz, joint_rotation(joint, angle))
-                for joint, angle in ((self._head_joints[topic.pan_joint], pan),
-                                     (self._head_joints[topic.tilt_joint], tilt))]))
-        if sonars and due("sonar"):
-            self._publish_sonars(self.robot.sonar_ranges(), stamp)
-        if not everything and due("camera"):
-            if self._frame_wanted():
-                self._publish_image(self.robot.camera_image(), stamp)
-            elif self._viewer_due("info", self.camera_info):  # for the bag, `rostopic echo`
-                self.camera_info.publish(camera_info_message(stamp, topic.camera_frame))
-
-    def _frame_wanted(self) -> bool:
-        """A frame at this camera tick: asked for by the controller, or due to the
-        other subscribers by the wall-clock cap (in lockstep only by a request)."""
-        if self.lockstep or self.camera.get_num_connections() == 0:
-            return False
+    def _take_frame_asked(self) -> bool:
         with self._lock:
             asked, self._commands.frame_asked = self._commands.frame_asked, False
-        return self._viewer_due("frame", self.camera, asked)
-
-    def _viewer_due(self, what: str, publisher, asked: bool = False) -> bool:
-        """`what` (a frame, camera_info alone) is due to `publisher`'s subscribers:
-        asked for, or 1/viewer_fps wall seconds after the last one."""
-        if publisher.get_num_connections() == 0:
-            return False
-        now = time.perf_counter()
-        if asked or now - self._last_sent_wall[what] >= 1.0 / self.viewer_fps:
-            self._last_sent_wall[what] = now
-            return True
-        return False
-
-    def _publish_sonars(self, readings, stamp) -> None:
-        topic = self.interface
-        frames = (topic.sonar_left_frame, topic.sonar_right_frame)
-        for publisher, reading, frame in zip(self.sonars, readings, frames, strict=True):
-            if reading < SONAR_MAX_M or not topic.sonars_silent_without_echo:
-                publisher.publish(sonar_message(reading, stamp, frame))
-
-    def _publish_image(self, image, stamp) -> None:
-        """The frame and its camera_info, as image_transport's CameraPublisher pairs
-        them (rviz's Camera display matches the two by stamp)."""
-        frame = self.interface.camera_frame
-        self.camera.publish(image_message(image, stamp, frame))
-        self.camera_info.publish(camera_info_message(stamp, frame))
-        self._images_sent += 1
-
-    def _publish_contacts(self) -> None:
-        robot = self.robot
-        if len(robot.contacts) == self._contacts_sent \
-                and len(robot.collisions) == self._collisions_sent:
-            return
-        record = {
-            "collisions": [{"ros_time_s": self._ros_time(t), "with": self.world.body_name(body)}
-                           for t, body in robot.collisions[self._collisions_sent:]],
-            "contacts": [{"ros_time_s": self._ros_time(t), "part": part,
-                          "with": self.world.body_name(body)}
-                         for t, part, body in robot.contacts[self._contacts_sent:]]}
-        self._contacts_sent, self._collisions_sent = len(robot.contacts), len(robot.collisions)
-        self.contacts.publish(String(json.dumps(record)))
-
-    def _publish_world(self) -> None:
-        obstacles = [{"name": self.world.body_name(body), "box": box_fields(box),
-                      "placed": placed} for body, box, placed in self.world.obstacles]
-        self.world_topic.publish(String(json.dumps({"obstacles": obstacles})))
+        return asked
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -526,7 +347,7 @@ def main(argv: list[str] | None = None) -> None:
     rospy; the rest are this parser's."""
     argv = sys.argv[1:] if argv is None else argv
     remaps = [arg for arg in argv if ":=" in arg]
-    parser = argparse.ArgumentParser(prog="python -m sim.ros_node", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m server.ros.sim_node", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--parent", type=int, default=None,
                         help="the pid of the process that started it: it ends with it")

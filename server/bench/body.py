@@ -1,0 +1,91 @@
+"""`--part body` and `--part eye`: the PyBullet body's physics and camera, the recogniser's
+cost per image.
+"""
+
+from __future__ import annotations
+
+import time
+
+from server.bench.rows import Row
+
+
+def _physics_steps_per_s(scenario, seconds: float) -> float:
+    from sim.disturbances import Disturbances
+    from sim.qbo import SimQbo
+    from sim.world import World
+
+    world = World(scenario)
+    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    robot.set_base_velocity(0.2, 0.3)
+    ticks = round(seconds / robot.control_period_s)
+    started = time.perf_counter()
+    for _ in range(ticks):
+        robot.tick()  # physics steps plus odometry, contact and path bookkeeping
+    elapsed = time.perf_counter() - started
+    world.close()
+    return ticks * robot.steps_per_tick / elapsed
+
+
+def bench_body() -> list[Row]:
+    """Physics steps/s and real-time factor in experiment 1's world; camera ms per image."""
+    from dataclasses import replace
+
+    from sim.disturbances import Disturbances
+    from sim.qbo import SimQbo
+    from sim.scenario_file import load_scenario
+    from sim.world import PHYSICS_STEP_S, World
+
+    scenario = load_scenario("experiment1")
+    empty = replace(scenario, obstacles=(), distractors=())
+    rate = _physics_steps_per_s(scenario, 60.0)
+    ceiling = _physics_steps_per_s(empty, 60.0)
+    rtf = rate * PHYSICS_STEP_S
+    rows = [Row("body", "physics, robot alone on the floor", ceiling, "steps/s"),
+            Row("body", "physics, experiment 1 world", rate, "steps/s", "", rate / ceiling),
+            Row("body", "real-time factor, experiment 1", rtf, "x real time", ">= 30",
+                None, rtf >= 30)]
+    world = World(scenario)
+    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    view, projection = robot.eye_matrices()
+    for width, height, goal in ((160, 120, 5.0), (320, 240, None)):
+        started = time.perf_counter()
+        for _ in range(50):
+            world.render(view, projection, width, height)
+        ms = (time.perf_counter() - started) / 50 * 1000
+        rows.append(Row("body", f"camera image {width}x{height}", ms, "ms/image",
+                        f"<= {goal}" if goal else "", None, ms <= goal if goal else None))
+    world.close()
+    return rows
+
+
+def bench_eye() -> list[Row]:
+    """Recogniser ms per 320x240 image, for one class and for all, next to one bare HOG
+    pass over the whole gray image (what a sliding-window eye does at least once)."""
+    import cv2
+
+    from classifier.dataset import load_image, load_manifest
+    from classifier.recognizer import load_or_train
+
+    samples = load_manifest("test")[::3]
+    images = [load_image(s) for s in samples]
+    whole = cv2.HOGDescriptor((320, 240), (8, 8), (4, 4), (4, 4), 9)
+    started = time.perf_counter()
+    for image in images:
+        whole.compute(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
+    ceiling = (time.perf_counter() - started) / len(images) * 1000
+    rows = [Row("eye", "HOG blocks of one gray 320x240 (reference)", ceiling, "ms/image")]
+    for method in ("svm", "opencv-svm"):
+        recognizer = load_or_train(method)
+        started = time.perf_counter()
+        for sample, image in zip(samples, images, strict=True):
+            recognizer.detect(image, sample.cls)
+        one = (time.perf_counter() - started) / len(images) * 1000
+        started = time.perf_counter()
+        for image in images:
+            recognizer.detect_all(image)
+        every = (time.perf_counter() - started) / len(images) * 1000
+        rows += [Row("eye", f"recogniser {method}, one class", one, "ms/image", "<= 2",
+                     one / ceiling, one <= 2),
+                 Row("eye", f"recogniser {method}, all {len(recognizer.classes) - 1} classes",
+                     every, "ms/image", "<= 3", every / ceiling, every <= 3)]
+    return rows

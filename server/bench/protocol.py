@@ -1,0 +1,70 @@
+"""`--part protocol`: decision cycles per second over the wire, against a bare swipl ping-
+pong (the ceiling).
+"""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import time
+from collections.abc import Callable
+
+from server.actions.executor import SensorBlock, Sighting
+from server.bench.rows import Row
+from server.wire.decision_client import REPO, run_pyswip, run_swipl
+from server.wire.replay import ReplayExecutor
+from server.wire.serving import EpisodeThread
+from sim.host.quiet import silenced
+
+PINGPONG_PL = REPO / "prolog" / "pingpong.pl"
+
+
+# Fig. 4's first block, and a look that alternates so that both branches of
+# decide_action/6 run
+BENCH_BLOCK = SensorBlock(-0.56674860676, 0.421715378761, 0.365578144789, False)
+
+
+BENCH_LOOKS = (Sighting(False), Sighting(True, -18.9268259345))
+
+
+def _decision_cycles_per_s(run_client: Callable[[str, int], None], cycles: int) -> float:
+    """`cycles` decisions of decide.pl against a replay whose actions take no time."""
+    executor = ReplayExecutor([BENCH_BLOCK], BENCH_LOOKS, cycle=True)
+    with EpisodeThread([executor], max_decisions=cycles, join_timeout_s=60) as served, \
+            silenced(1):
+        run_client(*served.address)  # decide.pl logs six lines a cycle (swipl inherits)
+    return cycles / (executor.finished_s - executor.first_sensed_s)
+
+
+def _pingpong_round_trips_per_s(round_trips: int) -> float:
+    """A bare line-for-line echo between swipl and Python: the ceiling."""
+    with socket.socket() as listening:
+        listening.bind(("127.0.0.1", 0))
+        listening.listen(1)
+        host, port = listening.getsockname()
+        child = subprocess.Popen(["swipl", "-q", "-g", f"pingpong('{host}', {port})",
+                                  "-t", "halt", str(PINGPONG_PL)])
+        conn, _ = listening.accept()
+        with conn:
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            reader = conn.makefile("rb")
+            started = time.perf_counter()
+            for _ in range(round_trips):
+                conn.sendall(b"ping\n")
+                reader.readline()
+            elapsed = time.perf_counter() - started
+            reader.close()
+        child.wait(30)
+    return round_trips / elapsed
+
+
+def bench_protocol(cycles: int = 20000) -> list[Row]:
+    """Decision cycles per second (block, looking_Qbo, reply, operator) vs ping-pong."""
+    ceiling = _pingpong_round_trips_per_s(2 * cycles) / 2  # a cycle is two round trips
+    rows = [Row("protocol", "ping-pong ceiling (2 round trips)", ceiling, "cycles/s")]
+    for name, client in (("swipl", run_swipl), ("pyswip", run_pyswip)):
+        rate = _decision_cycles_per_s(client, cycles)
+        rows.append(Row("protocol", f"decide.pl via {name}", rate, "cycles/s",
+                        ">= 10000 and >= 0.5 of ceiling", rate / ceiling,
+                        rate >= 10000 and rate / ceiling >= 0.5))
+    return rows

@@ -1,0 +1,200 @@
+"""What the simulated Q.bo node publishes, and when: its topics at the real robot's rates.
+
+server/ros/sim_node.py owns the world and the body and calls these from its physics loop
+(one thread: PyBullet is not thread-safe, and neither are the counters here).  Each
+message is stamped with the ROS time the node gives; the rates come from the robot's
+interface (server/ros/interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz,
+the left eye 30 Hz), counted in the node's ticks.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+
+import rospy
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+
+from server.ros.interface import (
+    SIM_CONTACTS,
+    SIM_GROUND_TRUTH,
+    SIM_WORLD,
+    WORLD_FRAME,
+    RosInterface,
+    advertise,
+    box_fields,
+    camera_info_message,
+    image_message,
+    joint_message,
+    odometry_message,
+    odometry_transform,
+    sonar_message,
+    transforms_message,
+)
+from server.ros.model import joint_rotation, joints, robot_description
+from sim.qbo import SimQbo
+from sim.robot import SONAR_MAX_M
+from sim.world import World
+
+
+class NodeTopics:
+    """The node's publishers, the model on the parameter server, and what was sent."""
+
+    def __init__(self, interface: RosInterface, tick_s: float, *, lockstep: bool,
+                 viewer_fps: float):
+        """`tick_s`: the robot time of one of the node's ticks; `viewer_fps`: frames per
+        wall second for subscribers other than the controller."""
+        self.interface = topic = interface
+        self.lockstep = lockstep
+        self.viewer_fps = viewer_fps
+        self._every = {name: max(1, round(1.0 / (hz * tick_s))) for name, hz in (
+            ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
+            ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
+        self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
+        # in lockstep the small messages are written at once, in this thread (rospy's
+        # queues hand each to a thread of its own: 1.9 ms a sonar request instead of
+        # 0.6); the world waits for the controller anyway.  The image keeps its queue: a
+        # slow viewer must not hold the world
+        at_once = {"queue_size": None} if lockstep else {}
+        self._clock = advertise("/clock", Clock, **at_once)
+        self._odom = advertise(topic.odom, Odometry, **at_once)
+        self._joints = advertise(topic.joint_states, JointState, **at_once)
+        self._sonars = [advertise(name, PointCloud, **at_once) for name in topic.sonars]
+        self._camera = advertise(topic.image, Image, queue_size=1)
+        self._camera_info = advertise(topic.camera_info, CameraInfo, queue_size=1)
+        self._tf = advertise("/tf", TFMessage, **(at_once or {"queue_size": 100}))
+        # the model and its joints' frames, as a robot's bring-up gives them (model.py)
+        description = robot_description(interface)
+        rospy.set_param("/robot_description", description)
+        self._model = joints(description)
+        self._head_joints = {j.name: j for j in self._model
+                             if j.name in (topic.pan_joint, topic.tilt_joint)}
+        self._tf_static = advertise("/tf_static", TFMessage, queue_size=1, latch=True)
+        self._truth = advertise(SIM_GROUND_TRUTH, Odometry, **at_once)
+        self._contacts = advertise(SIM_CONTACTS, String, queue_size=100)
+        self._world = advertise(SIM_WORLD, String, queue_size=1, latch=True)
+        self.restart(0.0)
+
+    def restart(self, now_s: float) -> None:
+        """A new world stands at ROS time `now_s`: nothing of it was sent yet."""
+        self._contacts_sent = 0
+        self._collisions_sent = 0
+        self.images_sent = 0  # a lockstep controller counts them from its start
+        self.tick_odoms = 0  # /odom messages of ticks (not of a standing world's repeats)
+        self.last_tick_odom_s = 0.0  # the last one's stamp
+        self._last_odometry = (0.0, 0.0, 0.0, now_s)
+
+    def publish_static(self, stamp) -> None:
+        """The fixed joints' transforms, once (latched)."""
+        self._tf_static.publish(transforms_message(stamp, [
+            (j.parent, j.child, j.xyz, joint_rotation(j))
+            for j in self._model if j.kind == "fixed"]))
+
+    def clock(self, stamp) -> None:
+        self._clock.publish(Clock(clock=stamp))
+
+    def sensors(self, robot: SimQbo, now_s: float, *, tick: int = 0,
+                everything: bool = False, sonars: bool = True,
+                frame_asked: Callable[[], bool]) -> None:
+        """What is due at node tick `tick`, at ROS time `now_s` (`everything`: all but
+        the camera, for a standing world; `sonars` False: no reading, which would draw
+        noise); `frame_asked()` takes the controller's request for a frame."""
+        def due(name: str) -> bool:
+            return everything or tick % self._every[name] == 0
+
+        topic = self.interface
+        stamp = rospy.Time.from_sec(now_s)
+        if due("odom"):
+            odo = robot.odometry()
+            x0, y0, yaw0, t0 = self._last_odometry
+            yaw = math.radians(odo.heading_deg)
+            dt = now_s - t0
+            linear = math.dist((odo.x_m, odo.y_m), (x0, y0)) / dt if dt > 0 else 0.0
+            angular = math.remainder(yaw - yaw0, 2 * math.pi) / dt if dt > 0 else 0.0
+            self._last_odometry = (odo.x_m, odo.y_m, yaw, now_s)
+            self._odom.publish(odometry_message(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
+                                                topic.base_frame, linear, angular))
+            if not everything:
+                self.tick_odoms += 1
+                self.last_tick_odom_s = stamp.to_sec()
+            self._tf.publish(odometry_transform(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
+                                                topic.base_frame))
+            x, y, true_yaw = robot.true_pose()
+            self._truth.publish(odometry_message(x, y, math.radians(true_yaw), stamp,
+                                                 WORLD_FRAME, topic.base_frame))
+        if due("joints"):
+            pan, tilt = (math.radians(a) for a in robot.head_position())
+            self._joints.publish(joint_message((topic.pan_joint, topic.tilt_joint),
+                                               (pan, tilt), stamp))
+            self._tf.publish(transforms_message(stamp, [
+                (joint.parent, joint.child, joint.xyz, joint_rotation(joint, angle))
+                for joint, angle in ((self._head_joints[topic.pan_joint], pan),
+                                     (self._head_joints[topic.tilt_joint], tilt))]))
+        if sonars and due("sonar"):
+            self.sonar_readings(robot.sonar_ranges(), stamp)
+        if not everything and due("camera"):
+            if self._frame_wanted(frame_asked):
+                self.image(robot.camera_image(), stamp)
+            elif self._viewer_due("info", self._camera_info):  # for the bag, `rostopic echo`
+                self._camera_info.publish(camera_info_message(stamp, topic.camera_frame))
+
+    def _frame_wanted(self, frame_asked: Callable[[], bool]) -> bool:
+        """A frame at this camera tick: asked for by the controller, or due to the
+        other subscribers by the wall-clock cap (in lockstep only by a request)."""
+        if self.lockstep or self._camera.get_num_connections() == 0:
+            return False
+        return self._viewer_due("frame", self._camera, frame_asked())
+
+    def _viewer_due(self, what: str, publisher, asked: bool = False) -> bool:
+        """`what` (a frame, camera_info alone) is due to `publisher`'s subscribers:
+        asked for, or 1/viewer_fps wall seconds after the last one."""
+        if publisher.get_num_connections() == 0:
+            return False
+        now = time.perf_counter()
+        if asked or now - self._last_sent_wall[what] >= 1.0 / self.viewer_fps:
+            self._last_sent_wall[what] = now
+            return True
+        return False
+
+    def sonar_readings(self, readings, stamp) -> None:
+        """The two sonars' readings (m); silent without an echo, as the real driver's."""
+        topic = self.interface
+        frames = (topic.sonar_left_frame, topic.sonar_right_frame)
+        for publisher, reading, frame in zip(self._sonars, readings, frames, strict=True):
+            if reading < SONAR_MAX_M or not topic.sonars_silent_without_echo:
+                publisher.publish(sonar_message(reading, stamp, frame))
+
+    def image(self, image, stamp) -> None:
+        """The frame and its camera_info, as image_transport's CameraPublisher pairs
+        them (rviz's Camera display matches the two by stamp)."""
+        frame = self.interface.camera_frame
+        self._camera.publish(image_message(image, stamp, frame))
+        self._camera_info.publish(camera_info_message(stamp, frame))
+        self.images_sent += 1
+
+    def contacts(self, robot: SimQbo, world: World,
+                 ros_time: Callable[[float], float]) -> None:
+        """The collisions and contacts begun since the last call, stamped in ROS time."""
+        if len(robot.contacts) == self._contacts_sent \
+                and len(robot.collisions) == self._collisions_sent:
+            return
+        record = {
+            "collisions": [{"ros_time_s": ros_time(t), "with": world.body_name(body)}
+                           for t, body in robot.collisions[self._collisions_sent:]],
+            "contacts": [{"ros_time_s": ros_time(t), "part": part,
+                          "with": world.body_name(body)}
+                         for t, part, body in robot.contacts[self._contacts_sent:]]}
+        self._contacts_sent, self._collisions_sent = len(robot.contacts), len(robot.collisions)
+        self._contacts.publish(String(json.dumps(record)))
+
+    def world(self, world: World) -> None:
+        """The world's obstacles (latched), after each change."""
+        obstacles = [{"name": world.body_name(body), "box": box_fields(box),
+                      "placed": placed} for body, box, placed in world.obstacles]
+        self._world.publish(String(json.dumps({"obstacles": obstacles})))

@@ -1,0 +1,119 @@
+"""Lockstep over ROS (`--lockstep`): experiments 1 and 2 over a master and the simulated
+node are the runs of `--robot sim`, line for line; and attached to a robot's own master
+(`--no-ros-sim`) the run ends by what it senses.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+
+import pytest
+
+from tests.ros_runs import (
+    QBO,
+    REPO,
+    ROS_TOPICS,
+    assert_same_run,
+    event_kinds,
+    operators,
+    own_master,
+    qbo_run,
+    ros_env,
+)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
+def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_runs):
+    """In lockstep the node's world moves only at the server's requests: however busy
+    the machine, the run over ROS (master, node, bag) is --robot sim's, transcript and
+    summary, to the last digit."""
+    sim = shared_runs("experiment1")  # --robot sim, seed 1, decide.pl
+    assert sim.exit_code == 0, (sim.folder / "transcript.txt").read_text()
+    ros, watch = qbo_run(["experiment1", "--robot", "ros", "--lockstep"], tmp_path / "ros")
+    assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
+    assert_same_run(tmp_path / "ros", sim.folder)
+    summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
+    assert summary["reached"] and summary["collisions"] == 0
+    odom = summary["ros_timing"]["odom"]  # every /odom of the node's ticks in the bag
+    assert odom["heard"] == odom["published"] > 1000, odom
+    # the rosbag, read back by rosbag's own `rosbag info`
+    bag = tmp_path / "ros" / "episode.bag"
+    assert bag.exists() and not bag.with_name("episode.bag.active").exists()
+    info = subprocess.run(["rosbag", "info", "--yaml", str(bag)], capture_output=True,
+                          text=True, timeout=60, env=ros_env())
+    assert info.returncode == 0, info.stderr
+    assert {line.split(":", 1)[1].strip() for line in info.stdout.splitlines()
+                          if line.strip().startswith("- topic:")} >= ROS_TOPICS, info.stdout
+    # a master and a node were started, listened on loopback only, and are gone
+    commands = list(watch.ros_processes().values())
+    assert any("server.ros.master" in c for c in commands), watch.seen
+    assert any("server.ros.sim_node" in c for c in commands), watch.seen
+    assert watch.listening, "nothing was seen listening"
+    watch.assert_loopback_only()
+    watch.assert_all_gone()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
+def test_experiment2_in_lockstep_reaches_after_the_placed_obstacle_as_sim(tmp_path,
+                                                                          shared_runs):
+    sim = shared_runs("experiment2")
+    ros, watch = qbo_run(["experiment2", "--robot", "ros", "--no-mcap", "--lockstep"],
+                          tmp_path)
+    assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
+    assert_same_run(tmp_path, sim.folder)
+    events = event_kinds(tmp_path)
+    assert events[:2] == ["target_found", "obstacle_placed"], events
+    assert events[-1] == "reached" and "obstacle_avoided" in events, events
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["collisions"] == 0, summary["contacts"]
+    import rosbag
+
+    with rosbag.Bag(str(tmp_path / "episode.bag")) as bag:  # the placed obstacle is in it
+        placed = [json.loads(m.data) for _, m, _ in bag.read_messages(["/qbo_sim/place_obstacle"])]
+        worlds = [json.loads(m.data) for _, m, _ in bag.read_messages(["/qbo_sim/world"])]
+    assert len(placed) == 1 and any(o["placed"] for o in worlds[-1]["obstacles"]), worlds
+    watch.assert_all_gone()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
+def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path, shared_runs):
+    """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets, no ground truth.  The
+    robot here is a simulated node that the test starts on its own master with `qbo
+    sim-node`, as a user starts one, in lockstep: free-running, the same run beside the
+    whole suite once wandered for 240 s after the target slipped out of view at 0.66 m
+    (CI, stop 29), which tests the machine, not the attachment."""
+    sim = shared_runs("open_space")
+    master, env = own_master(tmp_path)
+    node = None
+    try:
+        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--lockstep",
+                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
+                                stdout=subprocess.PIPE, text=True)
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        run, watch = qbo_run(["open_space", "--robot", "ros", "--no-ros-sim", "--no-mcap",
+                               "--lockstep"], tmp_path / "run", env=env)
+    finally:
+        for process in (node, master):
+            if process is not None:
+                process.terminate()
+                process.wait(10)
+    assert run.returncode == 0, f"{run.stdout[-3000:]}\n{run.stderr[-3000:]}"
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    # no ground truth on a real robot: the record says so rather than guess
+    assert summary["final_distance_m"] is None and summary["collisions"] is None, summary
+    assert summary["events"][-1]["kind"] == "reached"
+    # the sensed end came where --robot sim's did: the same decisions, one by one
+    assert operators(tmp_path / "run") == operators(sim.folder)
+    assert not watch.ros_processes(), "attached, the server starts no ROS process"
+    watch.assert_all_gone()
