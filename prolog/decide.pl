@@ -18,13 +18,12 @@ or in one go, exiting 0 when the server ends the episode:
 
     $ swipl -g 'top(localhost,50001)' -t halt prolog/decide.pl
 
-Only top/2 and run_top/3 are exported; the tests (decide.plt) reach the
+Only top/2 is exported; the tests (decide.plt) reach the
 paper's other predicates as `decide:Name(...)`.
 */
 
 :- module(decide,
-          [ top/2,                  % +Host, +Port
-            run_top/3               % +Host, +Port, -Error (for pyswip)
+          [ top/2                   % +Host, +Port
           ]).
 
 :- use_module(qbo_wire).
@@ -146,15 +145,3 @@ go_forward(_Direction, Initial_Direction, Operator, Obj) :-
 go_forward(_Direction, Initial_Direction, Operator, _Obj) :-
     !,
     Operator = forward_Qbo(Initial_Direction).
-
-
-                 /*******************************
-                 *       ERRORS, EMBEDDING      *
-                 *******************************/
-
-%!  run_top(+Host, +Port, -Error) is det.
-%
-%   top/2 for an embedding host (pyswip) that must not see Prolog halt:
-%   Error is '' when top/2 succeeded, else its message as a string.
-run_top(Host, Port, Error) :-
-    catch(( top(Host, Port), Error = '' ), E, qbo_error_message(E, Error)).

@@ -36,13 +36,16 @@ qbo_end_of_episode, which qbo_episode/3 turns into success.
             qbo_look/4,             % +In, +Out, -Found, -Direction
             qbo_send/2,             % +Out, +Operator
             qbo_log_block/1,        % +Block
-            qbo_error_message/2     % +Error, -Message
+            qbo_error_message/2,    % +Error, -Message
+            qbo_run/2               % :Goal, -Error
           ]).
 
 :- use_module(library(socket)).
 :- use_module(library(readutil)).
 
-:- meta_predicate qbo_episode(+, +, 2).
+:- meta_predicate
+    qbo_episode(+, +, 2),
+    qbo_run(0, -).
 
 %!  connect_attempts(-Count, -PauseSeconds) is det.
 %
@@ -301,6 +304,8 @@ qbo_log_block(sensors(D, X, Y, Obj)) :-   % write/1, not format/2: the hot path
 
 prolog:message(qbo_error(Msg)) -->
     [ 'qbo: ~w'-[Msg] ].
+prolog:message(goal_failed(Goal)) -->
+    [ 'qbo: the decision program''s goal failed: ~q'-[Goal] ].
 
 %!  qbo_error_message(+Error, -Message) is det.
 %
@@ -309,3 +314,13 @@ prolog:message(qbo_error(Msg)) -->
 qbo_error_message(qbo_error(Msg), Msg) :- !.
 qbo_error_message(E, Msg) :-
     message_to_string(E, Msg).
+
+%!  qbo_run(:Goal, -Error) is det.
+%
+%   Run a decision program's Goal (its top/2 or mission/3) for an
+%   embedding host that must not see Prolog halt (pyswip, in the server's
+%   process): Error is '' when Goal succeeded, else the one-line message of
+%   the exception it raised (qbo_error_message/2), or of its failure.
+qbo_run(Goal, Error) :-
+    catch(( call(Goal) -> Error = '' ; qbo_error_message(goal_failed(Goal), Error) ),
+          E, qbo_error_message(E, Error)).

@@ -100,7 +100,8 @@ def _serve(args: argparse.Namespace) -> int:
         serve(_scenario(args), ServeOptions(
             args.host, args.port, args.out, episodes=args.episodes, gui=args.gui,
             idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
-            mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program))
+            mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program,
+            ready_fd=args.ready_fd))
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -230,6 +231,10 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--record-program", type=Path, default=None, metavar="FILE.pl",
                        help="the decision program that will connect (qbo run passes its "
                             "own): named in each episode.mcap's metadata and attached")
+    serve.add_argument("--ready-fd", type=int, default=None, metavar="FD",
+                       help="once listening, write one JSON line {\"address\": [host, port], "
+                            "\"live\": [host, port] or null} to this inherited file "
+                            "descriptor and close it (how qbo run learns the port)")
     serve.add_argument("--no-mcap", action="store_true",
                        help="with --out, do not write episode.mcap (README: Looking at a run)")
     serve.add_argument("--live", action="store_true",

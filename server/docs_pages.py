@@ -92,7 +92,8 @@ def scenarios_reference() -> str:
 # ---------------------------------------------------------------- the Prolog API
 
 PROLOG_FILES = ("prolog/qbo_wire.pl", "prolog/decide.pl", "prolog/beliefs.pl",
-                "prolog/examples/last_seen.pl")
+                "prolog/belief_state.pl", "prolog/perception.pl", "prolog/rays.pl",
+                "prolog/drift.pl", "prolog/ways.pl", "prolog/examples/last_seen.pl")
 
 
 def prolog_reference() -> str:

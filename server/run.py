@@ -29,6 +29,7 @@ from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
 from server.wire.transcript import Transcript, transcript_name
 from sim.host.stopping import deferred
+from sim.host.tee import tee_stdout
 from sim.scenario import Scenario
 
 if TYPE_CHECKING:  # the simulation (and ROS) load only where they run
@@ -55,6 +56,17 @@ class ServeOptions:
     live: LiveOptions | None = None  # a Foxglove WebSocket server streams every episode
     ros: RosOptions | None = None  # the robot over ROS 1 (server/ros)
     program: Path | None = None  # the decision program that will connect, when known
+    ready_fd: int | None = None  # the handshake's file descriptor (announce_ready)
+
+
+def announce_ready(fd: int, address: tuple[str, int], live: tuple[str, int] | None) -> None:
+    """The handshake of a program that starts `qbo serve` (`--ready-fd FD`, as s6's
+    notification-fd): once it listens, one JSON line on `fd`, then `fd` closed:
+    {"address": [host, port], "live": [host, port] or null}.  A server that exits first
+    closes it with nothing written.  stdout stays for people."""
+    line = json.dumps({"address": list(address), "live": None if live is None else list(live)})
+    with os.fdopen(fd, "w") as ready:
+        ready.write(line + "\n")
 
 
 def serve(scenario: Scenario, options: ServeOptions) -> None:
@@ -103,6 +115,8 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
     pictures = PictureQueue()
     view = None if options.live is None else start_live_view(options.live,
                                                               options.allow_remote)
+    if options.ready_fd is not None:
+        announce_ready(options.ready_fd, server.address, None if view is None else view.address)
     current: GoalExecutor | None = None  # the goal just served, while its mission goes on
 
     def new_mission() -> GoalExecutor:
@@ -201,33 +215,6 @@ def start_live_view(live: LiveOptions, allow_remote: bool):
     return view
 
 
-@contextlib.contextmanager
-def tee_stdout(path: Path) -> Iterator[None]:
-    """Copy everything written to file descriptor 1 (Prolog's too) into `path`."""
-    sys.stdout.flush()
-    read_end, write_end = os.pipe()
-    saved = os.dup(1)
-    os.dup2(write_end, 1)
-    os.close(write_end)
-
-    def pump() -> None:
-        with open(path, "wb") as log, os.fdopen(read_end, "rb", buffering=0) as pipe:
-            while chunk := pipe.read(65536):
-                log.write(chunk)
-                log.flush()
-                os.write(saved, chunk)
-
-    thread = threading.Thread(target=pump, daemon=True)
-    thread.start()
-    try:
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)  # closes the pipe's last write end: the pump sees EOF
-        thread.join(10)
-        os.close(saved)
-
-
 @dataclass(frozen=True)
 class RunOptions:
     """How `qbo run` runs its episode: the server's flags and the decision program."""
@@ -258,12 +245,21 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     if not options.mcap:
         command.append("--no-mcap")
     command += options.robot_options
-    server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    ready_read, ready_write = os.pipe()
+    command += ["--ready-fd", str(ready_write)]
+    server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True,
+                              pass_fds=(ready_write,))
+    os.close(ready_write)  # the server's now: EOF once it closes its end or exits
+    # the server's own lines go to stderr, so that stdout is the decision log
+    said = threading.Thread(target=_to_stderr, args=(server.stdout,), daemon=True)
+    said.start()
     interrupted = False
     try:
-        address = _await_listening(server)
+        address = _await_ready(ready_read)
         if address is None:  # it said why on stderr (a scenario, robot or ROS error)
-            return server.wait()
+            code = server.wait()
+            said.join(10)
+            return code
         with tee_stdout(out / "log.txt"), signals_passed_on(server):
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
             (run_swipl if client == "swipl" else run_pyswip)(*address, program=program,
@@ -375,18 +371,17 @@ def _mission_ended_early(summary_path: Path) -> bool:
         and len(summary["per_goal"]) < len(summary["goals"])
 
 
-def _await_listening(server: subprocess.Popen) -> tuple[str, int] | None:
-    """The server's address once it listens; None when it exited first."""
-    for line in server.stdout:
-        if line.startswith(LISTENING):
-            host, port = line.split()[4].rsplit(":", 1)
-            threading.Thread(target=_drain, args=(server.stdout,), daemon=True).start()
-            return host, int(port)
-        sys.stderr.write(line)
-    return None
+def _await_ready(ready_fd: int) -> tuple[str, int] | None:
+    """The server's address from its handshake (announce_ready); None when it exited
+    without listening."""
+    with os.fdopen(ready_fd, "r") as ready:
+        line = ready.readline()
+    if not line:
+        return None
+    host, port = json.loads(line)["address"]
+    return host, int(port)
 
 
-def _drain(stream) -> None:
-    """The server's own lines go to stderr, so that stdout is the decision log."""
+def _to_stderr(stream) -> None:
     for line in stream:
         sys.stderr.write(line)

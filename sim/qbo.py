@@ -266,6 +266,10 @@ class SimQbo:
 
     # ---------------------------------------------------------------- truth (scoring only)
 
+    def timing(self) -> None:
+        """Nothing to say of its time: it is this process's own (sim/robot.py)."""
+        return None
+
     def true_pose(self) -> tuple[float, float, float]:
         """World (x, y, yaw_deg): for scoring, events and pictures; never for deciding."""
         b = self.bullet

@@ -1,17 +1,22 @@
-"""The robot interface the atomic actions use, and the Q.bo's figures.
+"""The robot contract, in one place, and the Q.bo's figures.
 
-A simulated Q.bo (sim/qbo.py) implements it here; a real-robot backend could implement
-it over the ROS 1 topics of ../shared/QBO_FACTS.md (/cmd_vel, /odom, /cmd_joints,
-/joint_states, /distance_sensors_state/*, /stereo/left/image_raw).  Nothing here
-gives ground truth: what decides may read only this.
+`Robot` is what every body senses and does, and all that what decides may read: a
+simulated Q.bo (sim/qbo.py's SimQbo) and the robots over ROS 1 (server/ros: the topics
+of ../shared/QBO_FACTS.md) implement it.  Apart from it, `TrackedRobot` adds what a
+mission's record reads of the body: the ground truth, which only a simulator knows (None
+or empty on a real robot), and where the wall time went.  `MissionWorld` is the world
+the body stands in (sim/world.py's, or one over ROS); `Body` the two as one object.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+
+from sim.scenario import Box
 
 # ../shared/QBO_FACTS.md
 WHEEL_RADIUS_M = 0.102  # firmware ArduBot QBO(0.102, 0.2736, 1440)
@@ -76,3 +81,53 @@ class Robot(Protocol):
 
     def camera_image(self) -> np.ndarray:
         """The left eye's image, RGB uint8, CAMERA_HEIGHT x CAMERA_WIDTH x 3."""
+
+
+class TrackedRobot(Robot, Protocol):
+    """A Robot with the record keeping of a mission (actions/mission.py)."""
+
+    path_length_m: float | None  # the true path driven so far (m); None: not known
+    path: list  # (t s, true x m, y m, odometry x m, y m) per control tick; [] if not known
+    collisions: list  # (t s, body) when a collision began; [] on a real robot
+    contacts: list  # (t s, part of the body, body) when a contact began
+    wall_s: dict[str, float]  # wall seconds spent, per part (physics, camera, ROS waits)
+
+    def true_pose(self) -> tuple[float, float, float] | None:
+        """Where the body truly is (x m, y m, yaw deg CCW); None without ground truth."""
+
+    def begin_action(self, operator: str = "") -> None:
+        """An atomic action begins: the disturbances draw its motor gains and floor."""
+
+    def reset_odometry(self) -> None:
+        """The odometry starts again at 0 where the robot stands (a mission's start)."""
+
+    def timing(self) -> dict | None:
+        """How the robot's time went, for the summary (ROS: latencies, lost messages);
+        None when there is nothing to say (the simulator in this process)."""
+
+
+class MissionWorld(Protocol):
+    """The world a mission's body stands in."""
+
+    obstacles: Sequence[tuple[object, Box, bool]]  # (body, box, placed by an event)
+
+    def body_name(self, body) -> str:
+        """A body's name for records (an obstacle's, a target's, the floor's)."""
+
+    def add_obstacle(self, box: Box, *, placed: bool = False) -> object:
+        """Put an obstacle into the world (an event's); its body (a PyBullet id, a name)."""
+
+    def snapshot(self):
+        """A picture of the world for the record, or None where it renders elsewhere."""
+
+    def close(self) -> None:
+        """The world, and what it holds, released."""
+
+
+@dataclass(frozen=True)
+class Body:
+    """A mission's world and the robot in it, when they are not this process's PyBullet
+    (server/ros: a simulated Q.bo node over ROS, or a real robot)."""
+
+    world: MissionWorld
+    robot: TrackedRobot

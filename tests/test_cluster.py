@@ -18,9 +18,9 @@ import psutil
 import pytest
 from distributed import LocalCluster
 
-from server.actions.executor import EndStatus
 from server.evaluation.cluster import DASK_CONFIG, run_on_dask
 from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
+from server.evaluation.workers import WorkerFailure
 from tests.workloads import fake_episode, flaky_work
 
 # a real cluster each (its scheduler, workers and nanny processes): one at a time
@@ -62,8 +62,8 @@ def test_dask_records_crash_error_and_hang_listens_on_loopback_and_leaves_nothin
     before = {p.pid for p in _descendants()}
     run_on_dask(range(8), flaky_work, jobs=2, timeout_s=20.0, on_end=on_end)
     failures = {task: end.failure for task, end in ends.items()}
-    assert failures == {0: None, 1: None, 2: EndStatus.CRASHED, 3: EndStatus.ERROR,
-                        4: EndStatus.HUNG, 5: None, 6: None, 7: None}, ends
+    assert failures == {0: None, 1: None, 2: WorkerFailure.CRASHED, 3: WorkerFailure.ERROR,
+                        4: WorkerFailure.HUNG, 5: None, 6: None, 7: None}, ends
     assert "exit code 3" in ends[2].error and "task 3 failed" in ends[3].error
     assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]
     # the engine's workers and their episode slots were seen, and are all gone now

@@ -7,10 +7,9 @@ import sys
 
 import pytest
 
-from server.actions.executor import EndStatus
 from server.evaluation.harness import EvalOptions, evaluate, format_table, plan_jobs
 from server.evaluation.stats import wilson_interval
-from server.evaluation.workers import run_supervised
+from server.evaluation.workers import WorkerFailure, run_supervised
 from tests.workloads import fake_episode, flaky_work
 
 
@@ -21,8 +20,8 @@ def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
     run_supervised(range(8), flaky_work, jobs=2, timeout_s=20.0,
                    on_end=lambda task, end: ends.setdefault(task, end))
     failures = {task: end.failure for task, end in ends.items()}
-    assert failures == {0: None, 1: None, 2: EndStatus.CRASHED, 3: EndStatus.ERROR,
-                        4: EndStatus.HUNG, 5: None, 6: None, 7: None}, ends
+    assert failures == {0: None, 1: None, 2: WorkerFailure.CRASHED, 3: WorkerFailure.ERROR,
+                        4: WorkerFailure.HUNG, 5: None, 6: None, 7: None}, ends
     assert "exit code 3" in ends[2].error
     assert "task 3 failed" in ends[3].error
     assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]

@@ -23,9 +23,10 @@ from tests.scripted import free_port, raw_server, server_thread
 NOT_A_NUMBER = 'sensor block line 1 (Current_Direction) is not a finite number: "north"'
 
 
-@pytest.mark.parametrize("program, at_least", [(DECIDE_PL, 28), (BELIEFS_PL, 40)])
+@pytest.mark.parametrize("program, at_least", [(DECIDE_PL, 28), (BELIEFS_PL, 80)])
 def test_plunit_suite(program, at_least):
-    """The program's plunit file, with qbo_wire.plt (loaded with the program)."""
+    """The program's plunit file, with those of the modules it loads (qbo_wire.plt;
+    for beliefs.pl also belief_state, perception, rays, drift and ways)."""
     done = subprocess.run(["swipl", "-g", "load_test_files([]), run_tests", "-t", "halt",
                            str(program)], capture_output=True, text=True, timeout=60)
     report = done.stdout + done.stderr

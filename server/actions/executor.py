@@ -42,9 +42,6 @@ class EndStatus(StrEnum):
     SERVER_ERROR = "server_error"  # the server itself failed (a bug; not in PROTOCOL.md)
     PLAN_FAILED = "plan_failed"  # a baseline gave up: its model and the world disagreed
     TARGET_NOT_FOUND = "target_not_found"  # a baseline never saw the target to plan to
-    ERROR = "error"  # evaluation: the episode raised before it could end by itself
-    CRASHED = "crashed"  # evaluation: the episode's worker process died
-    HUNG = "hung"  # evaluation: the episode ran past its wall-time limit and was killed
 
 
 @dataclass(frozen=True)

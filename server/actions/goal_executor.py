@@ -36,7 +36,6 @@ from server.actions.executor import (
 )
 from server.actions.mission import (
     Mission,
-    MissionBody,
     contact_counts,
     odometry_heading_error_deg,
     rounded,
@@ -45,17 +44,16 @@ from server.actions.sensed_end import sensed_reached
 from server.actions.watch import EpisodeObserver
 from sim.host.stopping import deferred
 from sim.looks import HOME
-from sim.robot import Robot
+from sim.robot import Body, Robot
 from sim.scenario import Box, Scenario
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
     from server.actions.pictures import PictureQueue
 
 
-def _robot_timing(robot) -> dict:
+def _timing(timing: dict | None) -> dict:
     """A robot over ROS tells how its time went (server/ros/robot.py's timing)."""
-    timing = getattr(robot, "timing", None)
-    return {} if timing is None else {"ros_timing": timing()}
+    return {} if timing is None else {"ros_timing": timing}
 
 
 class GoalExecutor:
@@ -64,7 +62,7 @@ class GoalExecutor:
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: EpisodeObserver | None = None, body: MissionBody | None = None):
+                 observer: EpisodeObserver | None = None, body: Body | None = None):
         """`body`: Mission's (a world and robot over ROS); None, this process's PyBullet."""
         self._begin(Mission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
                                observer=observer, body=body), 0)
@@ -251,7 +249,7 @@ class GoalExecutor:
             # the goal the robot truly was then (None: not known)
             "sensed_reached": self._sensed_end,
             "events": mission.events[self._events_before:],
-            **_robot_timing(self.robot),
+            **_timing(self.robot.timing()),
         }
 
     def _spent_so_far(self) -> dict[str, float]:

@@ -22,7 +22,7 @@ from sim.disturbances import Disturbances
 from sim.geometry import normalize_degrees
 from sim.host.files import write_atomically
 from sim.qbo import SimQbo
-from sim.robot import Robot
+from sim.robot import Body, MissionWorld, Robot, TrackedRobot
 from sim.scenario import Scenario
 from sim.world import World
 
@@ -42,22 +42,23 @@ class Mission:
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: EpisodeObserver | None = None, body: MissionBody | None = None):
+                 observer: EpisodeObserver | None = None, body: Body | None = None):
         """`body`: the world and the robot when they are not this process's PyBullet
-        (server/ros: a simulated Q.bo node over ROS, or a real robot); the robot must
-        have SimQbo's record keeping, its truth None where there is none."""
+        (sim/robot.py's Body: server/ros's simulated Q.bo node, or a real robot)."""
         self.scenario = scenario
         # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
         # snapshots taken for them)
         self.pictures = pictures
         self.recognizer = recognizer
         self.out_dir = out_dir
+        self.world: MissionWorld
+        self.robot: TrackedRobot
         if body is None:
             self.world = World(scenario, gui=gui)
             self.robot = SimQbo(self.world, scenario.robot,
                                 Disturbances(scenario.seed, scenario.noise_scale))
         else:
-            self.world, self.robot = body
+            self.world, self.robot = body.world, body.robot
         for _ in range(5):  # settle on the floor before the first sensor block
             self.robot.tick()
         self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of a mission
@@ -162,12 +163,6 @@ class Mission:
             if picture is not None:  # None: the world renders elsewhere (a ROS node)
                 self.snapshots.append((key, picture))
 
-
-# A mission's world and robot given from outside (Mission's `body`): an object with
-# World's obstacles, body_name, add_obstacle, snapshot and close, and a robot with SimQbo's
-# record keeping (true_pose, path, path_length_m, collisions, contacts, wall_s,
-# begin_action, reset_odometry) beside the Robot interface.
-MissionBody = tuple[object, object]
 
 # a goal's row in a mission's summary.json
 GOAL_ROW = ("goal", "status", "reached", "decisions", "sim_time_s", "path_length_m",

@@ -92,24 +92,27 @@ _OBSERVER_CALLS = frozenset(name for name in vars(EpisodeObserver)
                             if not name.startswith("_") and name != "busy_s")
 
 
+# what a WatchedRobot passes on as it is: the Robot protocol's members (sim/robot.py), all
+# but the two whose results the observer hears of
+_PASSED_ON = frozenset(name for name in (*vars(Robot), *Robot.__annotations__)
+                       if not name.startswith("_")) - {"tick", "sonar_ranges"}
+
+
 class WatchedRobot:
-    """A Robot that forwards to `robot` and tells `observer` what passed through."""
+    """A Robot that forwards to `robot` and tells `observer` what passed through: the
+    poses after each tick and every sonar reading; the rest of the Robot protocol is
+    passed on as it is."""
 
     def __init__(self, robot: Robot, observer: EpisodeObserver,
                  truth: Callable[[], Pose2D] | None = None):
         self._robot = robot
         self._observer = observer
         self._truth = truth
-        self.control_period_s = robot.control_period_s
 
-    def set_base_velocity(self, linear_mps: float, angular_radps: float) -> None:
-        self._robot.set_base_velocity(linear_mps, angular_radps)
-
-    def set_head(self, pan_deg: float, tilt_deg: float) -> None:
-        self._robot.set_head(pan_deg, tilt_deg)
-
-    def head_position(self) -> tuple[float, float]:
-        return self._robot.head_position()
+    def __getattr__(self, name: str):
+        if name in _PASSED_ON:
+            return getattr(self._robot, name)
+        raise AttributeError(f"a watched robot has only the Robot protocol: no {name!r}")
 
     def tick(self) -> None:
         self._robot.tick()
@@ -120,16 +123,7 @@ class WatchedRobot:
         self._observer.tick(self._robot.time_s(), None if self._truth is None else self._truth(),
                             self._robot.odometry(), self._robot.head_position())
 
-    def time_s(self) -> float:
-        return self._robot.time_s()
-
-    def odometry(self) -> Odometry:
-        return self._robot.odometry()
-
     def sonar_ranges(self) -> tuple[float, float]:
         ranges = self._robot.sonar_ranges()
         self._observer.sonar(self._robot.time_s(), ranges)
         return ranges
-
-    def camera_image(self) -> np.ndarray:
-        return self._robot.camera_image()

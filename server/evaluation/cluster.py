@@ -20,14 +20,20 @@ machine's non-loopback interface even when told 127.0.0.1.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 import signal
 import time
 from collections.abc import Callable, Iterable
 
-from server.actions.executor import EndStatus
-from server.evaluation.workers import EpisodeSlot, TaskEnd, process_alive, run_supervised
+from server.evaluation.workers import (
+    EpisodeSlot,
+    TaskEnd,
+    WorkerFailure,
+    process_alive,
+    run_supervised,
+)
 
 ENGINES = ("local", "dask")
 CLUSTER_STOP_S = 10.0  # seconds a stopped worker process is given before SIGKILL
@@ -39,8 +45,6 @@ DASK_CONFIG = {
     "distributed.worker.memory.terminate": False,  # the episode's memory is its slot's
     "distributed.worker.profile.enabled": False,  # its stack sampling costs CPU all along
 }
-
-_slots: dict[Callable, EpisodeSlot] = {}  # in a Dask worker: one slot per work function
 
 
 def run_tasks(engine: str, tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
@@ -62,11 +66,15 @@ def check_engine(engine: str, address: str | None = None) -> None:
         raise ValueError("--address is a Dask scheduler's: it needs --executor dask")
 
 
+@functools.cache
+def _slot(work: Callable) -> EpisodeSlot:
+    """In a Dask worker process: one slot per work function, made at its first task."""
+    return EpisodeSlot(work)
+
+
 def run_in_slot(task, work: Callable, timeout_s: float) -> TaskEnd:
     """A Dask task: one episode in this worker process's slot."""
-    if work not in _slots:
-        _slots[work] = EpisodeSlot(work)
-    return _slots[work].run(task, timeout_s)
+    return _slot(work).run(task, timeout_s)
 
 
 def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
@@ -98,10 +106,10 @@ def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
                 try:
                     end = future.result()
                 except KilledWorker as error:  # the Dask worker itself died
-                    end = TaskEnd(failure=EndStatus.CRASHED, error=f"the Dask worker died: "
+                    end = TaskEnd(failure=WorkerFailure.CRASHED, error=f"the Dask worker died: "
                                                                    f"{error}")
                 except (FutureCancelledError, OSError) as error:
-                    end = TaskEnd(failure=EndStatus.ERROR, error=f"Dask: {error!r}")
+                    end = TaskEnd(failure=WorkerFailure.ERROR, error=f"Dask: {error!r}")
                 on_end(futures[future], end)
         finally:
             client.cancel(list(futures), force=True)

@@ -25,6 +25,7 @@ and the evaluation goes on.  In DIR:
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import json
@@ -100,23 +101,26 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
 
 # ------------------------------------------------------------------ in a worker
 
-_recognizer = None
+@functools.cache
+def _worker_recognizer(out: str):
+    """A worker process's first task sets it up: its output into the record's
+    workers.log, the trained eye loaded once for all its episodes."""
+    from classifier.recognizer import load_or_train
+
+    _quiet_into(Path(out) / "workers.log")
+    return load_or_train("svm")
 
 
 def run_job(job_and_out: tuple[Job, str]) -> dict:
     """One episode (in a worker process): its results.csv row, path and operators."""
-    global _recognizer
-    from classifier.recognizer import load_or_train
     from server.evaluation.methods import run_method
     from sim.generator import random_scenario
 
     job, out = job_and_out
-    if _recognizer is None:  # the first task of this worker process
-        _quiet_into(Path(out) / "workers.log")
-        _recognizer = load_or_train("svm")
+    recognizer = _worker_recognizer(out)
     scenario = random_scenario(job.seed, job.suite, job.noise)
     folder = Path(out) / "episodes" / job.key
-    run = run_method(job.method, scenario, _recognizer, folder, program=job.program,
+    run = run_method(job.method, scenario, recognizer, folder, program=job.program,
                      mcap=job.mcap)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
     s = run.summary

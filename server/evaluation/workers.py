@@ -4,7 +4,7 @@ crashes or hangs costs that task only.
 Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that
 runs `work(task)` for one task at a time, in a session of its own, with one BLAS
 thread (sim/host/cores.py).  Each task's end is reported exactly once: the value when it
-returned, else how it failed as an EndStatus: ERROR with the traceback of an
+returned, else how it failed as a WorkerFailure: ERROR with the traceback of an
 exception, CRASHED with the exit code when the process died, HUNG when it ran past the
 timeout.  A dead or hung worker is killed with its whole process group (a decision
 program it started goes too) and replaced.  A worker whose parent dies, even by
@@ -28,11 +28,19 @@ import traceback
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from enum import StrEnum
 from multiprocessing.connection import Connection, wait
 
-from server.actions.executor import EndStatus
-
 PARENT_CHECK_S = 0.5  # how often a worker looks whether its parent is still there
+
+
+class WorkerFailure(StrEnum):
+    """How a task failed to give a value (an evaluation row's status, as its value);
+    apart from a goal's EndStatus, which an episode that ran gives itself."""
+
+    ERROR = "error"  # the task raised before it could end by itself
+    CRASHED = "crashed"  # its worker process died
+    HUNG = "hung"  # it ran past its wall-time limit and was killed
 
 
 @dataclass
@@ -40,7 +48,7 @@ class TaskEnd:
     """How one task ended: `failure` None and its value, or a failure and its message."""
 
     value: object = None  # work(task)'s return value
-    failure: EndStatus | None = None  # ERROR, CRASHED or HUNG
+    failure: WorkerFailure | None = None
     error: str = ""
 
     @property
@@ -60,7 +68,7 @@ def _serve_tasks(conn: Connection, work: Callable, parent_pid: int) -> None:
         try:
             conn.send(TaskEnd(work(task)))
         except Exception:  # the task failed, not the worker: report it and go on
-            conn.send(TaskEnd(failure=EndStatus.ERROR, error=traceback.format_exc(limit=8)))
+            conn.send(TaskEnd(failure=WorkerFailure.ERROR, error=traceback.format_exc(limit=8)))
 
 
 def _end_when_orphaned(parent_pid: int) -> None:
@@ -132,7 +140,7 @@ def run_supervised(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: flo
                 if end is None:
                     continue
                 task, worker.task = worker.task, None
-                if end.failure in (EndStatus.CRASHED, EndStatus.HUNG):
+                if end.failure in (WorkerFailure.CRASHED, WorkerFailure.HUNG):
                     worker.stop(kill=True)
                     workers[i] = _Worker(context, work)
                 on_end(task, end)
@@ -159,7 +167,7 @@ class EpisodeSlot:
         while (end := _check(worker, timeout_s)) is None:
             wait([worker.conn, worker.process.sentinel], timeout=0.5)
         worker.task = None
-        if end.failure in (EndStatus.CRASHED, EndStatus.HUNG):
+        if end.failure in (WorkerFailure.CRASHED, WorkerFailure.HUNG):
             self.close(kill=True)
         return end
 
@@ -187,9 +195,9 @@ def _check(worker: _Worker, timeout_s: float) -> TaskEnd | None:
     except (EOFError, OSError):
         pass  # the pipe broke: the process died mid-task
     if not worker.process.is_alive():
-        return TaskEnd(failure=EndStatus.CRASHED, error=f"the worker process died (exit code "
+        return TaskEnd(failure=WorkerFailure.CRASHED, error=f"the worker process died (exit code "
                                                         f"{worker.process.exitcode})")
     if time.monotonic() - worker.started > timeout_s:
-        return TaskEnd(failure=EndStatus.HUNG,
+        return TaskEnd(failure=WorkerFailure.HUNG,
                        error=f"no result after {timeout_s:g} s: the worker was killed")
     return None

@@ -1,4 +1,4 @@
-"""A mission's body over ROS (actions/mission.py's MissionBody): a world and a robot.
+"""A mission's body over ROS (sim/robot.py's Body): a world and a robot.
 
 On a simulated Q.bo node (server/ros/sim_node.py), which publishes its ground truth, contacts and
 obstacles on topics of its own (server/ros/interface.py's SIM_*): `SimTruthQbo` is a RosQbo

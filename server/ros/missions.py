@@ -18,6 +18,7 @@ from server.ros.bodies import RealQbo, RealWorld, SimNodeWorld, SimTruthQbo
 from server.ros.interface import RosInterface, load_interface
 from server.ros.lockstep import LockstepQbo
 from server.ros.session import RosSession
+from sim.robot import Body
 from sim.scenario import Scenario
 
 BAG_NAME = "episode.bag"
@@ -38,8 +39,8 @@ class RosOptions:
 
 
 def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
-                 out_dir: Path | None) -> tuple[object, object]:
-    """(world, robot) for one mission; the world's close() releases both."""
+                 out_dir: Path | None) -> Body:
+    """The world and robot of one mission; the world's close() releases both."""
     interface = options.interface()
     releases = []  # what the mission holds, released newest first
 
@@ -68,7 +69,7 @@ def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
     except BaseException:
         release()
         raise
-    return world, robot
+    return Body(world, robot)
 
 
 def _bag_path(out_dir: Path) -> Path:

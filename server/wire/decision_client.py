@@ -10,9 +10,9 @@ it (beliefs.pl does), else `top(Host, Port)` once per goal.  Two ways to run one
   EpisodeThread that serves it, the child is watched: a program that never connects
   within CONNECT_TIMEOUT_S, or is still running GRACE_S after its episodes ended
   (it hung), is killed by its pid and its failure raised.
-- `run_pyswip`: in this Python process through pyswip (the program must also define
-  `run_top/3`, as decide.pl and beliefs.pl do, and `run_mission/4` for its missions);
-  never halts Prolog.
+- `run_pyswip`: in this Python process through pyswip (the program must be a module
+  file); its goals run under qbo_wire.pl's `qbo_run/2`, which never halts Prolog and
+  turns an exception into its one-line message.
 
 Both return when the server ends the episode and raise DecisionProgramError with a
 one-line reason when the program fails.  The server must run in another process or
@@ -36,6 +36,7 @@ if TYPE_CHECKING:
 REPO = Path(__file__).resolve().parents[2]
 DECIDE_PL = REPO / "prolog" / "decide.pl"  # the paper's program
 BELIEFS_PL = REPO / "prolog" / "beliefs.pl"  # the paper's future work: beliefs
+QBO_WIRE_PL = REPO / "prolog" / "qbo_wire.pl"  # the protocol's client side, qbo_run/2
 _HOST = re.compile(r"[A-Za-z0-9.:-]+")
 _GOAL = re.compile(r"[a-z][a-z0-9_]*")  # a goal's name, an atom without quotes
 CONNECT_TIMEOUT_S = 30.0  # wall seconds a program may take to load and connect
@@ -90,12 +91,13 @@ def _loaded_module(program: Path):
     from pyswip import Prolog  # imported here: loading libswipl costs ~50 ms
 
     if program not in _modules:
-        path = str(program).replace("'", "\\'")
-        answers = list(Prolog.query(f"use_module('{path}', []), "
+        path, wire = (str(file).replace("'", "\\'") for file in (program, QBO_WIRE_PL))
+        answers = list(Prolog.query(f"use_module('{wire}', []), "
+                                    f"use_module('{path}', []), "
                                     f"module_property(M, file('{path}'))"))
         if not answers:
             raise DecisionProgramError(f"{program.name} is not a module file: pyswip runs "
-                                       f"module programs with run_top/3 (use --client swipl)")
+                                       f"module programs only (use --client swipl)")
         _modules[program] = str(answers[0]["M"])
     return Prolog, _modules[program]
 
@@ -105,12 +107,12 @@ def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL,
     """Run the scenario's goals (program_goal's) in this process through pyswip; never
     halts Prolog."""
     prolog, module = _loaded_module(program)
-    top = top_goal(host, port).replace("top(", f"{module}:run_top(", 1)[:-1] + ", Error)"
+    top = f"qbo_wire:qbo_run({module}:{top_goal(host, port)}, Error)"
     if len(goals) <= 1:
         _query(prolog, top)
-    elif list(prolog.query(f"current_predicate({module}:run_mission/4)")):
-        _query(prolog, f"{module}:run_mission('{host}', {int(port)}, {goal_list(goals)}, "
-                       "Error)")
+    elif list(prolog.query(f"current_predicate({module}:mission/3)")):
+        _query(prolog, f"qbo_wire:qbo_run({module}:mission('{host}', {int(port)}, "
+                       f"{goal_list(goals)}), Error)")
     else:
         for _ in goals:
             _query(prolog, top)
@@ -120,7 +122,7 @@ def _query(prolog, goal: str) -> None:
     """Run one `...(..., Error)` goal; raise DecisionProgramError with its Error."""
     answers = list(prolog.query(goal))  # consumed fully: pyswip needs that
     sys.stdout.flush()
-    error = answers[0]["Error"] if answers else "run_top/3 failed"
+    error = answers[0]["Error"] if answers else f"{goal} failed"
     if isinstance(error, bytes):  # pyswip hands Prolog strings over as bytes
         error = error.decode("utf-8", "replace")
     if error:
