@@ -23,9 +23,10 @@ The smallest use (examples/last_seen.pl is a whole program):
             turns(In, Out)
         ).
 
-Errors are qbo_error(Message) exceptions with a one-line message; the
-server closing the connection where a looking_Qbo reply should be is
-qbo_end_of_episode, which qbo_episode/3 turns into success.
+Errors are qbo_error(Error) exceptions whose Error term says what went
+wrong (see ERRORS below), printed as one line; the server closing the
+connection where a looking_Qbo reply should be is qbo_end_of_episode,
+which qbo_episode/3 turns into success.
 */
 
 :- module(qbo_wire,
@@ -37,7 +38,11 @@ qbo_end_of_episode, which qbo_episode/3 turns into success.
             qbo_send/2,             % +Out, +Operator
             qbo_log_block/1,        % +Block
             qbo_error_message/2,    % +Error, -Message
-            qbo_run/2               % :Goal, -Error
+            qbo_error_kind/2,       % +Error, -Kind
+            qbo_run/2,              % :Goal, -Error
+            qbo_run/3,              % :Goal, -Kind, -Error
+            qbo_main/1,             % :Goal
+            exit_status/2           % ?Kind, ?Status
           ]).
 
 :- use_module(library(socket)).
@@ -45,7 +50,9 @@ qbo_end_of_episode, which qbo_episode/3 turns into success.
 
 :- meta_predicate
     qbo_episode(+, +, 2),
-    qbo_run(0, -).
+    qbo_run(0, -),
+    qbo_run(0, -, -),
+    qbo_main(0).
 
 %!  connect_attempts(-Count, -PauseSeconds) is det.
 %
@@ -92,11 +99,12 @@ connect(Host, Port, Tries, Pause, I, O) :-
     (   var(Error)
     ->  (   busy(I0)
         ->  qbo_close(I0, O0),
-            Why = "the action server is busy with another client"
+            Why = busy
         ;   I = I0, O = O0
         )
     ;   tcp_close_socket(S0),
-        error_text(Error, Why)
+        error_text(Error, Text),
+        Why = socket(Text)
     ),
     (   nonvar(I)
     ->  true
@@ -105,10 +113,7 @@ connect(Host, Port, Tries, Pause, I, O) :-
         Left is Tries - 1,
         connect(Host, Port, Left, Pause, I, O)
     ;   connect_attempts(All, _),
-        format(string(Msg),
-               "cannot connect to the action server at ~w:~w: ~w \c
-                (~w tries, ~w s apart)", [Host, Port, Why, All, Pause]),
-        throw(qbo_error(Msg))
+        throw(qbo_error(cannot_connect(Host, Port, Why, All, Pause)))
     ).
 
 %!  busy(+In) is semidet.
@@ -180,27 +185,20 @@ qbo_read_block(In, Block) :-
 %   Value is the finite number on line N of a sensor block.
 sensor_value(N, Label, end_of_file, _) :-
     !,
-    format(string(Msg),
-           "sensor block cut short: the server closed the connection \c
-            before line ~w (~w)", [N, Label]),
-    throw(qbo_error(Msg)).
+    throw(qbo_error(block_cut_short(N, Label))).
 sensor_value(N, Label, Line, Value) :-
-    number_line("sensor block line ~w (~w)"-[N, Label], Line, Value).
+    number_line(sensor_line(N, Label), Line, Value).
 
 %!  number_line(+Where, +Line, -Value) is det.
 %
 %   Value is the finite number in the string Line, or a qbo_error/1 that
-%   says where the line came from (Where is Format-Args, formatted only
-%   then) and quotes it.
+%   says where the line came from (Where: sensor_line(N, Label) or
+%   look_direction) and quotes it.
 number_line(Where, Line, Value) :-
     (   text_number(Line, Value),
         finite(Value)
     ->  true
-    ;   Where = Format-Args,
-        format(string(Place), Format, Args),
-        format(string(Msg), "~w is not a finite number: \"~w\"",
-               [Place, Line]),
-        throw(qbo_error(Msg))
+    ;   throw(qbo_error(not_a_number(Where, Line)))
     ).
 
 %!  finite(+Number) is semidet.
@@ -222,10 +220,7 @@ obstacle_flag(_Line, Obj) :-
     memberchk(Obj, [0, 1]),            % unification: 0.0 is not 0
     !.
 obstacle_flag(Line, _Obj) :-
-    format(string(Msg),
-           "sensor block line 4 (Object_exists) is not 0 or 1: \"~w\"",
-           [Line]),
-    throw(qbo_error(Msg)).
+    throw(qbo_error(not_an_obstacle_flag(Line))).
 
 %!  text_number(+Text, -Number) is semidet.
 %
@@ -262,16 +257,11 @@ look_answer(T1, T2, Found, Direction) :-
     atom_string(Found0, T1),
     (   memberchk(Found0, [true, false])
     ->  true
-    ;   format(string(Msg),
-               "looking_Qbo answer is neither true nor false: \"~w\"",
-               [T1]),
-        throw(qbo_error(Msg))
+    ;   throw(qbo_error(look_not_boolean(T1)))
     ),
     (   T2 == end_of_file
-    ->  throw(qbo_error("looking_Qbo answer cut short: the server closed \c
-                         the connection before the direction line"))
-    ;   number_line("looking_Qbo answer line 2 (direction)"-[], T2,
-                    Direction)
+    ->  throw(qbo_error(look_cut_short))
+    ;   number_line(look_direction, T2, Direction)
     ),
     Found = Found0.
 
@@ -300,27 +290,113 @@ qbo_log_block(sensors(D, X, Y, Obj)) :-   % write/1, not format/2: the hot path
                  *            ERRORS            *
                  *******************************/
 
+%   qbo_error(Error), the exception of everything here that goes wrong, is
+%   a term that says what (SWI-Prolog's error(Formal, Context) style),
+%   rendered by message//1 as one line ("qbo: ..."):
+%
+%     - cannot_connect(Host, Port, Why, Tries, Pause): Why is busy (the
+%       server serves another client) or socket(Text);
+%     - block_cut_short(Line, Label): the server closed before line Line;
+%     - not_a_number(Where, Text): Where is sensor_line(N, Label) or
+%       look_direction;
+%     - not_an_obstacle_flag(Text): line 4 of a block is not 0 or 1;
+%     - look_not_boolean(Text), look_cut_short: a bad looking_Qbo reply.
+
 :- multifile prolog:message//1.
 
-prolog:message(qbo_error(Msg)) -->
-    [ 'qbo: ~w'-[Msg] ].
+prolog:message(qbo_error(Error)) -->
+    [ 'qbo: ' ], qbo_message(Error).
 prolog:message(goal_failed(Goal)) -->
     [ 'qbo: the decision program''s goal failed: ~q'-[Goal] ].
 
+%!  qbo_message(+Error)// is det.
+%
+%   The one line of a qbo_error/1's Error, as message//1 parts.
+qbo_message(cannot_connect(Host, Port, Why, Tries, Pause)) -->
+    [ 'cannot connect to the action server at ~w:~w: '-[Host, Port] ],
+    why_not_connected(Why),
+    [ ' (~w tries, ~w s apart)'-[Tries, Pause] ].
+qbo_message(block_cut_short(N, Label)) -->
+    [ 'sensor block cut short: the server closed the connection before line ~w (~w)'-
+      [N, Label] ].
+qbo_message(not_a_number(Where, Text)) -->
+    where(Where),
+    [ ' is not a finite number: "~w"'-[Text] ].
+qbo_message(not_an_obstacle_flag(Text)) -->
+    [ 'sensor block line 4 (Object_exists) is not 0 or 1: "~w"'-[Text] ].
+qbo_message(look_not_boolean(Text)) -->
+    [ 'looking_Qbo answer is neither true nor false: "~w"'-[Text] ].
+qbo_message(look_cut_short) -->
+    [ 'looking_Qbo answer cut short: the server closed the connection before the \c
+       direction line' ].
+
+why_not_connected(busy) --> [ 'the action server is busy with another client' ].
+why_not_connected(socket(Text)) --> [ '~w'-[Text] ].
+
+where(sensor_line(N, Label)) --> [ 'sensor block line ~w (~w)'-[N, Label] ].
+where(look_direction) --> [ 'looking_Qbo answer line 2 (direction)' ].
+
+%!  qbo_error_kind(+Exception, -Kind) is det.
+%
+%   What an exception says happened, for a host that reads a status
+%   (server/wire/decision_client.py): cannot_connect, protocol_error (what
+%   the server sent broke PROTOCOL.md) or error (anything else).
+qbo_error_kind(qbo_error(cannot_connect(_, _, _, _, _)), cannot_connect) :- !.
+qbo_error_kind(qbo_error(_), protocol_error) :- !.
+qbo_error_kind(_, error).
+
 %!  qbo_error_message(+Error, -Message) is det.
 %
-%   The one-line text of an exception: a qbo_error/1's own message, else
-%   what SWI-Prolog prints for it (message_to_string/2).
-qbo_error_message(qbo_error(Msg), Msg) :- !.
-qbo_error_message(E, Msg) :-
-    message_to_string(E, Msg).
+%   The one-line text of an exception: a qbo_error/1's line without its
+%   "qbo: ", else what SWI-Prolog prints for it (message_to_string/2).
+qbo_error_message(qbo_error(Error), Message) :-
+    !,
+    phrase(qbo_message(Error), Parts),
+    with_output_to(string(Message),
+                   forall(member(Part, Parts), message_part(Part))).
+qbo_error_message(E, Message) :-
+    message_to_string(E, Message).
+
+message_part(Format-Args) :- !, format(Format, Args).
+message_part(Text) :- format(Text).
 
 %!  qbo_run(:Goal, -Error) is det.
 %
+%   qbo_run/3 without the kind.
+qbo_run(Goal, Error) :-
+    qbo_run(Goal, _, Error).
+
+%!  qbo_run(:Goal, -Kind, -Error) is det.
+%
 %   Run a decision program's Goal (its top/2 or mission/3) for an
 %   embedding host that must not see Prolog halt (pyswip, in the server's
-%   process): Error is '' when Goal succeeded, else the one-line message of
-%   the exception it raised (qbo_error_message/2), or of its failure.
-qbo_run(Goal, Error) :-
-    catch(( call(Goal) -> Error = '' ; qbo_error_message(goal_failed(Goal), Error) ),
-          E, qbo_error_message(E, Error)).
+%   process): Kind is ok and Error '' when Goal succeeded, else Kind is
+%   qbo_error_kind/2's (or failed) and Error the one-line message.
+qbo_run(Goal, Kind, Error) :-
+    catch(( call(Goal)
+          ->  Kind = ok, Error = ''
+          ;   Kind = failed, qbo_error_message(goal_failed(Goal), Error)
+          ),
+          E,
+          ( qbo_error_kind(E, Kind), qbo_error_message(E, Error) )).
+
+%!  qbo_main(:Goal) is det.
+%
+%   Run Goal as a program's main goal, `swipl -g 'qbo_main(top(H, P))' -t
+%   halt`: on an exception, print its message and halt with the status of
+%   its kind (exit_status/2), so that a host reads what went wrong from the
+%   exit status, not from the text.
+qbo_main(Goal) :-
+    catch(( call(Goal) -> true ; throw(goal_failed(Goal)) ),
+          E,
+          ( print_message(error, E),
+            qbo_error_kind(E, Kind),
+            exit_status(Kind, Status),
+            halt(Status) )).
+
+%!  exit_status(?Kind, ?Status) is nondet.
+%
+%   The exit status of a program that qbo_main/1 ran, per kind of error.
+exit_status(error, 1).
+exit_status(cannot_connect, 3).
+exit_status(protocol_error, 4).

@@ -7,6 +7,7 @@
 */
 
 :- use_module(library(plunit)).
+:- use_module(library(yall)).
 
 :- begin_tests(wire_input).
 
@@ -15,9 +16,9 @@ read_block(Text, Block) :-
                        qbo_wire:qbo_read_block(In, Block),
                        close(In)).
 
-%   error_message(:Goal, -Msg): Goal throws qbo_error(Msg).
+%   error_message(:Goal, -Msg): Goal throws a qbo_error/1 whose line is Msg.
 error_message(Goal, Msg) :-
-    catch((Goal, Msg = no_error), qbo_error(Msg), true).
+    catch((Goal, Msg = no_error), qbo_error(E), qbo_wire:qbo_error_message(qbo_error(E), Msg)).
 
 test(sensor_block, B == sensors(-0.56674860676, 0.421715378761, 0.365578144789, 0)) :-
     read_block("-0.56674860676\n0.421715378761\n0.365578144789\n0\n", B).
@@ -82,3 +83,34 @@ test(error_message_of_a_prolog_error,
     qbo_wire:qbo_error_message(error(type_error(integer, a), _), Msg).
 
 :- end_tests(busy_server).
+
+:- begin_tests(errors).
+
+test(an_error_is_a_term_that_says_what, E == not_a_number(sensor_line(2, 'Current_Xcoodination'),
+                                                         "x")) :-
+    catch(setup_call_cleanup(open_string("1.0\nx\n2\n0\n", In),
+                             qbo_wire:qbo_read_block(In, _), close(In)),
+          qbo_error(E), true).
+
+test(printed_as_one_line_with_qbo, Line == "qbo: looking_Qbo answer is neither true nor \c
+                                            false: \"maybe\"") :-
+    message_to_string(qbo_error(look_not_boolean("maybe")), Line).
+
+test(a_refused_connection_says_why_and_how_hard_it_tried,
+     Msg == "cannot connect to the action server at localhost:1: the action server is \c
+             busy with another client (10 tries, 0.5 s apart)") :-
+    qbo_wire:qbo_error_message(qbo_error(cannot_connect(localhost, 1, busy, 10, 0.5)), Msg).
+
+test(kinds_for_a_host, Kinds == [cannot_connect, protocol_error, error]) :-
+    maplist([E, K]>>(qbo_wire:qbo_error_kind(E, K)),
+            [qbo_error(cannot_connect(h, 1, busy, 1, 0)), qbo_error(look_cut_short),
+             error(type_error(integer, a), _)], Kinds).
+
+test(qbo_run_gives_the_kind_and_the_line, Kind-Msg == protocol_error-"looking_Qbo answer \c
+     cut short: the server closed the connection before the direction line") :-
+    qbo_wire:qbo_run(throw(qbo_error(look_cut_short)), Kind, Msg).
+
+test(qbo_run_of_a_goal_that_fails, Kind == failed) :-
+    qbo_wire:qbo_run(fail, Kind, _).
+
+:- end_tests(errors).

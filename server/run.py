@@ -134,7 +134,7 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
         body = None if ros is None else mission_body(session, scenario, ros, folder)
         # a real robot's record has no truth to draw
         drawn = pictures if ros is None or ros.simulate else None
-        return GoalExecutor(scenario, recognizer, folder, gui=options.gui, pictures=drawn,
+        return GoalExecutor.start(scenario, recognizer, folder, gui=options.gui, pictures=drawn,
                           observer=recorder, body=body)
 
     def episode(conn) -> None:

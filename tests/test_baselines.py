@@ -19,7 +19,7 @@ from sim.scenario_file import load_scenario
 
 
 def _run(decide, scenario, recognizer) -> tuple[dict, list[str]]:
-    executor = GoalExecutor(scenario, recognizer, None)
+    executor = GoalExecutor.start(scenario, recognizer, None)
     run_decider(executor, scenario.limits.max_decisions, decide)
     return executor.final_summary, executor.operators
 

@@ -204,7 +204,7 @@ def test_a_late_viewer_gets_the_scene_and_then_the_run(recognizer):
     try:
         assert ("127.0.0.1", view.address[1]) in _listening(psutil.Process())
         assert all(host == "127.0.0.1" for host, _ in _listening(psutil.Process()))
-        executor = GoalExecutor(load_scenario("experiment1"), recognizer, None,
+        executor = GoalExecutor.start(load_scenario("experiment1"), recognizer, None,
                                observer=view.recorder(None))
         with LiveClient(view.address[1]) as client:  # joins after the scene was logged
             client.await_channels(["/world", "/tf"])
@@ -235,7 +235,7 @@ def test_viewers_that_subscribe_unsubscribe_and_leave_cause_no_error(caplog, rec
 
     view = LiveView("127.0.0.1", 0, pace=20.0)
     try:
-        executor = GoalExecutor(load_scenario("experiment1"), recognizer, None,
+        executor = GoalExecutor.start(load_scenario("experiment1"), recognizer, None,
                                observer=view.recorder(None))
         with LiveClient(view.address[1]) as first, LiveClient(view.address[1]) as second:
             for client in (first, second):

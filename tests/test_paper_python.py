@@ -28,7 +28,7 @@ def test_python_rules_send_the_prolog_programs_operators(tmp_path, shared_runs, 
         run(str(source), scenario, paper)
     prolog = [text for _, side, text in read_transcript(paper / "transcript.txt")
               if side == "client"]
-    executor = GoalExecutor(scenario, recognizer, None)
+    executor = GoalExecutor.start(scenario, recognizer, None)
     status, operators = run_in_process(executor, scenario.limits.max_decisions)
     python = [str(op) for op in operators]
     first = next((i for i, pair in enumerate(zip(python, prolog, strict=False))

@@ -21,7 +21,7 @@ from server.actions.clearance import (
     roomy,
 )
 from server.actions.echoes import EchoMemory, Reading, arcs
-from server.actions.executor import ActionEnd, Outcome, Sighting
+from server.actions.executor import ActionEnd, OperatorName, Outcome, Sighting
 from sim.geometry import normalize_degrees
 from sim.robot import HEAD_PAN_LIMIT_DEG, Robot
 
@@ -135,7 +135,7 @@ def forward_qbo(robot: Robot, direction_deg: float,
             _, backed = move_ahead(robot, reverse, speed_mps=-BACK_OFF_SPEED_MPS, watch=None)
     turned = turn_to(robot, direction_deg)
     ended_by, moved = move_ahead(robot, memory=memory)
-    return Outcome("forward_Qbo", ended_by if turned else ActionEnd.BOUND, moved,
+    return Outcome(OperatorName.FORWARD, ended_by if turned else ActionEnd.BOUND, moved,
                    robot.time_s() - started, {"turned": turned, "backed_m": round(backed, 3)})
 
 
@@ -261,11 +261,11 @@ def search_qbo(robot: Robot, direction_deg: float, keep_side: int = 0,
     if chosen is None:
         if backed > 0:  # return to where it was: boxed in, it stays put
             move_ahead(robot, backed, speed_mps=BACK_OFF_SPEED_MPS, watch=None)
-        return Outcome("search_Qbo", ActionEnd.BOXED_IN, 0.0, robot.time_s() - started,
+        return Outcome(OperatorName.SEARCH, ActionEnd.BOXED_IN, 0.0, robot.time_s() - started,
                        detail)
     turned = turn_to(robot, chosen)
     ended_by, moved = move_ahead(robot, watch="body", memory=memory)
-    return Outcome("search_Qbo", ended_by if turned else ActionEnd.BOUND, moved,
+    return Outcome(OperatorName.SEARCH, ended_by if turned else ActionEnd.BOUND, moved,
                    robot.time_s() - started, {**detail, "chosen_deg": chosen,
                                               "side": side_of(chosen, direction_deg)})
 
@@ -297,4 +297,4 @@ def looking_qbo(robot: Robot, recognise: Callable) -> tuple[Sighting, Outcome]:
         robot.tick()
     ended_by = ActionEnd.LOOKED if robot.time_s() < deadline else ActionEnd.BOUND
     return Sighting(found, direction, distance), Outcome(
-        "looking_Qbo", ended_by, 0.0, robot.time_s() - started, {"images": images})
+        OperatorName.LOOKING, ended_by, 0.0, robot.time_s() - started, {"images": images})

@@ -23,12 +23,19 @@ from typing import TYPE_CHECKING, Protocol
 if TYPE_CHECKING:
     from sim.robot import Robot
 
-NONE = "none"
-LOOKING = "looking_Qbo"
-FORWARD = "forward_Qbo"
-SEARCH = "search_Qbo"
-BARE_OPERATORS = (NONE, LOOKING)
-DIRECTED_OPERATORS = (FORWARD, SEARCH)
+
+
+class OperatorName(StrEnum):
+    """The four operators of PROTOCOL.md, as the wire spells them."""
+
+    NONE = "none"  # do nothing, sense again
+    LOOKING = "looking_Qbo"  # the head sweeps for the target; the base stays
+    FORWARD = "forward_Qbo"  # turn toward a direction, then one step ahead
+    SEARCH = "search_Qbo"  # go round the obstacle in front, toward a direction
+
+
+BARE_OPERATORS = (OperatorName.NONE, OperatorName.LOOKING)  # no argument
+DIRECTED_OPERATORS = (OperatorName.FORWARD, OperatorName.SEARCH)  # a direction (degrees)
 
 
 class EndStatus(StrEnum):
@@ -194,10 +201,10 @@ class Executor(Protocol):
 
 def act(executor: Executor, operator: Operator) -> SensorBlock:
     """Carry out one decided operator (not looking_Qbo, which answers a Sighting)."""
-    if operator.name == FORWARD:
+    if operator.name == OperatorName.FORWARD:
         return executor.forward_qbo(operator.direction_deg)
-    if operator.name == SEARCH:
+    if operator.name == OperatorName.SEARCH:
         return executor.search_qbo(operator.direction_deg)
-    if operator.name == NONE:
+    if operator.name == OperatorName.NONE:
         return executor.none()
     raise ValueError(f"{operator} is not an action answered with a sensor block")

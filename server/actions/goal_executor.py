@@ -1,8 +1,9 @@
-"""The executor of a simulated episode: the atomic actions on a Q.bo in a scenario world.
+"""The executor of one goal: the atomic actions on a Q.bo in a scenario's world.
 
 It answers the decider's operators with the atomic actions (actions/atomic.py), fires
-the scenario's events, decides when the goal is reached (ground truth, for scoring
-only: the sensor blocks carry odometry and the obstacle flag), and writes the record:
+the scenario's events, decides when the goal is reached (by ground truth where the body
+has it, for scoring only, else by what the robot senses: actions/sensed_end.py; the
+sensor blocks carry odometry and the obstacle flag), and writes the record:
 trace.jsonl (one line per decision) and summary.json, each written so that an
 interrupted run leaves no half file; the pictures are drawn off the episode's path
 (actions/pictures.py's PictureQueue).
@@ -30,6 +31,7 @@ from server.actions.executor import (
     ActionEnd,
     EndStatus,
     EpisodeResult,
+    OperatorName,
     Outcome,
     SensorBlock,
     Sighting,
@@ -57,31 +59,13 @@ def _timing(timing: dict | None) -> dict:
 
 
 class GoalExecutor:
-    """The Executor of actions/executor.py for one goal of a mission on a simulated Q.bo:
-    built on a scenario, it is its first goal; `next_goal()` gives the next."""
+    """The Executor of actions/executor.py for one goal of a mission, on the mission's
+    body (this process's PyBullet, or a Q.bo over ROS): `start()` gives a new mission's
+    first goal, `next_goal()` the one after."""
 
-    def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
-                 gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: EpisodeObserver | None = None, body: Body | None = None):
-        """`body`: Mission's (a world and robot over ROS); None, this process's PyBullet."""
-        self._begin(Mission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
-                               observer=observer, body=body), 0)
-
-    @property
-    def mission_over(self) -> bool:
-        """After finish(): no goal follows this one (the last, or this one unreached)."""
-        return self.mission.over
-
-    def next_goal(self) -> GoalExecutor | None:
-        """After finish(): the executor of the mission's next goal, starting where the
-        robot stands with the odometry running on; None once the mission is over."""
-        if self.mission.over:
-            return None
-        following = GoalExecutor.__new__(GoalExecutor)
-        following._begin(self.mission, self.goal_index + 1)
-        return following
-
-    def _begin(self, mission: Mission, goal_index: int) -> None:
+    def __init__(self, mission: Mission, goal_index: int):
+        """Goal `goal_index` of `mission` (start() makes the first), from where the robot
+        stands."""
         self.mission = mission
         self.scenario = mission.scenario
         self.recognizer = mission.recognizer
@@ -115,6 +99,29 @@ class GoalExecutor:
         self._obstacle = min(self._sonar) < OBSTACLE_THRESHOLD_M
         if goal_index > 0:
             self._event("goal_started")
+
+    @classmethod
+    def start(cls, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
+              gui: bool = False, pictures: PictureQueue | None = None,
+              observer: EpisodeObserver | None = None, body: Body | None = None
+              ) -> GoalExecutor:
+        """A new mission of `scenario` (its world built, its record begun in `out_dir`):
+        the executor of its first goal.  `body`: the world and robot when they are not
+        this process's PyBullet (sim/robot.py's Body: a Q.bo over ROS)."""
+        return cls(Mission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
+                           observer=observer, body=body), 0)
+
+    @property
+    def mission_over(self) -> bool:
+        """After finish(): no goal follows this one (the last, or this one unreached)."""
+        return self.mission.over
+
+    def next_goal(self) -> GoalExecutor | None:
+        """After finish(): the executor of the mission's next goal, starting where the
+        robot stands with the odometry running on; None once the mission is over."""
+        if self.mission.over:
+            return None
+        return GoalExecutor(self.mission, self.goal_index + 1)
 
     # ----------------------------------------------------------- the Executor protocol
 
@@ -260,7 +267,7 @@ class GoalExecutor:
 
     def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
         self.decisions += 1
-        if outcome.action != "forward_Qbo":  # a look's sighting holds while driving to it
+        if outcome.action != OperatorName.FORWARD:  # a look's sighting holds while driving to it
             self._sighting = None
         self.operators.append(operator)
         block = self.sense()
@@ -268,7 +275,7 @@ class GoalExecutor:
             block = replace(block, obstacle=True)
         if block.obstacle and not self._obstacle:
             self._event("obstacle_found")
-        elif not block.obstacle and self._obstacle and outcome.action == "search_Qbo":
+        elif not block.obstacle and self._obstacle and outcome.action == OperatorName.SEARCH:
             self._event("obstacle_avoided")
         self._obstacle = block.obstacle
         trace = self.mission.trace

@@ -32,7 +32,7 @@ def demo(name: str, decide: Callable[[Executor], EndStatus],
     from sim.scenario_file import load_scenario
 
     scenario = load_scenario(scenario_name)
-    executor = GoalExecutor(scenario, load_or_train("svm"), None)
+    executor = GoalExecutor.start(scenario, load_or_train("svm"), None)
     run_decider(executor, scenario.limits.max_decisions, decide)
     s = executor.final_summary
     print(f"{name} in {scenario.name} (seed {scenario.seed}): {s['status']} after "

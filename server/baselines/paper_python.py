@@ -8,17 +8,7 @@ TCP: a cross-check of the Prolog program (on every seed its operators must equal
 
 from __future__ import annotations
 
-from server.actions.executor import (
-    FORWARD,
-    LOOKING,
-    NONE,
-    SEARCH,
-    EndStatus,
-    Executor,
-    Operator,
-    SensorBlock,
-    act,
-)
+from server.actions.executor import EndStatus, Executor, Operator, OperatorName, SensorBlock, act
 from server.baselines.decider import demo, run_decider
 
 
@@ -33,10 +23,10 @@ class PaperRules:
     def decide(self, block: SensorBlock, executor: Executor) -> Operator:
         if self.initial_direction is None:  # retract(first), assert(initial_state(D,X,Y))
             self.initial_direction = block.direction_deg
-            return Operator(NONE)
+            return Operator(OperatorName.NONE)
         look = executor.looking_qbo()  # around_search/4
         direction = look.direction_deg if look.found else self.initial_direction
-        return Operator(SEARCH if block.obstacle else FORWARD, direction)
+        return Operator(OperatorName.SEARCH if block.obstacle else OperatorName.FORWARD, direction)
 
 
 def play(executor: Executor, rules: PaperRules, operators: list[Operator]) -> EndStatus:
@@ -45,8 +35,8 @@ def play(executor: Executor, rules: PaperRules, operators: list[Operator]) -> En
     block = executor.sense()
     while True:
         operator = rules.decide(block, executor)
-        if operator.name != NONE:
-            operators.append(Operator(LOOKING))
+        if operator.name != OperatorName.NONE:
+            operators.append(Operator(OperatorName.LOOKING))
         operators.append(operator)
         block = act(executor, operator)
         if (status := executor.end_status()) is not None:

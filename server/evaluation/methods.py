@@ -137,7 +137,7 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
 
         observer = mcap_recorder(out_dir / "episode.mcap", RunDescription(
             scenario, method.program, method=method.name))
-    executor = GoalExecutor(scenario, recognizer, out_dir, observer=observer)
+    executor = GoalExecutor.start(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
     return EpisodeRun(executor.mission.final_summary, decided.operators, path, decided.error)
@@ -155,7 +155,7 @@ def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
     runs never meet); for a mission, its goals one connection each.  A program that
     fails to load, throws, hangs or speaks badly ends its episode with the server's
     status, and `error` says why in one line."""
-    error = ""
+    error, kind = "", ""
     mission = executor.mission
     goals = executor.scenario.goals
     names = [transcript_name(goals, i) for i in range(len(goals))]
@@ -173,7 +173,7 @@ def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
                 run_swipl(*served.address, program=program, served=served, goals=goals,
                           stdout=log if log is not None else subprocess.DEVNULL)
             except DecisionProgramError as failure:
-                error = str(failure)
+                error, kind = str(failure), failure.kind
     finally:
         if log is not None:
             log.close()
@@ -184,8 +184,7 @@ def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
         else:  # it did not come back for the next goal
             mission.end(EndStatus.CLIENT_DISCONNECTED)
             error = error or f"{program.name} ended before the mission's next goal"
-    elif len(mission.goal_summaries) < len(goals) and \
-            ("cannot connect" in error or "still running" in error):
+    elif len(mission.goal_summaries) < len(goals) and kind in ("cannot_connect", "outlived"):
         error = ""  # a goal ended unreached: the mission is over, its next goal refused
     entries = [entry for t in served.transcripts for entry in t.entries]
     if not error and mission.final_summary["status"] == EndStatus.PROTOCOL_ERROR:

@@ -41,12 +41,20 @@ _HOST = re.compile(r"[A-Za-z0-9.:-]+")
 _GOAL = re.compile(r"[a-z][a-z0-9_]*")  # a goal's name, an atom without quotes
 CONNECT_TIMEOUT_S = 30.0  # wall seconds a program may take to load and connect
 GRACE_S = 5.0  # wall seconds a program may run on after the server ended its episodes
-
-_modules: dict[Path, str] = {}  # program file -> its module, loaded in this process
+# qbo_main/1's exit statuses (qbo_wire.pl's exit_status/2), by kind
+EXIT_KINDS = {1: "error", 3: "cannot_connect", 4: "protocol_error"}
 
 
 class DecisionProgramError(RuntimeError):
-    """The decision program stopped with an error; the message says why, in one line."""
+    """The decision program stopped with an error; the message says why, in one line,
+    and `kind` what happened, for code to read (the message is for people):
+    cannot_connect and protocol_error (qbo_wire.pl's qbo_error_kind/2), failed (its goal
+    failed), error (anything else it raised), never_connected and outlived (killed by
+    the watch of run_swipl), not_a_module (pyswip runs module programs only)."""
+
+    def __init__(self, message: str, kind: str = "error"):
+        super().__init__(message)
+        self.kind = kind
 
 
 def check_program(path: Path | str) -> Path:
@@ -86,20 +94,22 @@ def program_goal(host: str, port: int, goals: Sequence[str] = ()) -> str:
 
 
 def _loaded_module(program: Path):
-    """Prolog, with the program loaded once per process, and the program's module.
-    Nothing is imported into `user`: decide.pl and beliefs.pl both export top/2."""
+    """Prolog, with the program loaded (once per process: Prolog knows which files it
+    has loaded), and the program's module.  Nothing is imported into `user`: decide.pl
+    and beliefs.pl both export top/2."""
     from pyswip import Prolog  # imported here: loading libswipl costs ~50 ms
 
-    if program not in _modules:
-        path, wire = (str(file).replace("'", "\\'") for file in (program, QBO_WIRE_PL))
-        answers = list(Prolog.query(f"use_module('{wire}', []), "
-                                    f"use_module('{path}', []), "
-                                    f"module_property(M, file('{path}'))"))
-        if not answers:
-            raise DecisionProgramError(f"{program.name} is not a module file: pyswip runs "
-                                       f"module programs only (use --client swipl)")
-        _modules[program] = str(answers[0]["M"])
-    return Prolog, _modules[program]
+    path, wire = (str(file).replace("'", "\\'") for file in (program, QBO_WIRE_PL))
+    loaded = f"module_property(M, file('{path}'))"
+    answers = list(Prolog.query(loaded))
+    if not answers:
+        answers = list(Prolog.query(f"use_module('{wire}', []), use_module('{path}', []), "
+                                    + loaded))
+    if not answers:
+        raise DecisionProgramError(f"{program.name} is not a module file: pyswip runs "
+                                   f"module programs only (use --client swipl)",
+                                   "not_a_module")
+    return Prolog, str(answers[0]["M"])
 
 
 def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL,
@@ -107,34 +117,38 @@ def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL,
     """Run the scenario's goals (program_goal's) in this process through pyswip; never
     halts Prolog."""
     prolog, module = _loaded_module(program)
-    top = f"qbo_wire:qbo_run({module}:{top_goal(host, port)}, Error)"
+    top = f"qbo_wire:qbo_run({module}:{top_goal(host, port)}, Kind, Error)"
     if len(goals) <= 1:
         _query(prolog, top)
     elif list(prolog.query(f"current_predicate({module}:mission/3)")):
         _query(prolog, f"qbo_wire:qbo_run({module}:mission('{host}', {int(port)}, "
-                       f"{goal_list(goals)}), Error)")
+                       f"{goal_list(goals)}), Kind, Error)")
     else:
         for _ in goals:
             _query(prolog, top)
 
 
 def _query(prolog, goal: str) -> None:
-    """Run one `...(..., Error)` goal; raise DecisionProgramError with its Error."""
+    """Run one qbo_run(Goal, Kind, Error); raise DecisionProgramError unless Kind is ok."""
     answers = list(prolog.query(goal))  # consumed fully: pyswip needs that
     sys.stdout.flush()
-    error = answers[0]["Error"] if answers else f"{goal} failed"
+    if not answers:  # qbo_run/3 is det: only a broken installation gets here
+        raise DecisionProgramError(f"{goal} failed", "failed")
+    kind, error = (answers[0][key] for key in ("Kind", "Error"))
     if isinstance(error, bytes):  # pyswip hands Prolog strings over as bytes
         error = error.decode("utf-8", "replace")
-    if error:
-        raise DecisionProgramError(error)
+    if str(kind) != "ok":
+        raise DecisionProgramError(error, str(kind))
 
 
 def run_swipl(host: str, port: int, *, program: Path = DECIDE_PL, stdout=None,
               served: EpisodeThread | None = None, goals: Sequence[str] = ()) -> None:
-    """Run `swipl -g 'top(Host,Port)' -t halt PROGRAM` (program_goal's goal for a
-    mission) in a child process, to its end."""
+    """Run `swipl -g 'qbo_wire:qbo_main(top(Host,Port))' -t halt qbo_wire.pl PROGRAM`
+    (program_goal's goal for a mission) in a child process, to its end; what went wrong
+    comes back as the exit status of its kind (qbo_wire.pl's exit_status/2)."""
     child = subprocess.Popen(
-        ["swipl", "-q", "-g", program_goal(host, port, goals), "-t", "halt", str(program)],
+        ["swipl", "-q", "-g", f"qbo_wire:qbo_main({program_goal(host, port, goals)})",
+         "-t", "halt", str(QBO_WIRE_PL), str(program)],
         stdout=stdout, stderr=subprocess.PIPE, text=True)
     errors: list[str] = []
     reader = threading.Thread(target=lambda: errors.extend(child.stderr), daemon=True)
@@ -148,35 +162,38 @@ def run_swipl(host: str, port: int, *, program: Path = DECIDE_PL, stdout=None,
         reader.join(5)
     text = "".join(errors).strip()
     if killed:
-        raise DecisionProgramError(f"{program.name} {killed}: killed"
-                                   + (f" ({_first_line(text)})" if text else ""))
+        kind, why = killed
+        raise DecisionProgramError(f"{program.name} {why}: killed"
+                                   + (f" ({_first_line(text)})" if text else ""), kind)
     if child.returncode != 0:
         raise DecisionProgramError(_first_line(text) or f"{program.name}: swipl exited with "
-                                                        f"status {child.returncode}")
+                                                        f"status {child.returncode}",
+                                   EXIT_KINDS.get(child.returncode, "error"))
     if text:
         sys.stderr.write(text + "\n")
 
 
-def _watch(child: subprocess.Popen, served: EpisodeThread | None) -> str:
+def _watch(child: subprocess.Popen, served: EpisodeThread | None) -> tuple[str, str] | None:
     """Wait for the child; with `served`, kill it when it never connects or outlives its
-    episodes, and say which ('' when it ended by itself)."""
+    episodes, and say which, (kind, why); None when it ended by itself."""
     started, ended_at = time.monotonic(), None
     while True:
         try:
             child.wait(timeout=0.1)
-            return ""
+            return None
         except subprocess.TimeoutExpired:
             pass
         if served is None:
             continue
         now = time.monotonic()
         if not served.connected and now - started > CONNECT_TIMEOUT_S:
-            reason = f"did not connect within {CONNECT_TIMEOUT_S:g} s"
+            reason = "never_connected", f"did not connect within {CONNECT_TIMEOUT_S:g} s"
         elif served.finished:
             ended_at = ended_at or now
             if now - ended_at <= GRACE_S:
                 continue
-            reason = f"was still running {GRACE_S:g} s after the server ended its episode"
+            reason = ("outlived",
+                      f"was still running {GRACE_S:g} s after the server ended its episode")
         else:
             continue
         child.kill()

@@ -20,15 +20,7 @@ import logging
 import socket
 import time
 
-from server.actions.executor import (
-    LOOKING,
-    NONE,
-    EndStatus,
-    EpisodeResult,
-    Executor,
-    Operator,
-    act,
-)
+from server.actions.executor import EndStatus, EpisodeResult, Executor, Operator, OperatorName, act
 from server.wire.protocol import (
     MAX_LINE_BYTES,
     BadLine,
@@ -133,10 +125,10 @@ class Episode:
                 bad_in_a_row += 1
                 if bad_in_a_row >= BAD_LINES_IN_A_ROW:
                     return EndStatus.PROTOCOL_ERROR
-                operator = Operator(NONE)  # PROTOCOL.md: answered as `none`
+                operator = Operator(OperatorName.NONE)  # PROTOCOL.md: answered as `none`
             else:
                 bad_in_a_row = 0
-            if operator.name == LOOKING:
+            if operator.name == OperatorName.LOOKING:
                 self._send(conn, format_look_reply(self.executor.looking_qbo()))
                 continue
             block = act(self.executor, operator)

@@ -15,13 +15,10 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 
 from server.actions.executor import (
-    FORWARD,
-    LOOKING,
-    NONE,
-    SEARCH,
     EndStatus,
     EpisodeResult,
     Operator,
+    OperatorName,
     SensorBlock,
     Sighting,
 )
@@ -56,19 +53,19 @@ class ReplayExecutor:
         return self._next_block()
 
     def looking_qbo(self) -> Sighting:
-        self.operators.append(Operator(LOOKING))
+        self.operators.append(Operator(OperatorName.LOOKING))
         return next(self._looks, Sighting(False))
 
     def none(self) -> SensorBlock:
-        self.operators.append(Operator(NONE))
+        self.operators.append(Operator(OperatorName.NONE))
         return self._next_block()
 
     def forward_qbo(self, direction_deg: float) -> SensorBlock:
-        self.operators.append(Operator(FORWARD, direction_deg))
+        self.operators.append(Operator(OperatorName.FORWARD, direction_deg))
         return self._next_block()
 
     def search_qbo(self, direction_deg: float) -> SensorBlock:
-        self.operators.append(Operator(SEARCH, direction_deg))
+        self.operators.append(Operator(OperatorName.SEARCH, direction_deg))
         return self._next_block()
 
     def perform(self, name: str, move: Callable) -> SensorBlock:
