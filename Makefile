@@ -38,7 +38,7 @@ $(STAMP): pyproject.toml Makefile
 # time, and the subprocess waits leave a core idle that a third worker fills: 381 s
 # against 462 s with two, 2026-12-17); tests that share a resource are grouped
 # (tests/conftest.py).  OPENCV_CPU_DISABLE is the machine's, never set here: the golden
-# tests run a second time with it themselves (tests/test_golden.py).
+# tests run a second time with it themselves (tests/prolog/test_golden.py).
 # WORLDS: how many random worlds the actions' property test draws (1.3 s of CPU each;
 # `make test WORLDS=500` for the wide sweep)
 WORLDS ?= 100

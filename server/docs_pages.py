@@ -13,7 +13,7 @@
 - docs/results/bench.md: the benchmark results committed under docs/bench/ (`qbo bench
   --out`), each with its command, date and machine.
 
-`make docs` runs it before `mkdocs build --strict`; tests/test_docs.py fails when a
+`make docs` runs it before `mkdocs build --strict`; tests/server/test_docs.py fails when a
 committed page differs from what its sources generate.
 """
 

@@ -13,7 +13,7 @@ import pytest
 from classifier.recognizer import Recognizer, load_or_train
 from tests.records import shared_run
 
-# the property test of tests/test_hardening.py: its random worlds come in shards this size
+# the property test of tests/server/test_hardening.py: its random worlds come in shards this size
 WORLDS_PER_SHARD = 25
 
 

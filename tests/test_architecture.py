@@ -115,11 +115,11 @@ def test_no_test_module_imports_another():
     collection-time code twice and ties one concern's tests to another's."""
     tests = REPO / "tests"
     wrong = []
-    for path in sorted(tests.glob("test_*.py")):
+    for path in sorted(tests.rglob("test_*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             names = [alias.name for alias in node.names] if isinstance(node, ast.Import) \
                 else [node.module or ""] if isinstance(node, ast.ImportFrom) else []
-            wrong += [f"{path.name} imports {name}" for name in names
+            wrong += [f"{path.relative_to(tests)} imports {name}" for name in names
                       if name.split(".")[-1].startswith("test_")]
     assert not wrong, "\n".join(wrong)
 
@@ -137,3 +137,16 @@ def test_no_python_file_is_longer_than_a_sitting():
     long = [f"{p.relative_to(REPO)}: {n} lines" for p in sorted(files)
             if (n := len(p.read_text().splitlines())) > MAX_LINES]
     assert not long, f"over {MAX_LINES} lines:\n" + "\n".join(long)
+
+
+def test_the_tests_mirror_the_packages():
+    """A module's tests are found where the module is: tests/server/ros/ for server/ros/,
+    tests/prolog/ for prolog/ (only the architecture's own test stands at the top)."""
+    tests = REPO / "tests"
+    packages = {"prolog", "sim", "classifier", "server",
+                *(f"server/{p.name}" for p in (REPO / "server").iterdir()
+                  if (p / "__init__.py").is_file() or p.is_dir() and any(p.glob("*.py")))}
+    wrong = [str(path.relative_to(tests)) for path in sorted(tests.rglob("test_*.py"))
+             if path.parent != tests and str(path.parent.relative_to(tests)) not in packages]
+    top = [p.name for p in tests.glob("test_*.py") if p.name != "test_architecture.py"]
+    assert not wrong and not top, f"tests outside a package's folder: {wrong + top}"

@@ -12,7 +12,6 @@ import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -22,8 +21,7 @@ from sim.generator import random_scenario
 from sim.scenario import ScenarioError
 from sim.scenario_file import dump_scenario, load_scenario, parse_scenario
 from tests.mcap_files import read_mcap
-
-REPO = Path(__file__).resolve().parents[1]
+from tests.paths import REPO
 
 MISSION = """
 name = "m"

@@ -6,13 +6,12 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
-from pathlib import Path
 
 from server.cli import build_parser
 from sim.scenario_file import SCENARIO_DIR
+from tests.paths import REPO
 
 QBO = [sys.executable, "-m", "server.cli"]
-REPO = Path(__file__).resolve().parents[1]
 
 
 def _commands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

@@ -19,6 +19,7 @@ import pytest
 
 from server.wire.decision_client import DECIDE_PL
 from tests.mcap_files import read_mcap, recover_messages
+from tests.paths import REPO
 from tests.viewers import LiveClient, serve_live
 
 # whole runs, stopped; one at a time (each is a server, a program, pictures: a burst of
@@ -207,6 +208,6 @@ def test_a_stop_that_the_kernel_hands_to_another_thread_still_stops_the_main_one
     """The kernel may deliver a process's SIGTERM to any thread (rospy's): the main
     thread, asleep in recv, is woken and stops (it slept on before)."""
     done = subprocess.run([sys.executable, "-c", STOP_ON_ANOTHER_THREAD],
-                          cwd=Path(__file__).parents[1], capture_output=True, text=True,
+                          cwd=REPO, capture_output=True, text=True,
                           timeout=30)
     assert done.stdout == "stopped\n", (done.stdout, done.stderr)
