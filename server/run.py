@@ -383,5 +383,8 @@ def _await_ready(ready_fd: int) -> tuple[str, int] | None:
 
 
 def _to_stderr(stream) -> None:
+    """The server's lines, but the one that says where it listens: `qbo run` knows it
+    from the handshake, and the user has nothing to connect there."""
     for line in stream:
-        sys.stderr.write(line)
+        if not line.startswith(LISTENING):
+            sys.stderr.write(line)
