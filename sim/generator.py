@@ -92,7 +92,7 @@ def random_scenario(seed: int, suite: str, noise_scale: float = 1.0) -> Scenario
     scenario = Scenario(
         name=f"{suite}-{seed}", seed=seed, robot=Pose(), targets=(Target("red", *target),),
         obstacles=tuple(obstacles), distractors=tuple(distractors), events=events,
-        noise_scale=noise_scale, limits=Limits(max_decisions=150, max_sim_time_s=400.0),
+        noise_scale=noise_scale, limits=Limits(max_decisions=150, max_robot_time_s=400.0),
         description=f"random {suite} world, seed {seed}")
     # the loader's checks, so that a generated world is one a file could hold
     return parse_scenario(dump_scenario(scenario), f"<generated {scenario.name}>")

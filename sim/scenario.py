@@ -78,7 +78,7 @@ class Event:
 @dataclass(frozen=True)
 class Limits:
     max_decisions: int = 200  # per goal
-    max_sim_time_s: float = 600.0  # robot seconds per goal
+    max_robot_time_s: float = 600.0  # robot seconds per goal (the clock of a real one: wall)
     reach_distance_m: float = 0.5  # robot centre to target (or home) centre, ground truth
 
 

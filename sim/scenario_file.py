@@ -11,7 +11,9 @@
     [[distractors]] x, y, shape = "box" | "cylinder", size, colour (default "red")
     [[events]]     when = "target_first_seen", ahead (m), size, lateral (m)
     [noise]        scale (0 ideal robot, 1 default disturbances)
-    [limits]       max_decisions, max_sim_time_s, reach_distance_m   (per goal)
+    [limits]       max_decisions, max_robot_time_s, reach_distance_m   (per goal;
+                   max_robot_time_s: the robot's clock, wall time on a real one;
+                   max_sim_time_s, its old name, is read too)
 
 A bad file is rejected with ScenarioError naming the file, the key and the reason.
 """
@@ -39,6 +41,9 @@ from sim.scenario import (
     Target,
     footprint_distance,
 )
+
+# the robot-time limit's first name, from when every robot was simulated: still read
+OLD_ROBOT_TIME_KEY = "max_sim_time_s"
 
 SCENARIO_DIR = REPO / "data" / "scenarios"
 
@@ -174,10 +179,17 @@ class _Reader:
                        for i, item in enumerate(self.array(data, "events")))
         noise = self.table(data.get("noise", {}), "noise", {"scale"})
         limits_table = self.table(data.get("limits", {}), "limits",
-                                  {"max_decisions", "max_sim_time_s", "reach_distance_m"})
+                                  {"max_decisions", "max_robot_time_s", "reach_distance_m",
+                                   OLD_ROBOT_TIME_KEY})
+        if OLD_ROBOT_TIME_KEY in limits_table:
+            if "max_robot_time_s" in limits_table:
+                self.fail(f"limits.{OLD_ROBOT_TIME_KEY}",
+                          "give max_robot_time_s only (max_sim_time_s is its old name)")
+            limits_table = {("max_robot_time_s" if key == OLD_ROBOT_TIME_KEY else key): value
+                            for key, value in limits_table.items()}
         limits = Limits(
             self.integer(limits_table, "max_decisions", "limits.max_decisions", 200, low=1),
-            self.number(limits_table, "max_sim_time_s", "limits.max_sim_time_s", 600.0,
+            self.number(limits_table, "max_robot_time_s", "limits.max_robot_time_s", 600.0,
                         positive=True),
             self.number(limits_table, "reach_distance_m", "limits.reach_distance_m", 0.5,
                         positive=True))
@@ -309,7 +321,8 @@ def dump_scenario(scenario: Scenario) -> str:
                   f"size = {size(e.size)}", f"lateral = {num(e.lateral)}"]
     lim = scenario.limits
     lines += ["", "[noise]", f"scale = {num(scenario.noise_scale)}", "", "[limits]",
-              f"max_decisions = {lim.max_decisions}", f"max_sim_time_s = {num(lim.max_sim_time_s)}",
+              f"max_decisions = {lim.max_decisions}",
+              f"max_robot_time_s = {num(lim.max_robot_time_s)}",
               f"reach_distance_m = {num(lim.reach_distance_m)}"]
     return "\n".join(lines) + "\n"
 

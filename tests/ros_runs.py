@@ -251,3 +251,12 @@ def await_master(port: int) -> None:
         except OSError:
             assert time.monotonic() < give_up, "the master did not come up"
             time.sleep(0.05)
+
+
+def kill_unfinished(*processes: subprocess.Popen | None) -> None:
+    """What a test started and did not see end, killed by its pid and waited for (a
+    test's `finally`: a failed assertion must not leave a master or a node behind)."""
+    for process in processes:
+        if process is not None and process.poll() is None:
+            process.kill()
+            process.wait()

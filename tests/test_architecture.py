@@ -145,7 +145,7 @@ def test_the_tests_mirror_the_packages():
     tests = REPO / "tests"
     packages = {"prolog", "sim", "classifier", "server",
                 *(f"server/{p.name}" for p in (REPO / "server").iterdir()
-                  if (p / "__init__.py").is_file() or p.is_dir() and any(p.glob("*.py")))}
+                  if (p / "__init__.py").is_file() or (p.is_dir() and any(p.glob("*.py"))))}
     wrong = [str(path.relative_to(tests)) for path in sorted(tests.rglob("test_*.py"))
              if path.parent != tests and str(path.parent.relative_to(tests)) not in packages]
     top = [p.name for p in tests.glob("test_*.py") if p.name != "test_architecture.py"]

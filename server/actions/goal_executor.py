@@ -197,7 +197,7 @@ class GoalExecutor:
             else distance <= self.scenario.limits.reach_distance_m
         if reached:
             return EndStatus.REACHED
-        if self.robot.time_s() - self._started_s >= self.scenario.limits.max_sim_time_s:
+        if self.robot.time_s() - self._started_s >= self.scenario.limits.max_robot_time_s:
             return EndStatus.BUDGET_EXHAUSTED
         return None
 

@@ -30,7 +30,7 @@ size = [0.3, 0.6, 0.8]
 scale = 1.0
 [limits]
 max_decisions = 200
-max_sim_time_s = 600
+max_robot_time_s = 600
 reach_distance_m = 0.5
 """
 
@@ -71,6 +71,8 @@ def test_good_file_round_trips_through_dump():
     (("x = 1.0\ny = 0.0\nsize", "x = 2.0\ny = 0.1\nsize"), "obstacles[0]", "overlaps the target"),
     (("[target]\nx = 2.0", "[target]\nx = 0.1"), "target", "overlaps the robot's start"),
     (("[robot]", "[robot"), "(toml)", "not valid TOML"),
+    (("max_robot_time_s = 600", "max_robot_time_s = 600\nmax_sim_time_s = 600"),
+     "limits.max_sim_time_s", "give max_robot_time_s only"),
 ])
 def test_bad_files_name_file_key_and_reason(change, key, reason):
     old, new = change
@@ -81,6 +83,12 @@ def test_bad_files_name_file_key_and_reason(change, key, reason):
     assert (error.source, error.key) == ("bad.toml", key), str(error)
     assert reason in error.reason, str(error)
     assert str(error).startswith(f"bad.toml: {key}: ")
+
+
+def test_the_robot_time_limit_s_old_name_is_still_read():
+    scenario = parse_scenario(GOOD.replace("max_robot_time_s = 600", "max_sim_time_s = 250"),
+                              "old.toml")
+    assert scenario.limits.max_robot_time_s == 250.0
 
 
 def test_missing_file_names_the_known_scenarios():

@@ -24,7 +24,7 @@ from server.ros.interface import (
 )
 from server.ros.session import free_port
 from sim.robot import SONAR_MAX_M
-from tests.ros_runs import QBO, REPO, own_master, ros_env
+from tests.ros_runs import QBO, REPO, kill_unfinished, own_master, ros_env
 
 
 def test_interface_file_overrides_names_and_rates(tmp_path):
@@ -185,10 +185,7 @@ def test_a_robot_topic_of_another_type_is_one_line_and_exit_2(tmp_path, command)
                 client.recv(64)
         _, said = server.communicate(timeout=60)
     finally:
-        for process in (server, impostor, master):
-            if process is not None and process.poll() is None:
-                process.kill()
-                process.wait()
+        kill_unfinished(server, impostor, master)
     assert server.returncode == 2, said
     assert "/odom is std_msgs/String, not nav_msgs/Odometry" in said, said
     assert "Traceback" not in said and len(said.strip().splitlines()) == 1, said

@@ -23,6 +23,7 @@ from tests.ros_runs import (
     ProcessWatch,
     connect_and_wait_for_node,
     interrupted_at_the_end,
+    kill_unfinished,
     number_field,
     own_master,
     qbo_run,
@@ -132,10 +133,7 @@ def test_roslaunch_starts_a_simulated_qbo_that_runs_on_its_own(tmp_path):
         watch.stop()
         watch.assert_all_gone()
     finally:
-        for process in (launch, master):
-            if process is not None and process.poll() is None:
-                process.kill()
-                process.wait()
+        kill_unfinished(launch, master)
 
 
 @pytest.mark.ros
@@ -155,10 +153,7 @@ def test_qbo_sim_node_takes_ros_remappings(tmp_path):
         node.send_signal(signal.SIGTERM)
         assert node.wait(30) == 0
     finally:
-        for process in (node, master):
-            if process is not None and process.poll() is None:
-                process.kill()
-                process.wait()
+        kill_unfinished(node, master)
 
 
 @pytest.mark.ros
