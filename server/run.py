@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from server.actions.executor import EndStatus, EpisodeResult
+from server.actions.summary import MissionSummary, Summary, read_summary
 from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
 from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import serve_episode
@@ -287,11 +288,11 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
               else f"qbo run: the server left no summary in {out} (exit {server.returncode})",
               file=sys.stderr)
     else:
-        summary = json.loads(summary_path.read_text())
+        summary = read_summary(out)
         print(f"qbo run: {_outcome(summary)}; record in {out}")
     if interrupted:
         raise KeyboardInterrupt  # the caller's exit code says which signal
-    return 0 if summary_path.exists() and summary["reached"] else 1
+    return 0 if summary_path.exists() and summary.reached else 1
 
 
 @contextlib.contextmanager
@@ -342,33 +343,33 @@ def _await_exit(server: subprocess.Popen, timeout_s: float) -> None:
         server.wait()
 
 
-def _outcome(summary: dict) -> str:
+def _outcome(summary: Summary) -> str:
     """How the episode (or mission) ended, in one line."""
-    kinds = " -> ".join(event["kind"] for event in summary["events"])
+    kinds = " -> ".join(event["kind"] for event in summary.events)
     goals = ""
-    if summary.get("mission"):
-        goals = " (goals " + ", ".join(f"{row['goal']} {row['status']}"
-                                       for row in summary["per_goal"]) + ")"
-    return (f"{summary['scenario']} seed {summary['seed']}: {summary['status']}{goals} "
-            f"after {summary['decisions']} decisions, {summary['sim_time_s']:.1f} s robot "
-            f"time, {summary['wall_time_s']:.1f} s wall, {_truth_said(summary)}; "
+    if isinstance(summary, MissionSummary):
+        goals = " (goals " + ", ".join(f"{row.goal} {row.status}"
+                                       for row in summary.per_goal) + ")"
+    return (f"{summary.scenario} seed {summary.seed}: {summary.status}{goals} "
+            f"after {summary.decisions} decisions, {summary.robot_time_s:.1f} s robot "
+            f"time, {summary.wall_time_s:.1f} s wall, {_truth_said(summary)}; "
             f"events: {kinds}")
 
 
-def _truth_said(summary: dict) -> str:
+def _truth_said(summary: Summary) -> str:
     """The path and collisions, which only a simulation knows."""
-    if summary["path_length_m"] is None:
+    if summary.path_length_m is None:
         return "no ground truth (a real robot)"
-    return f"path {summary['path_length_m']:.2f} m, {summary['collisions']} collisions"
+    return f"path {summary.path_length_m:.2f} m, {summary.collisions} collisions"
 
 
 def _mission_ended_early(summary_path: Path) -> bool:
     """A mission's goal ended unreached before its last: the server ended the mission."""
     if not summary_path.exists():
         return False
-    summary = json.loads(summary_path.read_text())
-    return bool(summary.get("mission")) and summary["status"] != "under_way" \
-        and len(summary["per_goal"]) < len(summary["goals"])
+    summary = read_summary(summary_path.parent)
+    return isinstance(summary, MissionSummary) and summary.status != "under_way" \
+        and len(summary.per_goal) < len(summary.goals)
 
 
 def _await_ready(ready_fd: int) -> tuple[str, int] | None:

@@ -43,6 +43,7 @@ from server.actions.mission import (
     rounded,
 )
 from server.actions.sensed_end import sensed_reached
+from server.actions.summary import GoalSummary
 from server.actions.watch import EpisodeObserver
 from sim.host.stopping import deferred
 from sim.looks import HOME
@@ -51,11 +52,6 @@ from sim.scenario import Box, Scenario
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
     from server.actions.pictures import PictureQueue
-
-
-def _timing(timing: dict | None) -> dict:
-    """A robot over ROS tells how its time went (server/ros/robot.py's timing)."""
-    return {} if timing is None else {"ros_timing": timing}
 
 
 class GoalExecutor:
@@ -91,7 +87,7 @@ class GoalExecutor:
         self.decisions = 0
         self.operators: list[str] = []  # every action performed, as its operator
         self._search_side = 0  # the side search_Qbo last went round an obstacle (+1 left)
-        self.final_summary: dict | None = None  # set by finish()
+        self.final_summary: GoalSummary | None = None  # set by finish()
         self._last_look: dict | None = None
         self._saw_target = False
         self._targets_found = 0
@@ -230,34 +226,32 @@ class GoalExecutor:
         """How far the odometry heading is from the truth (slip, scrapes, drift)."""
         return odometry_heading_error_deg(self.mission)
 
-    def summary(self, result: EpisodeResult) -> dict:
+    def summary(self, result: EpisodeResult) -> GoalSummary:
         mission = self.mission
         wall = time.perf_counter() - self._started_wall
         spent = {key: value - self._spent_before.get(key, 0.0)
                  for key, value in self._spent_so_far().items()}
         spent["decision_program_and_protocol"] = result.client_wait_s
         spent["other"] = wall - sum(spent.values())
-        return {
-            "scenario": self.scenario.name, "seed": self.scenario.seed, "goal": self.goal,
-            "status": result.status, "reached": result.status == EndStatus.REACHED,
-            "decisions": result.decisions, "bad_lines": result.bad_lines,
-            "sim_time_s": round(self.robot.time_s() - self._started_s, 3),
-            "wall_time_s": round(wall, 3),
-            "wall_time_split_s": {k: round(v, 3) for k, v in spent.items()},
-            "path_length_m": None if self.robot.path_length_m is None
+        return GoalSummary(
+            scenario=self.scenario.name, seed=self.scenario.seed, goal=self.goal,
+            status=result.status, reached=result.status == EndStatus.REACHED,
+            decisions=result.decisions, bad_lines=result.bad_lines,
+            robot_time_s=round(self.robot.time_s() - self._started_s, 3),
+            wall_time_s=round(wall, 3),
+            wall_time_split_s={k: round(v, 3) for k, v in spent.items()},
+            path_length_m=None if self.robot.path_length_m is None
             else round(self.robot.path_length_m - self._started_path_m, 4),
-            "start_distance_m": rounded(self._start_distance_m, 4),
-            "final_distance_m": rounded(self.distance_to_target(), 4),
-            "odometry_heading_error_deg": rounded(self.odometry_heading_error_deg(), 2),
-            "collisions": len(self.robot.collisions) if mission.has_truth else None,
-            "contacts": contact_counts(mission),
-            "noise_scale": self.scenario.noise_scale,
-            # when a real robot's criterion would have ended the goal, and how far from
-            # the goal the robot truly was then (None: not known)
-            "sensed_reached": self._sensed_end,
-            "events": mission.events[self._events_before:],
-            **_timing(self.robot.timing()),
-        }
+            start_distance_m=rounded(self._start_distance_m, 4),
+            final_distance_m=rounded(self.distance_to_target(), 4),
+            odometry_heading_error_deg=rounded(self.odometry_heading_error_deg(), 2),
+            collisions=len(self.robot.collisions) if mission.has_truth else None,
+            contacts=contact_counts(mission),
+            noise_scale=self.scenario.noise_scale,
+            sensed_reached=self._sensed_end,
+            events=mission.events[self._events_before:],
+            ros_timing=self.robot.timing(),
+        )
 
     def _spent_so_far(self) -> dict[str, float]:
         """Wall seconds the mission has spent so far, per part (its clocks run on)."""

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
 from server.actions.echoes import EchoMemory
+from server.actions.summary import GoalSummary, MissionSummary, Summary
 from server.actions.watch import EpisodeObserver, WatchedRobot
 from sim.disturbances import Disturbances
 from sim.geometry import normalize_degrees
@@ -78,8 +79,8 @@ class Mission:
         self.echoes = EchoMemory()  # what the last scans saw, for the next actions
         self.scan_sign = 1  # search_Qbo's scans turn left and right in turn
         self.recognition_s = 0.0
-        self.goal_summaries: list[dict] = []  # one per goal ended
-        self.final_summary: dict | None = None  # set when the mission is over
+        self.goal_summaries: list[GoalSummary] = []  # one per goal ended
+        self.final_summary: Summary | None = None  # set when the mission is over
         self.snapshots: list[tuple[str, object]] = []
         self.contacts_traced = 0  # robot.contacts already written to the trace
         self.trace = None
@@ -98,17 +99,17 @@ class Mission:
         """The mission has ended: its last goal, or a goal not reached."""
         return self.final_summary is not None
 
-    def goal_ended(self, summary: dict) -> None:
+    def goal_ended(self, summary: GoalSummary) -> None:
         """A goal's executor finished with this summary (once per goal): the mission ends
         with its last goal or any goal not reached; summary.json is written after every
         goal, whole each time, so that a mission interrupted later keeps it."""
         self.goal_summaries.append(summary)
         last = len(self.goal_summaries) == len(self.scenario.goals)
-        if last or not summary["reached"]:
-            self.end(summary["status"])
+        if last or not summary.reached:
+            self.end(summary.status)
         elif self.out_dir is not None:
             write_atomically(self.out_dir / "summary.json",
-                             json.dumps(self.summary(None), indent=2) + "\n")
+                             json.dumps(self.summary(None).to_json(), indent=2) + "\n")
 
     def end(self, status: str) -> None:
         """The mission is over, with `status` (its last goal's, or `interrupted` between
@@ -121,7 +122,7 @@ class Mission:
             self.final_summary = self.summary(status)
             if self.out_dir is not None:
                 write_atomically(self.out_dir / "summary.json",
-                                 json.dumps(self.final_summary, indent=2) + "\n")
+                                 json.dumps(self.final_summary.to_json(), indent=2) + "\n")
                 if self.pictures is not None:
                     self.pictures.draw(self.out_dir, self.scenario,
                                        [(box, placed) for _, box, placed in self.world.obstacles],
@@ -130,30 +131,30 @@ class Mission:
         finally:
             self.world.close()
 
-    def summary(self, status: str | None) -> dict:
+    def summary(self, status: str | None) -> Summary:
         """One goal's summary as it is, for a mission of one; else the mission's, with a
         row per goal (`status` None: under way)."""
         if not self.scenario.is_mission and self.goal_summaries:
             return self.goal_summaries[0]
         rows = self.goal_summaries
-        reached = [row for row in rows if row["reached"]]
+        reached = [row for row in rows if row.reached]
         wall = time.perf_counter() - self.started_wall
-        return {
-            "scenario": self.scenario.name, "seed": self.scenario.seed, "mission": True,
-            "goals": list(self.scenario.goals),
-            "status": status or "under_way",
-            "reached": len(reached) == len(self.scenario.goals),
-            "goals_reached": len(reached),
-            "decisions": sum(row["decisions"] for row in rows),
-            "sim_time_s": round(self.robot.time_s(), 3), "wall_time_s": round(wall, 3),
-            "path_length_m": rounded(self.robot.path_length_m, 4),
-            "odometry_heading_error_deg": rounded(odometry_heading_error_deg(self), 2),
-            "collisions": len(self.robot.collisions) if self.has_truth else None,
-            "contacts": contact_counts(self),
-            "noise_scale": self.scenario.noise_scale,
-            "per_goal": [{key: row[key] for key in GOAL_ROW} for row in rows],
-            "events": self.events,
-        }
+        return MissionSummary(
+            scenario=self.scenario.name, seed=self.scenario.seed,
+            goals=list(self.scenario.goals),
+            status=status or "under_way",
+            reached=len(reached) == len(self.scenario.goals),
+            goals_reached=len(reached),
+            decisions=sum(row.decisions for row in rows),
+            robot_time_s=round(self.robot.time_s(), 3), wall_time_s=round(wall, 3),
+            path_length_m=rounded(self.robot.path_length_m, 4),
+            odometry_heading_error_deg=rounded(odometry_heading_error_deg(self), 2),
+            collisions=len(self.robot.collisions) if self.has_truth else None,
+            contacts=contact_counts(self),
+            noise_scale=self.scenario.noise_scale,
+            per_goal=[row.row() for row in rows],
+            events=self.events,
+        )
 
     def snapshot(self, key: str) -> None:
         """A third-person picture for figure.png, once per kind of moment."""
@@ -163,10 +164,6 @@ class Mission:
             if picture is not None:  # None: the world renders elsewhere (a ROS node)
                 self.snapshots.append((key, picture))
 
-
-# a goal's row in a mission's summary.json
-GOAL_ROW = ("goal", "status", "reached", "decisions", "sim_time_s", "path_length_m",
-            "start_distance_m", "final_distance_m", "odometry_heading_error_deg")
 
 
 def rounded(value: float | None, digits: int) -> float | None:

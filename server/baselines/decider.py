@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 from server.actions.budget import DecisionBudget
 from server.actions.executor import EndStatus, EpisodeResult, Executor
+from server.actions.summary import GoalSummary
 
 
 def run_decider(executor: Executor, max_decisions: int,
@@ -23,7 +24,7 @@ def run_decider(executor: Executor, max_decisions: int,
 
 
 def demo(name: str, decide: Callable[[Executor], EndStatus],
-         scenario_name: str = "experiment1") -> dict:
+         scenario_name: str = "experiment1") -> GoalSummary:
     """Run `decide` for one episode on the simulated Q.bo in a small world (the paper's
     experiment 1 by default), print one line, return the episode's summary: what each
     baseline's `main()` does, so that any of them can be tried in one command."""
@@ -35,8 +36,8 @@ def demo(name: str, decide: Callable[[Executor], EndStatus],
     executor = GoalExecutor.start(scenario, load_or_train("svm"), None)
     run_decider(executor, scenario.limits.max_decisions, decide)
     s = executor.final_summary
-    print(f"{name} in {scenario.name} (seed {scenario.seed}): {s['status']} after "
-          f"{s['decisions']} decisions, {s['sim_time_s']:.1f} s robot time, path "
-          f"{s['path_length_m']:.2f} m, {s['collisions']} collisions, "
-          f"{s['final_distance_m']:.2f} m from the target")
+    print(f"{name} in {scenario.name} (seed {scenario.seed}): {s.status} after "
+          f"{s.decisions} decisions, {s.robot_time_s:.1f} s robot time, path "
+          f"{s.path_length_m:.2f} m, {s.collisions} collisions, "
+          f"{s.final_distance_m:.2f} m from the target")
     return s

@@ -4,9 +4,9 @@ what its MCAP file costs.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from server.actions.summary import read_summary
 from server.bench.rows import Row
 from server.bench.runs import run_scenario
 
@@ -17,17 +17,17 @@ def bench_experiment() -> list[Row]:
 
     with tempfile.TemporaryDirectory() as tmp:
         wall, _ = run_scenario("experiment1", tmp)
-        summary = json.loads((Path(tmp) / "summary.json").read_text())
-    rtf = summary["sim_time_s"] / wall
+        summary = read_summary(Path(tmp))
+    rtf = summary.robot_time_s / wall
     rows = [Row("experiment", "make run-experiment1, command to exit", wall, "s wall", "<= 15",
                 None, wall <= 15),
             Row("experiment", "real-time factor, command to exit", rtf, "x real time", ">= 20",
                 None, rtf >= 20),
             Row("experiment", "start-up and pictures (outside the episode)",
-                wall - summary["wall_time_s"], "s wall")]
+                wall - summary.wall_time_s, "s wall")]
     rows += [Row("experiment", f"  in the episode: {name.replace('_', ' ')}", seconds, "s wall",
-                 "", seconds / summary["wall_time_s"])
-             for name, seconds in summary["wall_time_split_s"].items()]
+                 "", seconds / summary.wall_time_s)
+             for name, seconds in summary.wall_time_split_s.items()]
     return rows
 
 
@@ -51,9 +51,9 @@ def bench_mcap(pairs: int = 6) -> list[Row]:
                 wall[kind].append(seconds)
                 cpu[kind].append(cpu_seconds)
                 if kind == "with":
-                    summary = json.loads((Path(out) / "summary.json").read_text())
-                    recording.append(summary["wall_time_split_s"]["recording"]
-                                     / summary["wall_time_s"])
+                    summary = read_summary(Path(out))
+                    recording.append(summary.wall_time_split_s["recording"]
+                                     / summary.wall_time_s)
         size_mb = (Path(tmp) / "with0" / "episode.mcap").stat().st_size / 1e6
     without, with_mcap = (min(wall[k]) for k in kinds)
     cpu_without, cpu_with = (min(cpu[k]) for k in kinds)

@@ -11,6 +11,7 @@ import subprocess
 import time
 from pathlib import Path
 
+from server.actions.summary import read_summary
 from server.bench.rows import Row
 from server.bench.runs import command_lines, event_kinds, run_scenario
 
@@ -38,7 +39,7 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
                     out = f"{tmp}/{experiment}-{seed}-{kind}"
                     wall, _ = run_scenario(experiment, out, "--seed", str(seed),
                                             *kinds[kind], check=False)
-                    summary = json.loads((Path(out) / "summary.json").read_text())
+                    summary = read_summary(Path(out))
                     runs[experiment, seed, kind] = (summary, wall)
                     operators[experiment, seed, kind] = [
                         json.loads(line)["operator"]
@@ -47,11 +48,11 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
 
     def rtf(kind: str, whole: bool, experiments=("experiment1",)) -> float:
         return statistics.median(
-            summary["sim_time_s"] / (wall if whole else summary["wall_time_s"])
+            summary.robot_time_s / (wall if whole else summary.wall_time_s)
             for (experiment, _, k), (summary, wall) in runs.items()
             if experiment in experiments and k == kind)
 
-    timings = [summary["ros_timing"] for (_, _, kind), (summary, _) in runs.items()
+    timings = [summary.ros_timing for (_, _, kind), (summary, _) in runs.items()
                if kind == "ros"]
     p95 = statistics.median(t["cmd_vel_to_odom_s"]["p95"] for t in timings)
     period = timings[0]["odom_period_s"]
@@ -76,15 +77,15 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
         sim = runs[experiment, seed, "sim"][0]
         alike = event_kinds(summary) == event_kinds(sim)
         same += alike
-        reached = [e["decision"] for e in summary["events"] if e["kind"] == "reached"]
-        sensed = (summary["sensed_reached"] or {}).get("decision")
+        reached = [e["decision"] for e in summary.events if e["kind"] == "reached"]
+        sensed = (summary.sensed_reached or {}).get("decision")
         rows.append(Row(
-            "ros", f"{experiment} seed {seed}: {summary['status']} in {summary['decisions']} "
-                   f"decisions (sim {sim['status']} in {sim['decisions']}); events "
+            "ros", f"{experiment} seed {seed}: {summary.status} in {summary.decisions} "
+                   f"decisions (sim {sim.status} in {sim.decisions}); events "
                    f"{'as' if alike else 'NOT as'} sim; sensed end at decision {sensed} "
                    f"(truth {reached[0] if reached else None}); robot time ros / sim",
-            summary["sim_time_s"] / sim["sim_time_s"], "x", "reached", None,
-            summary["reached"]))
+            summary.robot_time_s / sim.robot_time_s, "x", "reached", None,
+            summary.reached))
     rows.append(Row("ros", "runs over ROS with the event sequence of --robot sim", same,
                     f"of {len(seeds) * 2}", "all", None, same == len(seeds) * 2))
     both = ("experiment1", "experiment2")
@@ -119,8 +120,8 @@ def bench_ros_viewer(pairs: int = 3) -> list[Row]:
                 else:
                     run_scenario("experiment1", str(out), "--no-mcap", "--robot", "ros")
                     fps = None
-                summary = json.loads((out / "summary.json").read_text())
-                factors[watched].append(summary["sim_time_s"] / summary["wall_time_s"])
+                summary = read_summary(out)
+                factors[watched].append(summary.robot_time_s / summary.wall_time_s)
                 if fps is not None:
                     viewer_fps.append(fps)
     free, watched = (statistics.median(factors[k]) for k in (False, True))
@@ -149,15 +150,15 @@ def bench_ros_loaded(runs: int = 2, burners: int = 2) -> list[Row]:
                 out = Path(tmp) / str(i)
                 run_scenario("experiment1", str(out), "--no-mcap", "--robot", "ros",
                               check=False)
-                summaries.append(json.loads((out / "summary.json").read_text()))
+                summaries.append(read_summary(out))
     finally:
         for process in burning:
             process.kill()
             process.wait()
-    odom = [summary["ros_timing"]["odom"] for summary in summaries]
+    odom = [summary.ros_timing["odom"] for summary in summaries]
     published = sum(o["published"] or 0 for o in odom)
     heard = sum(o["heard"] for o in odom)
-    reached = sum(summary["reached"] for summary in summaries)
+    reached = sum(summary.reached for summary in summaries)
     return [Row("ros-loaded", f"experiment 1 --robot ros beside {burners} CPU burners: /odom "
                 "heard (in the bag) of those the node published", heard, f"of {published}",
                 "all", None, heard == published),
@@ -184,7 +185,7 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
                 out = Path(tmp) / f"{scenario}-{seed}"
                 run_scenario(scenario, str(out) + "-sim", "--no-mcap", "--seed", str(seed),
                               check=False)
-                sim = json.loads((Path(str(out) + "-sim") / "summary.json").read_text())
+                sim = read_summary(Path(str(out) + "-sim"))
                 port = free_port()
                 env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{port}/",
                        "ROS_IP": "127.0.0.1", "ROS_HOME": str(Path(tmp) / "ros-home")}
@@ -213,14 +214,14 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
                 finally:
                     for process in reversed(started):
                         process.stop()
-                summary = json.loads((out / "summary.json").read_text())
-                reached += summary["reached"]
+                summary = read_summary(out)
+                reached += summary.reached
                 rows.append(Row(
-                    "ros-attached", f"{scenario} seed {seed}: {summary['status']} in "
-                    f"{summary['decisions']} decisions by what it sensed (sim: "
-                    f"{sim['status']} in {sim['decisions']}), robot time attached / sim",
-                    summary["sim_time_s"] / sim["sim_time_s"], "x", "reached", None,
-                    summary["reached"]))
+                    "ros-attached", f"{scenario} seed {seed}: {summary.status} in "
+                    f"{summary.decisions} decisions by what it sensed (sim: "
+                    f"{sim.status} in {sim.decisions}), robot time attached / sim",
+                    summary.robot_time_s / sim.robot_time_s, "x", "reached", None,
+                    summary.reached))
     total = len(seeds) * len(scenarios)
     return [*rows, Row("ros-attached", "attached runs that reached (silent sonars, 1x)",
                        reached, f"of {total}", "all", None, reached == total)]

@@ -7,6 +7,8 @@ from __future__ import annotations
 import subprocess
 import time
 
+from server.actions.summary import Summary
+
 
 def run_scenario(scenario: str, out: str, *options: str, check: bool = True) \
         -> tuple[float, float]:
@@ -43,5 +45,6 @@ def command_lines(pid: int) -> list[list[str]]:
     return lines
 
 
-def event_kinds(summary: dict) -> list[str]:
-    return [event["kind"] for event in summary["events"]]
+def event_kinds(summary: Summary) -> list[str]:
+    """The kinds of a run's events, in order."""
+    return [event["kind"] for event in summary.events]

@@ -36,6 +36,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from server.actions.summary import MissionSummary
 from server.evaluation.cluster import check_engine, run_tasks
 from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
@@ -124,16 +125,16 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
                      mcap=job.mcap)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
     s = run.summary
-    goals = s["per_goal"] if s.get("mission") else [s]  # a single target: one goal
-    row = {**_job_fields(job), "status": s["status"], "reached": s["reached"],
-           "decisions": s["decisions"], "sim_time_s": s["sim_time_s"],
-           "wall_time_s": s["wall_time_s"], "path_length_m": s["path_length_m"],
-           "collisions": s["collisions"], "start_distance_m": goals[-1]["start_distance_m"],
-           "final_distance_m": goals[-1]["final_distance_m"],
-           "odometry_heading_error_deg": s["odometry_heading_error_deg"],
-           "goals": len(scenario.goals), "goals_reached": sum(g["reached"] for g in goals),
+    goals = s.per_goal if isinstance(s, MissionSummary) else [s]  # a single target: one
+    row = {**_job_fields(job), "status": s.status, "reached": s.reached,
+           "decisions": s.decisions, "sim_time_s": s.robot_time_s,
+           "wall_time_s": s.wall_time_s, "path_length_m": s.path_length_m,
+           "collisions": s.collisions, "start_distance_m": goals[-1].start_distance_m,
+           "final_distance_m": goals[-1].final_distance_m,
+           "odometry_heading_error_deg": s.odometry_heading_error_deg,
+           "goals": len(scenario.goals), "goals_reached": sum(g.reached for g in goals),
            "goal_statuses": " ".join(
-               f"{goal}:{goals[i]['status'] if i < len(goals) else NOT_TRIED}"
+               f"{goal}:{goals[i].status if i < len(goals) else NOT_TRIED}"
                for i, goal in enumerate(scenario.goals)),
            "operators_sha1": hashlib.sha1("\n".join(run.operators).encode()).hexdigest()[:12],
            "error": run.error.splitlines()[0] if run.error else ""}

@@ -27,6 +27,7 @@ from pathlib import Path
 from classifier.recognizer import Recognizer
 from server.actions.executor import EndStatus, EpisodeResult
 from server.actions.goal_executor import GoalExecutor
+from server.actions.summary import Summary
 from server.baselines.bug2 import Bug2
 from server.baselines.decider import run_decider
 from server.baselines.paper_python import run_in_process
@@ -113,7 +114,7 @@ def program_method(path: Path | str) -> Method:
 class EpisodeRun:
     """What one method did in one world."""
 
-    summary: dict  # the mission's summary.json: status, decisions, times, path, ...
+    summary: Summary  # the mission's (summary.json): status, decisions, times, path, ...
     operators: list[str]
     path: list[tuple[float, float]]  # true positions, every PATH_EVERY ticks
     error: str = ""
@@ -187,7 +188,7 @@ def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
     elif len(mission.goal_summaries) < len(goals) and kind in ("cannot_connect", "outlived"):
         error = ""  # a goal ended unreached: the mission is over, its next goal refused
     entries = [entry for t in served.transcripts for entry in t.entries]
-    if not error and mission.final_summary["status"] == EndStatus.PROTOCOL_ERROR:
+    if not error and mission.final_summary.status == EndStatus.PROTOCOL_ERROR:
         error = next((text for side, text in entries if side == "error"), "")
     operators = [text for side, text in entries if side == "client"]
     return Decided(operators, error)

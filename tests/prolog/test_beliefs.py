@@ -21,5 +21,5 @@ HARD_CASES = {
 def test_beliefs_reaches_the_hard_case(tmp_path, recognizer, name):
     run = run_method("beliefs", load_scenario(name), recognizer, tmp_path)
     log = (tmp_path / "log.txt").read_text()
-    assert run.summary["status"] == "reached", log[-3000:]
+    assert run.summary.status == "reached", log[-3000:]
     assert HARD_CASES[name] in log, log[-3000:]

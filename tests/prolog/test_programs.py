@@ -78,7 +78,7 @@ def test_a_silent_program_is_stopped_and_named(tmp_path, recognizer):
                     "top(H, P) :- qbo_episode(H, P, [_, _]>>sleep(600)).\n")
     executor = GoalExecutor.start(load_scenario("experiment1"), recognizer, None)
     decided = run_program(silent, executor, 200, None, idle_timeout_s=1.0)
-    assert executor.final_summary["status"] == "client_disconnected"
+    assert executor.final_summary.status == "client_disconnected"
     assert "still running" in decided.error and "killed" in decided.error, decided.error
 
 

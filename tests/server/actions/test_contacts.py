@@ -34,7 +34,7 @@ def test_each_contact_is_recorded_with_the_decision_it_began_in(tmp_path, recogn
                      recognizer, tmp_path)
     records = [json.loads(line) for line in (tmp_path / "trace.jsonl").open()]
     contacts = [c for r in records for c in r["contacts"]]
-    summary = run.summary["contacts"]
+    summary = run.summary.contacts
     assert contacts, "the post was meant to be scraped"
     assert summary["total"] == len(contacts), (summary, contacts)
     assert {c["with"] for c in contacts} == {"obstacle 1"}, contacts

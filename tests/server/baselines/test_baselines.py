@@ -30,7 +30,7 @@ def _run(decide, scenario, recognizer) -> tuple[dict, list[str]]:
 def test_each_baseline_demo_reaches_the_target_of_experiment1(module, capsys):
     summary = module.main()
     printed = capsys.readouterr().out
-    assert summary["status"] == EndStatus.REACHED, printed
+    assert summary.status == EndStatus.REACHED, printed
     assert "reached after" in printed
 
 
@@ -45,7 +45,7 @@ def test_long_legs_are_cut_into_checked_moves():
 def test_the_replanning_planner_reaches_the_target_behind_the_placed_obstacle(recognizer):
     summary, operators = _run(lambda e: Planner(e, replan=True).run(),
                               load_scenario("experiment2"), recognizer)
-    assert summary["status"] == EndStatus.REACHED, operators
+    assert summary.status == EndStatus.REACHED, operators
     assert operators.count("sweep") >= 2, operators  # it perceived again
 
 
@@ -53,7 +53,7 @@ def test_the_replanning_planner_reaches_the_target_behind_the_placed_obstacle(re
 def test_the_strict_planner_fails_when_the_world_changes_after_it_looked(recognizer):
     summary, operators = _run(lambda e: Planner(e, replan=False).run(),
                               load_scenario("experiment2"), recognizer)
-    assert summary["status"] == EndStatus.PLAN_FAILED, operators
+    assert summary.status == EndStatus.PLAN_FAILED, operators
 
 
 def test_bug2_leaves_the_boundary_on_the_m_line():
@@ -68,5 +68,5 @@ def test_bug2_round_a_wall_across_the_way(recognizer):
     scenario = load_scenario("experiment1")
     wall = replace(scenario, obstacles=(Box(1.0, 0.0, (0.3, 0.9, 0.3), 0.0),), distractors=())
     summary, operators = _run(lambda e: Bug2(e).run(), wall, recognizer)
-    assert summary["status"] == EndStatus.REACHED, operators
+    assert summary.status == EndStatus.REACHED, operators
     assert "follow" in operators, operators
