@@ -354,7 +354,7 @@ def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):
     scenario = load_scenario("experiment1")
     run = run_method("paper", scenario, recognizer, tmp_path / "on", mcap=True)
     _, messages = read_mcap(tmp_path / "on" / "episode.mcap")
-    assert len(messages["/decision"]) == run.summary["decisions"]
+    assert len(messages["/decision"]) == run.summary.decisions
     said = [log.message for _, log in messages["/log"] if log.name == "decision program"]
     assert said[:1] == ["client: none"], "the wire lines come through the episode thread"
     run_method("paper", scenario, recognizer, tmp_path / "off")
