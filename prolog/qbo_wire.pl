@@ -39,7 +39,6 @@ which qbo_episode/3 turns into success.
             qbo_log_block/1,        % +Block
             qbo_error_message/2,    % +Error, -Message
             qbo_error_kind/2,       % +Error, -Kind
-            qbo_run/2,              % :Goal, -Error
             qbo_run/3,              % :Goal, -Kind, -Error
             qbo_main/1,             % :Goal
             exit_status/2           % ?Kind, ?Status
@@ -50,7 +49,6 @@ which qbo_episode/3 turns into success.
 
 :- meta_predicate
     qbo_episode(+, +, 2),
-    qbo_run(0, -),
     qbo_run(0, -, -),
     qbo_main(0).
 
@@ -351,20 +349,10 @@ qbo_error_kind(_, error).
 %   "qbo: ", else what SWI-Prolog prints for it (message_to_string/2).
 qbo_error_message(qbo_error(Error), Message) :-
     !,
-    phrase(qbo_message(Error), Parts),
-    with_output_to(string(Message),
-                   forall(member(Part, Parts), message_part(Part))).
+    message_to_string(qbo_error(Error), Line),
+    string_concat("qbo: ", Message, Line).
 qbo_error_message(E, Message) :-
     message_to_string(E, Message).
-
-message_part(Format-Args) :- !, format(Format, Args).
-message_part(Text) :- format(Text).
-
-%!  qbo_run(:Goal, -Error) is det.
-%
-%   qbo_run/3 without the kind.
-qbo_run(Goal, Error) :-
-    qbo_run(Goal, _, Error).
 
 %!  qbo_run(:Goal, -Kind, -Error) is det.
 %

@@ -11,8 +11,8 @@ it (beliefs.pl does), else `top(Host, Port)` once per goal.  Two ways to run one
   within CONNECT_TIMEOUT_S, or is still running GRACE_S after its episodes ended
   (it hung), is killed by its pid and its failure raised.
 - `run_pyswip`: in this Python process through pyswip (the program must be a module
-  file); its goals run under qbo_wire.pl's `qbo_run/2`, which never halts Prolog and
-  turns an exception into its one-line message.
+  file); its goals run under qbo_wire.pl's `qbo_run/3`, which never halts Prolog and
+  turns an exception into its kind and its one-line message.
 
 Both return when the server ends the episode and raise DecisionProgramError with a
 one-line reason when the program fails.  The server must run in another process or
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 REPO = Path(__file__).resolve().parents[2]
 DECIDE_PL = REPO / "prolog" / "decide.pl"  # the paper's program
 BELIEFS_PL = REPO / "prolog" / "beliefs.pl"  # the paper's future work: beliefs
-QBO_WIRE_PL = REPO / "prolog" / "qbo_wire.pl"  # the protocol's client side, qbo_run/2
+QBO_WIRE_PL = REPO / "prolog" / "qbo_wire.pl"  # the protocol's client side, qbo_run/3
 _HOST = re.compile(r"[A-Za-z0-9.:-]+")
 _GOAL = re.compile(r"[a-z][a-z0-9_]*")  # a goal's name, an atom without quotes
 CONNECT_TIMEOUT_S = 30.0  # wall seconds a program may take to load and connect

@@ -12,6 +12,8 @@ from server.actions.executor import SensorBlock, Sighting
 from server.wire.decision_client import (
     BELIEFS_PL,
     DECIDE_PL,
+    EXIT_KINDS,
+    QBO_WIRE_PL,
     DecisionProgramError,
     run_pyswip,
     run_swipl,
@@ -33,6 +35,18 @@ def test_plunit_suite(program, at_least):
     assert done.returncode == 0, report
     passed = re.search(r"All (\d+) tests passed", report)
     assert passed and int(passed[1]) >= at_least, report
+
+
+def test_the_exit_kinds_python_reads_are_qbo_wire_s():
+    """run_swipl reads a failed program's kind from its exit status: the table it reads
+    it by is qbo_wire.pl's exit_status/2, the one qbo_main/1 halts by."""
+    done = subprocess.run(["swipl", "-q", "-g",
+                           "forall(qbo_wire:exit_status(K, S), format('~w ~w~n', [S, K]))",
+                           "-t", "halt", str(QBO_WIRE_PL)],
+                          capture_output=True, text=True, timeout=60)
+    prolog = {int(status): kind for status, kind in
+              (line.split() for line in done.stdout.splitlines())}
+    assert prolog == EXIT_KINDS, (prolog, done.stderr)
 
 
 def _swipl(address, timeout=30):
