@@ -149,21 +149,17 @@ turns(S0, S, In, Out) :-
     ;   qbo_log_block(Block),
         begin_turn(Block, S0, S1),
         before_look(Block, S1, S2, Next),
-        print_notes(S2, S3),
         (   Next == look
         ->  catch(( qbo_look(In, Out, Found, Seen), Looked = looked(Found, Seen) ),
                   qbo_end_of_episode, Looked = ended)
         ;   Looked = Next
         ),
         (   Looked == ended
-        ->  S = S3
-        ;   Looked = answer(Operator)
-        ->  qbo_send(Out, Operator),
-            turns(S3, S, In, Out)
-        ;   after_look(Block, Looked, S3, S4, Operator),
-            print_notes(S4, S5),
+        ->  print_notes(S2, S)
+        ;   end_turn(Block, Looked, S2, S3, Operator),
+            print_notes(S3, S4),
             qbo_send(Out, Operator),
-            turns(S5, S, In, Out)
+            turns(S4, S, In, Out)
         )
     ).
 
@@ -180,15 +176,13 @@ print_notes(S0, S) :-
 decide(Block, Answer, S0, S, Operator) :-
     begin_turn(Block, S0, S1),
     before_look(Block, S1, S2, Next),
-    (   Next = answer(Operator)
-    ->  S = S2
-    ;   Next == look
-    ->  (   Answer = looked(_, _)
-        ->  after_look(Block, Answer, S2, S, Operator)
-        ;   domain_error(look_answer, Answer)
-        )
-    ;   after_look(Block, Next, S2, S, Operator)
-    ).
+    (   Next \== look
+    ->  Looked = Next
+    ;   Answer = looked(_, _)
+    ->  Looked = Answer
+    ;   domain_error(look_answer, Answer)
+    ),
+    end_turn(Block, Looked, S2, S, Operator).
 
 
                  /*******************************
@@ -278,6 +272,14 @@ after_look(sensors(D, X, Y, Obj), Looked, S0, S, Operator) :-
     steer_clear_of_posts(X, Y, Chosen, Heading, S3, S),
     operator(Obj, Heading, Operator).
 
+%!  end_turn(+Block, +Looked, +Beliefs0, -Beliefs, -Operator) is det.
+%
+%   The turn's operator: before_look/4's answer(Operator), else what
+%   after_look/5 chooses from Looked.
+end_turn(_Block, answer(Operator), S, S, Operator) :- !.
+end_turn(Block, Looked, S0, S, Operator) :-
+    after_look(Block, Looked, S0, S, Operator).
+
 %!  operator(+Obj, +Heading, -Operator) is det.
 %
 %   As the paper's go_forward/4: around an obstacle in front, ahead
@@ -290,14 +292,19 @@ operator(_, Heading, forward_Qbo(Heading)).
 %   steer_clear/6 (ways.pl) past the posts of the mission's other goals,
 %   noting so when a post is in the way.
 steer_clear_of_posts(X, Y, Heading0, Heading, S0, S) :-
-    Goal = S0.goal,
-    exclude({Goal}/[post(Name, _, _)]>>(Name == Goal), S0.posts, Posts),
+    posts_but(S0.goal, S0.posts, Posts),
     steer_clear(X, Y, Posts, Heading0, Heading, Passing),
     (   Passing = post(Name, PX, PY)
     ->  note("belief: the ~w post at (~2f, ~2f) is in the way: heading ~1f -> ~1f~n",
              [Name, PX, PY, Heading0, Heading], S0, S)
     ;   S = S0
     ).
+
+%!  posts_but(+Goal, +Posts, -Others) is det.
+%
+%   The posts of the targets other than Goal's.
+posts_but(Goal, Posts, Others) :-
+    exclude({Goal}/[post(Name, _, _)]>>(Name == Goal), Posts, Others).
 
 %!  home_aim_text(+Waypoint, -What) is det.
 %
@@ -329,7 +336,7 @@ begin_goal(Goal, S0, S) :-
 %   where its post stands, for every later goal to keep clear of.
 file_sightings(Goal, S0, S) :-
     append(S0.filed, [Goal-filed(S0.sightings, S0.last_seen)], Filed),
-    exclude({Goal}/[post(Name, _, _)]>>(Name == Goal), S0.posts, Others),
+    posts_but(Goal, S0.posts, Others),
     (   post_estimate(S0, PX, PY)
     ->  append(Others, [post(Goal, PX, PY)], Posts)
     ;   Posts = Others
