@@ -127,8 +127,7 @@ def qbo_run(args: list[str], out: Path, env: dict[str, str] | None = None,
         raise AssertionError(f"qbo run {' '.join(args)} still ran after {timeout_s:g} s; "
                              f"its transcript:\n{stdout[-6000:]}\n{stderr[-3000:]}") from late
     finally:
-        if process.poll() is None:
-            process.kill()
+        kill_unfinished(process)
         watch.stop()
     return subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr), watch
 
@@ -203,8 +202,7 @@ def interrupted_at_the_end(server: subprocess.Popen, watch: ProcessWatch, tmp_pa
         server.send_signal(signal.SIGINT)
         wait_or_show_stacks(server, 60, tmp_path)
     finally:
-        if server.poll() is None:
-            server.kill()
+        kill_unfinished(server)
         watch.stop()
 
 

@@ -190,8 +190,7 @@ def test_a_ros_episode_is_live_for_a_foxglove_viewer(tmp_path):
             client.close()
         assert server.returncode == 130
     finally:
-        if server.poll() is None:
-            server.kill()
+        kill_unfinished(server)
         watch.stop()
     stamps = [t for topic, t, _ in got if topic == "/tf"]
     # in robot time, which a ROS body reads from /odom: two ticks may share a stamp

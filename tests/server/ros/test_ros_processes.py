@@ -23,6 +23,7 @@ from tests.ros_runs import (
     assert_same_run,
     connect_and_wait_for_node,
     interrupted_at_the_end,
+    kill_unfinished,
     ros_env,
     serve_watched,
     wait_or_show_stacks,
@@ -43,8 +44,7 @@ def test_a_signal_stops_the_master_and_the_node_and_keeps_the_record(tmp_path, s
         wait_or_show_stacks(server, 60, tmp_path)
         client.close()
     finally:
-        if server.poll() is None:
-            server.kill()
+        kill_unfinished(server)
         watch.stop()
     assert len(watch.ros_processes()) == 2, watch.seen  # the master and the node
     watch.assert_all_gone()
@@ -145,8 +145,7 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
             assert program.returncode == 0, program.stderr[-3000:]
         server.wait(60)
     finally:
-        if server.poll() is None:
-            server.kill()
+        kill_unfinished(server)
         watch.stop()
     assert "secs:" in clock.stdout, clock.stderr  # published while no program drives it
     assert "/qbo_sim" in cmd_vel.stdout.split("Subscribers:")[1], cmd_vel.stdout
