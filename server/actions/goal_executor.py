@@ -3,10 +3,8 @@
 It answers the decider's operators with the atomic actions (actions/atomic.py), fires
 the scenario's events, decides when the goal is reached (by ground truth where the body
 has it, for scoring only, else by what the robot senses: actions/sensed_end.py; the
-sensor blocks carry odometry and the obstacle flag), and writes the record:
-trace.jsonl (one line per decision) and summary.json, each written so that an
-interrupted run leaves no half file; the pictures are drawn off the episode's path
-(actions/pictures.py's PictureQueue).
+sensor blocks carry odometry and the obstacle flag).  What happened is written down by
+the goal's record (actions/goal_record.py: trace lines, events, the summary).
 
 A scenario is a mission (PROTOCOL.md, Missions): its goals in order, each one episode.
 actions/mission.py's `Mission` holds what outlives a goal (the world, the robot and
@@ -17,7 +15,6 @@ single-target scenario is a mission of one goal, and its record is what it alway
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
@@ -36,16 +33,11 @@ from server.actions.executor import (
     SensorBlock,
     Sighting,
 )
-from server.actions.mission import (
-    Mission,
-    contact_counts,
-    odometry_heading_error_deg,
-    rounded,
-)
+from server.actions.goal_record import GoalRecord
+from server.actions.mission import Mission, rounded
 from server.actions.sensed_end import sensed_reached
 from server.actions.summary import GoalSummary
 from server.actions.watch import EpisodeObserver
-from sim.host.stopping import deferred
 from sim.looks import HOME
 from sim.robot import Body, Robot
 from sim.scenario import Box, Scenario
@@ -71,19 +63,10 @@ class GoalExecutor:
         self.goal_index = goal_index
         self.goal = self.scenario.goals[goal_index]
         self.goal_position = self.scenario.goal_position(self.goal)
-        self._started_wall = time.perf_counter()
-        # a goal's robot time and path count from its start; the first goal's from the
-        # world's (its settling included), as a single-target episode always counted
-        self._started_s = 0.0 if goal_index == 0 else self.robot.time_s()
-        self._started_path_m = 0.0 if goal_index == 0 else self.robot.path_length_m
+        self.record = GoalRecord(mission, goal_index)
         self._sighting: Sighting | None = None  # the last look's, while driving toward it
         self._sighted_at = (0.0, 0.0)  # where the robot was (odometry) when it looked
         self._sensed_end: dict | None = None  # when the sensed criterion first said so
-        self._start_distance_m = self.distance_to_target()
-        # the wall-time split counts from the goal's start too (the first goal's from the
-        # world's building): physics, camera, recognition, recording so far
-        self._spent_before = {} if goal_index == 0 else self._spent_so_far()
-        self._events_before = len(mission.events)
         self.decisions = 0
         self.operators: list[str] = []  # every action performed, as its operator
         self._search_side = 0  # the side search_Qbo last went round an obstacle (+1 left)
@@ -185,7 +168,7 @@ class GoalExecutor:
 
     def end_status(self) -> EndStatus | None:
         sensed = self._sensed_reached()
-        distance = self.distance_to_target()
+        distance = self.record.distance_to_target()
         if sensed and self._sensed_end is None:  # compared with the truth, where known
             self._sensed_end = {"decision": self.decisions,
                                 "true_distance_m": rounded(distance, 4)}
@@ -193,7 +176,7 @@ class GoalExecutor:
             else distance <= self.scenario.limits.reach_distance_m
         if reached:
             return EndStatus.REACHED
-        if self.robot.time_s() - self._started_s >= self.scenario.limits.max_robot_time_s:
+        if self.record.robot_time_s() >= self.scenario.limits.max_robot_time_s:
             return EndStatus.BUDGET_EXHAUSTED
         return None
 
@@ -202,7 +185,7 @@ class GoalExecutor:
         unless it was reached and another goal follows."""
         if result.status == EndStatus.REACHED:
             self._event("reached")
-        self.final_summary = self.summary(result)
+        self.final_summary = self.record.summary(result, self._sensed_end)
         self.mission.goal_ended(self.final_summary)
 
     def _sensed_reached(self) -> bool:
@@ -211,53 +194,6 @@ class GoalExecutor:
         return sensed_reached(self.goal, self._sighting, self._sighted_at,
                               (odo.x_m, odo.y_m, odo.heading_deg), self._sonar,
                               self.scenario.limits.reach_distance_m)
-
-    # ----------------------------------------------------------- record
-
-    def distance_to_target(self) -> float | None:
-        """From the robot's true centre to the goal's place (a target's centre, or home);
-        None on a real robot, which has no ground truth."""
-        truth = self.robot.true_pose()
-        if truth is None:
-            return None
-        return math.dist(truth[:2], self.goal_position)
-
-    def odometry_heading_error_deg(self) -> float | None:
-        """How far the odometry heading is from the truth (slip, scrapes, drift)."""
-        return odometry_heading_error_deg(self.mission)
-
-    def summary(self, result: EpisodeResult) -> GoalSummary:
-        mission = self.mission
-        wall = time.perf_counter() - self._started_wall
-        spent = {key: value - self._spent_before.get(key, 0.0)
-                 for key, value in self._spent_so_far().items()}
-        spent["decision_program_and_protocol"] = result.client_wait_s
-        spent["other"] = wall - sum(spent.values())
-        return GoalSummary(
-            scenario=self.scenario.name, seed=self.scenario.seed, goal=self.goal,
-            status=result.status, reached=result.status == EndStatus.REACHED,
-            decisions=result.decisions, bad_lines=result.bad_lines,
-            robot_time_s=round(self.robot.time_s() - self._started_s, 3),
-            wall_time_s=round(wall, 3),
-            wall_time_split_s={k: round(v, 3) for k, v in spent.items()},
-            path_length_m=None if self.robot.path_length_m is None
-            else round(self.robot.path_length_m - self._started_path_m, 4),
-            start_distance_m=rounded(self._start_distance_m, 4),
-            final_distance_m=rounded(self.distance_to_target(), 4),
-            odometry_heading_error_deg=rounded(self.odometry_heading_error_deg(), 2),
-            collisions=len(self.robot.collisions) if mission.has_truth else None,
-            contacts=contact_counts(mission),
-            noise_scale=self.scenario.noise_scale,
-            sensed_reached=self._sensed_end,
-            events=mission.events[self._events_before:],
-            ros_timing=self.robot.timing(),
-        )
-
-    def _spent_so_far(self) -> dict[str, float]:
-        """Wall seconds the mission has spent so far, per part (its clocks run on)."""
-        return {**self.robot.wall_s,  # the body's: physics and camera, or waiting on ROS
-                "recognition": self.mission.recognition_s,
-                "recording": 0.0 if self.observer is None else self.observer.busy_s}
 
     def _after(self, outcome: Outcome, operator: str) -> SensorBlock:
         self.decisions += 1
@@ -272,38 +208,10 @@ class GoalExecutor:
         elif not block.obstacle and self._obstacle and outcome.action == OperatorName.SEARCH:
             self._event("obstacle_avoided")
         self._obstacle = block.obstacle
-        trace = self.mission.trace
-        if trace is not None or self.observer is not None:
-            truth = self.robot.true_pose()
-            left, right = self._sonar
-            record = {
-                "goal": self.goal, "decision": self.decisions,
-                "sim_time_s": round(self.robot.time_s(), 3),
-                "truth": None if truth is None
-                else {"x_m": truth[0], "y_m": truth[1], "yaw_deg": truth[2]},
-                "odometry": {"x_m": block.x_m, "y_m": block.y_m,
-                             "heading_deg": block.direction_deg},
-                "sonar_m": [left, right], "obstacle": block.obstacle, "look": self._last_look,
-                "operator": operator, "ended_by": outcome.ended_by,
-                "moved_m": round(outcome.moved_m, 4), "action_s": round(outcome.duration_s, 3),
-                "detail": outcome.detail, "distance_to_target_m": self.distance_to_target(),
-                "contacts": self._new_contacts(),
-            }
-            with deferred():  # the trace and the file hold the same decisions
-                if trace is not None:
-                    trace.write(json.dumps(record) + "\n")
-                if self.observer is not None:
-                    self.observer.decision(self.robot.time_s(), record)
+        self.record.decision(self.decisions, operator, outcome, block, self._sonar,
+                             self._last_look)
         self._last_look = None
         return block
-
-    def _new_contacts(self) -> list[dict]:
-        """The contacts that began since the last decision: when, which part of the body,
-        with what (a contact is a defect of the actions: issue 11)."""
-        new = self.robot.contacts[self.mission.contacts_traced:]
-        self.mission.contacts_traced = len(self.robot.contacts)
-        return [{"t_s": round(t, 2), "part": part, "with": self.world.body_name(body)}
-                for t, part, body in new]
 
     def _recognise(self, image):
         started = time.perf_counter()
@@ -314,18 +222,7 @@ class GoalExecutor:
         return detection
 
     def _event(self, kind: str, picture: str | None = None) -> None:
-        """Record an event (where the robot truly was, if known), with a snapshot the
-        first time."""
-        truth = self.robot.true_pose()
-        events = self.mission.events
-        with deferred():  # the summary and the file hold the same events
-            events.append({"goal": self.goal, "decision": self.decisions,
-                           "sim_time_s": round(self.robot.time_s(), 3), "kind": kind,
-                           "x_m": None if truth is None else round(truth[0], 4),
-                           "y_m": None if truth is None else round(truth[1], 4)})
-            if self.observer is not None:
-                self.observer.event(self.robot.time_s(), events[-1])
-        self.mission.snapshot(picture or kind)
+        self.record.event(kind, self.decisions, picture)
 
     def _fire(self, when: str) -> None:
         """Place the obstacles of the events that happen now (ground truth geometry)."""

@@ -32,7 +32,6 @@ from sim.scenario_file import dump_scenario
 MASTER_START_S = 15.0  # wall seconds a master or node may take to come up
 STOP_S = 5.0  # wall seconds between SIGTERM and SIGKILL
 NODE_NAME = "qbo_server"
-_node_master: str | None = None  # the master this process's node is on, once made
 
 
 def ros_available() -> str | None:
@@ -87,6 +86,16 @@ def master_answers(uri: str, timeout_s: float = 1.0) -> bool:
     except (OSError, xmlrpc.client.Error):
         return False
     return code == 1
+
+
+def _node_master_uri() -> str:
+    """The master this process's ROS node is on, asked of the node itself (ROS's slave
+    API, getMasterUri): rospy keeps one node per process, so this process keeps no copy."""
+    import rospy
+
+    _code, _message, uri = xmlrpc.client.ServerProxy(rospy.get_node_uri()).getMasterUri(
+        "/" + NODE_NAME)
+    return uri
 
 
 class RosSession:
@@ -154,14 +163,13 @@ class RosSession:
                 os.environ[key] = self.env[key]
         if self.own_master:
             os.environ.pop("ROS_HOSTNAME", None)
-        global _node_master
-        if _node_master is not None:  # one node per process: a later session reuses it
-            if _node_master != self.master_uri:
-                raise RosError(f"this process's ROS node is on {_node_master}, not on "
+        if rospy.core.is_initialized():  # one node per process: a later session reuses it
+            node_master = _node_master_uri()
+            if node_master != self.master_uri:
+                raise RosError(f"this process's ROS node is on {node_master}, not on "
                                f"{self.master_uri}: one node per process")
             return
         rospy.init_node(NODE_NAME, anonymous=True, disable_signals=True)
-        _node_master = self.master_uri
 
     def start_sim(self, scenario: Scenario, interface_file: Path | None = None,
                   real_time_factor: float | None = None, *, lockstep: bool = False) -> SimNode:

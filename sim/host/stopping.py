@@ -53,23 +53,30 @@ class Stopping:
         return 128 + (self.signal or signal.SIGINT)
 
 
-_installed: list[Stopping] = []  # the process's one Stopping, once install() has run
-
-
 STOPS = (signal.SIGINT, signal.SIGTERM)
 NUDGE = signal.SIGUSR2  # wakes the main thread from a system call, does nothing else
 
 
+def installed() -> Stopping | None:
+    """The process's Stopping, if install() has run: read from the signal disposition
+    itself (the state is the process's, so no copy of it is kept here)."""
+    handler = signal.getsignal(signal.SIGTERM)
+    stopping = getattr(handler, "__self__", None)
+    return stopping if isinstance(stopping, Stopping) else None
+
+
 def install() -> Stopping:
     """Handle SIGINT and SIGTERM as above (SIGINT explicitly: a process that a shell
-    starts in the background inherits it ignored), wherever the kernel delivers them."""
-    if not _installed:
-        _installed.append(Stopping())
-        for stop in STOPS:
-            signal.signal(stop, _installed[0]._stop)
-        signal.signal(NUDGE, lambda *_: None)
-        _wake_the_main_thread_on_a_stop()
-    return _installed[0]
+    starts in the background inherits it ignored), wherever the kernel delivers them.
+    Once: a second call returns the Stopping the first installed."""
+    if (stopping := installed()) is not None:
+        return stopping
+    stopping = Stopping()
+    for stop in STOPS:
+        signal.signal(stop, stopping._stop)
+    signal.signal(NUDGE, lambda *_: None)
+    _wake_the_main_thread_on_a_stop()
+    return stopping
 
 
 def _wake_the_main_thread_on_a_stop() -> None:
@@ -89,10 +96,10 @@ def _wake_the_main_thread_on_a_stop() -> None:
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
     """A block that a stop does not interrupt: raised as KeyboardInterrupt at its end."""
-    if not _installed or threading.current_thread() is not threading.main_thread():
+    stopping = installed()
+    if stopping is None or threading.current_thread() is not threading.main_thread():
         yield  # signal handlers run in the main thread only: nothing to defer here
         return
-    stopping = _installed[0]
     stopping._deferring += 1
     try:
         yield
