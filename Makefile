@@ -48,7 +48,7 @@ test: setup
 	$(VENV)/bin/ruff check .
 	$(PYTEST)
 
-# the inner loop: ruff, the unit tests and plunit (no whole episode, ROS or Dask)
+# the inner loop: ruff, the unit tests and plunit (no whole run, ROS or Dask)
 check: setup
 	$(VENV)/bin/ruff check .
 	$(PYTEST) -m 'not slow and not ros and not dask'

@@ -1,6 +1,6 @@
 """`qbo`: the command line of the project.
 
-    qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--episodes N] [--gui]
+    qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--runs N] [--gui]
              [--no-mcap] [--live [--live-port P] [--live-speed FACTOR]] [ROBOT]
     qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
              [--program FILE.pl] [--gui] [--no-mcap] [ROBOT]
@@ -98,7 +98,7 @@ def _serve(args: argparse.Namespace) -> int:
     stopping = _stop_on_signals()  # the episode under way ends `interrupted`
     try:
         serve(_scenario(args), ServeOptions(
-            args.host, args.port, args.out, episodes=args.episodes, gui=args.gui,
+            args.host, args.port, args.out, runs=args.runs, gui=args.gui,
             idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
             mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program,
             ready_fd=args.ready_fd))
@@ -170,7 +170,7 @@ def _eval(args: argparse.Namespace) -> int:
         return USAGE_ERROR
     where = f"the Dask cluster at {args.address}" if args.address else \
         f"{args.jobs} {args.executor} workers"
-    print(f"qbo eval: {len(jobs_list)} episodes on {where}; record in {args.out}",
+    print(f"qbo eval: {len(jobs_list)} runs on {where}; record in {args.out}",
           file=sys.stderr)
     stopping = _stop_on_signals()  # the evaluation stops its workers, keeps a consistent record
     summary = evaluate(jobs_list, args.out, EvalOptions(
@@ -182,7 +182,7 @@ def _eval(args: argparse.Namespace) -> int:
     if agreement["compared"]:
         print(f"paper vs paper-python: equal operators on {agreement['equal']} of "
               f"{agreement['compared']} worlds")
-    print(f"{summary['episodes']} episodes in {summary['wall_time_s']:.0f} s wall; "
+    print(f"{summary['runs']} runs in {summary['wall_time_s']:.0f} s wall; "
           f"record in {args.out}")
     return stopping.exit_code if summary["interrupted"] else 0
 
@@ -220,9 +220,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the address to listen on (default 127.0.0.1, loopback)")
     serve.add_argument("--port", type=int, default=50001,
                        help="the action server's TCP port (default 50001, 0: a free one)")
-    serve.add_argument("--out", type=Path, default=None, help="where episode records go")
+    serve.add_argument("--out", type=Path, default=None, help="where the runs' records go")
     serve.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    serve.add_argument("--episodes", type=int, default=None, help="stop after N episodes")
+    serve.add_argument("--runs", type=int, default=None,
+                       help="stop after N runs (a run: a scenario's goals, one episode each)")
     serve.add_argument("--idle-timeout", type=float, default=300.0,
                        help="seconds a silent client is waited for (default 300)")
     serve.add_argument("--allow-remote", action="store_true",
@@ -230,24 +231,24 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
     serve.add_argument("--record-program", type=Path, default=None, metavar="FILE.pl",
                        help="the decision program that will connect (qbo run passes its "
-                            "own): named in each episode.mcap's metadata and attached")
+                            "own): named in each run.mcap's metadata and attached")
     serve.add_argument("--ready-fd", type=int, default=None, metavar="FD",
                        help="once listening, write one JSON line {\"address\": [host, port], "
                             "\"live\": [host, port] or null} to this inherited file "
                             "descriptor and close it (how qbo run learns the port)")
     serve.add_argument("--no-mcap", action="store_true",
-                       help="with --out, do not write episode.mcap (README: Looking at a run)")
+                       help="with --out, do not write run.mcap (README: Looking at a run)")
     serve.add_argument("--live", action="store_true",
-                       help="stream each episode to Foxglove over WebSocket while it runs")
+                       help="stream each run to Foxglove over WebSocket while it runs")
     serve.add_argument("--live-port", type=int, default=8765,
                        help="the live view's port on --host (default 8765, 0: a free one)")
     serve.add_argument("--live-speed", type=float, default=None, metavar="FACTOR",
-                       help="with --live, hold episodes to robot time x FACTOR (default 1; "
+                       help="with --live, hold runs to robot time x FACTOR (default 1; "
                             "not with --robot ros, whose clock is the robot's)")
     add_robot_options(serve)
     serve.set_defaults(handler=_serve)
 
-    run = commands.add_parser("run", help="one episode: server and decide.pl; exit 0 if reached")
+    run = commands.add_parser("run", help="one run: server and decide.pl; exit 0 if reached")
     run.add_argument("scenario", help=SCENARIO_HELP)
     run.add_argument("--out", type=Path, default=Path("runs/latest"),
                      help="the record's folder (default runs/latest)")
@@ -260,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a decision program defining top(+Host, +Port); default "
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true", help="open the PyBullet window")
-    run.add_argument("--no-mcap", action="store_true", help="do not write episode.mcap")
+    run.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
     add_robot_options(run)
     run.set_defaults(handler=_run)
 
@@ -289,16 +290,16 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--out", type=Path, default=Path("runs/eval"),
                             help="the evaluation's folder (default runs/eval)")
     evaluation.add_argument("--timeout", type=float, default=300.0,
-                            help="wall seconds after which an episode counts as hung")
+                            help="wall seconds after which a run counts as hung")
     evaluation.add_argument("--executor", choices=("local", "dask"), default="local",
-                            help="the engine that schedules the episodes: local (a process "
+                            help="the engine that schedules the runs: local (a process "
                                  "pool, default) or dask (a cluster; README)")
     evaluation.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
                             help="a running Dask scheduler; default: a local cluster on "
                                  "127.0.0.1 for this run")
     evaluation.add_argument("--mcap", action="store_true",
-                            help="also write each episode's episode.mcap (off: about 0.7 MB "
-                                 "an episode)")
+                            help="also write each run's run.mcap (off: about 0.7 MB "
+                                 "a run)")
     evaluation.set_defaults(handler=_eval)
 
     node = commands.add_parser(

@@ -159,22 +159,22 @@ def evaluation_tables() -> str:
                    f"--seed {seeds[0]} --method {' '.join(plan['methods'])} "
                    f"--noise {' '.join(f'{n:g}' for n in plan['noises'])}")
         lines += [f"## `docs/{name}`", "",
-                  f"{summary['episodes']} episodes of {summary['planned']} planned, "
+                  f"{summary['runs']} runs of {summary['planned']} planned, "
                   f"{summary['jobs']} {summary['engine']} workers, "
                   f"{summary['wall_time_s']:.0f} s of wall time"
                   + (" (interrupted)" if summary["interrupted"] else "") + ".", "",
                   "```sh", command, "```", "",
                   "| method | suite | noise | reached | success (95 % CI) | median robot "
-                  "time to goal (s) | median decisions | episodes with a collision |",
+                  "time to goal (s) | median decisions | runs with a collision |",
                   "|---|---|---|---|---|---|---|---|"]
         for row in summary["table"]:
             low, high = row["success_95ci"]
             lines.append(
                 f"| {row['method']} | {row['suite']} | {row['noise']:g} | "
-                f"{row['reached']}/{row['episodes']} | {row['success_rate']:.0%} "
+                f"{row['reached']}/{row['runs']} | {row['success_rate']:.0%} "
                 f"({low:.0%}-{high:.0%}) | {_number(row['median_time_to_goal_s'])} | "
                 f"{_number(row['median_decisions_to_goal'])} | "
-                f"{row['episodes_with_collisions']} |")
+                f"{row['runs_with_collisions']} |")
         agreement = summary["paper_vs_paper_python"]
         if agreement.get("compared"):
             lines += ["", f"`paper` and `paper-python` chose the same operators on "

@@ -1,4 +1,4 @@
-"""`qbo serve` and `qbo run`: the action server on a scenario, and one whole episode.
+"""`qbo serve` and `qbo run`: the action server on a scenario, and one whole run.
 
 `serve` waits for the decision program and runs one episode per connection, resetting
 the world after each; a mission's goals (PROTOCOL.md, Missions) are one connection
@@ -48,13 +48,13 @@ class ServeOptions:
 
     host: str = "127.0.0.1"
     port: int = 0  # 0: a free port, said on stdout (LISTENING)
-    out: Path | None = None  # each episode's record, when given
-    episodes: int | None = None  # missions to serve before it exits; None: until stopped
+    out: Path | None = None  # each run's record, when given
+    runs: int | None = None  # runs (missions) to serve before it exits; None: until stopped
     gui: bool = False  # PyBullet's window
     idle_timeout_s: float = 300.0  # a silent client is dropped after this
     allow_remote: bool = False  # listen on an address that is not loopback
-    mcap: bool = True  # episode.mcap in each record
-    live: LiveOptions | None = None  # a Foxglove WebSocket server streams every episode
+    mcap: bool = True  # run.mcap in each record
+    live: LiveOptions | None = None  # a Foxglove WebSocket server streams every run
     ros: RosOptions | None = None  # the robot over ROS 1 (server/ros)
     program: Path | None = None  # the decision program that will connect, when known
     ready_fd: int | None = None  # the handshake's file descriptor (announce_ready)
@@ -71,7 +71,7 @@ def announce_ready(fd: int, address: tuple[str, int], live: tuple[str, int] | No
 
 
 def serve(scenario: Scenario, options: ServeOptions) -> None:
-    """One mission per connection, until `options.episodes` are over or a stop.  With
+    """One mission per connection, until `options.runs` are over or a stop.  With
     `options.ros`, the robot is driven over ROS 1 (server/ros): a simulated Q.bo node
     that stays up from the start, its world reset for each mission, or the real robot of
     ROS_MASTER_URI.  `options.program` goes into the records' metadata (`qbo run` says
@@ -102,7 +102,7 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
     from server.foxglove.recorder import RunDescription, mcap_recorder
     from server.ros.errors import RobotLost  # imports no ROS
 
-    out, episodes, ros = options.out, options.episodes, options.ros
+    out, runs, ros = options.out, options.runs, options.ros
     if ros is not None:
         from server.ros.missions import mission_body
         if ros.simulate:  # up before the first client: /clock runs, its topics are there
@@ -124,9 +124,9 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
         """The first goal's executor of a new mission, in a fresh world."""
         nonlocal missions
         missions += 1
-        folder = None if out is None else (out if episodes == 1 else
-                                           out / f"episode{missions}")
-        mcap_path = None if folder is None or not options.mcap else folder / "episode.mcap"
+        folder = None if out is None else (out if runs == 1 else
+                                           out / f"run{missions}")
+        mcap_path = None if folder is None or not options.mcap else folder / "run.mcap"
         about = RunDescription(scenario, options.program, robot="sim" if ros is None else "ros")
         if view is not None:
             recorder = view.recorder(mcap_path, about)
@@ -154,13 +154,13 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
                                    max_decisions=scenario.limits.max_decisions,
                                    idle_timeout_s=options.idle_timeout_s)
         except RobotLost as lost:  # recorded as server_error; the next client, a fresh robot
-            print(f"qbo serve: episode {missions}: {lost}; the next client gets a fresh "
+            print(f"qbo serve: run {missions}: {lost}; the next client gets a fresh "
                   f"{'node' if ros.simulate else 'connection to the robot'}", file=sys.stderr,
                   flush=True)
             current = None
             if ros.simulate:
                 session.drop_sim()
-            if episodes is not None and missions >= episodes:
+            if runs is not None and missions >= runs:
                 server.close()
             return
         except KeyboardInterrupt:
@@ -172,10 +172,10 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
             raise
         where = f", record in {folder}" if folder is not None else ""
         goal = f" goal {executor.goal_index + 1} ({executor.goal})" if scenario.is_mission else ""
-        print(f"qbo serve: episode {missions}{goal}: {result.status} after {result.decisions} "
+        print(f"qbo serve: run {missions}{goal}: {result.status} after {result.decisions} "
               f"decisions{where}", flush=True)
         current = None if executor.mission_over else executor
-        if current is None and episodes is not None and missions >= episodes:
+        if current is None and runs is not None and missions >= runs:
             server.close()  # the last mission is over: serve() returns
 
     try:
@@ -191,7 +191,7 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
 @dataclass(frozen=True)
 class LiveOptions:
     """`qbo serve --live`: where the Foxglove WebSocket server listens, and the pace
-    (robot seconds per wall second) the episodes are held to; None: not held, the
+    (robot seconds per wall second) the runs are held to; None: not held, the
     robot's own clock sets it (a ROS robot, real or simulated)."""
 
     host: str = "127.0.0.1"
@@ -218,7 +218,7 @@ def start_live_view(live: LiveOptions, allow_remote: bool):
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How `qbo run` runs its episode: the server's flags and the decision program."""
+    """How `qbo run` makes its run: the server's flags and the decision program."""
 
     port: int = 0  # the server's; 0: a free one
     seed: int | None = None  # the disturbances' seed instead of the scenario's
@@ -238,7 +238,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
     command = [sys.executable, "-m", "server.cli", "serve", scenario_arg, "--port", str(port),
-               "--out", str(out), "--episodes", "1", "--record-program", str(program)]
+               "--out", str(out), "--runs", "1", "--record-program", str(program)]
     if seed is not None:
         command += ["--seed", str(seed)]
     if options.gui:
@@ -284,7 +284,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     if not summary_path.exists() and server.returncode == SETUP_ERROR and not interrupted:
         return SETUP_ERROR  # the server stopped first and said why on stderr
     if not summary_path.exists():
-        print(f"qbo run: stopped before the episode began: no record in {out}" if interrupted
+        print(f"qbo run: stopped before the run began: no record in {out}" if interrupted
               else f"qbo run: the server left no summary in {out} (exit {server.returncode})",
               file=sys.stderr)
     else:

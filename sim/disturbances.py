@@ -21,7 +21,7 @@ class NoiseLevels:
     wheel_gain_sd: float = 0.03  # per action, per wheel: speed achieved / commanded - 1
     wheel_friction_drop: float = 0.15  # per action, friction is 1.0 minus up to this: slip
     # (in-place turns scrub: at friction 0.85 a 90 deg turn by odometry is about 83 deg)
-    odometry_radius_sd: float = 0.01  # per episode, per wheel: radius believed / true - 1
+    odometry_radius_sd: float = 0.01  # per run, per wheel: radius believed / true - 1
     heading_drift_deg_per_sqrt_s: float = 0.3  # random walk of the odometry heading
     sonar_sd_m: float = 0.01  # SRF10 range noise (datasheet: about 1 cm resolution)
     sonar_dropout: float = 0.03  # probability that a reading misses its echo
@@ -30,7 +30,7 @@ class NoiseLevels:
 
 
 class Disturbances:
-    """Draws the disturbances of one episode."""
+    """Draws the disturbances of one run."""
 
     def __init__(self, seed: int, scale: float, levels: NoiseLevels = NoiseLevels()):
         if scale < 0:

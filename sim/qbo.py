@@ -216,7 +216,7 @@ class SimQbo:
         return self._odometry
 
     def reset_odometry(self) -> None:
-        """Make the present pose the odometry origin (the start of an episode)."""
+        """Make the present pose the odometry origin (the start of a run)."""
         self._ticks = self._encoder_ticks()
         self._heading_rad = 0.0
         self._odometry = Odometry(0.0, 0.0, 0.0)

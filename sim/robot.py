@@ -71,7 +71,7 @@ class Robot(Protocol):
         """Let one control period pass (simulation steps here, wall time on a robot)."""
 
     def time_s(self) -> float:
-        """The robot's clock, seconds since the episode began."""
+        """The robot's clock, seconds since the run began."""
 
     def odometry(self) -> Odometry:
         """Integrated from the wheel encoders (/odom), not ground truth."""

@@ -1,4 +1,4 @@
-"""Reading an episode.mcap back, as a viewer would: every message decoded."""
+"""Reading an run.mcap back, as a viewer would: every message decoded."""
 
 from __future__ import annotations
 

@@ -26,7 +26,7 @@ CLIENTS = {"decide": "pyswip", "beliefs": "swipl"}
 
 @dataclass(frozen=True)
 class Record:
-    """A finished run's folder (transcript.txt, trace.jsonl, summary.json, episode.mcap,
+    """A finished run's folder (transcript.txt, trace.jsonl, summary.json, run.mcap,
     log.txt ...) and what `qbo run` returned."""
 
     folder: Path

@@ -168,7 +168,7 @@ def assert_same_run(ros: Path, sim: Path) -> None:
 def serve_watched(tmp_path: Path) -> tuple[subprocess.Popen, ProcessWatch, tuple[str, int]]:
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")  # never a full pipe
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
-                               "--out", str(tmp_path), "--episodes", "1", "--no-mcap"],
+                               "--out", str(tmp_path), "--runs", "1", "--no-mcap"],
                               cwd=REPO, env=ros_env(), stdout=subprocess.PIPE, stderr=errors,
                               text=True)
     watch = ProcessWatch(server)

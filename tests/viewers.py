@@ -100,13 +100,13 @@ class LiveClient:
 
 def serve_live(scenario: str, out, *extra: str, speed: float = 20.0, episodes: int = 1,
                **popen):
-    """`qbo serve SCENARIO --episodes N --live` on free ports, its stdout read up to the
+    """`qbo serve SCENARIO --runs N --live` on free ports, its stdout read up to the
     two addresses: (process, (host, port) of the action server, live view's port)."""
     from server.run import LISTENING, LIVE
 
     server = subprocess.Popen(
         [sys.executable, "-m", "server.cli", "serve", scenario, "--port", "0",
-         "--episodes", str(episodes), "--live", "--live-port", "0", "--live-speed",
+         "--runs", str(episodes), "--live", "--live-port", "0", "--live-speed",
          f"{speed:g}", "--out", str(out), *extra], stdout=subprocess.PIPE, text=True, **popen)
     lines = {}
     while len(lines) < 2:

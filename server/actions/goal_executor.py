@@ -37,7 +37,7 @@ from server.actions.goal_record import GoalRecord
 from server.actions.mission import Mission, rounded
 from server.actions.sensed_end import sensed_reached
 from server.actions.summary import GoalSummary
-from server.actions.watch import EpisodeObserver
+from server.actions.watch import RunObserver
 from sim.looks import HOME
 from sim.robot import Body, Robot
 from sim.scenario import Box, Scenario
@@ -82,7 +82,7 @@ class GoalExecutor:
     @classmethod
     def start(cls, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
               gui: bool = False, pictures: PictureQueue | None = None,
-              observer: EpisodeObserver | None = None, body: Body | None = None
+              observer: RunObserver | None = None, body: Body | None = None
               ) -> GoalExecutor:
         """A new mission of `scenario` (its world built, its record begun in `out_dir`):
         the executor of its first goal.  `body`: the world and robot when they are not

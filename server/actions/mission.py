@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 from classifier.recognizer import Recognizer
 from server.actions.echoes import EchoMemory
 from server.actions.summary import GoalSummary, MissionSummary, Summary
-from server.actions.watch import EpisodeObserver, WatchedRobot
+from server.actions.watch import RunObserver, WatchedRobot
 from sim.disturbances import Disturbances
 from sim.geometry import normalize_degrees
 from sim.host.files import write_atomically
@@ -43,7 +43,7 @@ class Mission:
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: EpisodeObserver | None = None, body: Body | None = None):
+                 observer: RunObserver | None = None, body: Body | None = None):
         """`body`: the world and the robot when they are not this process's PyBullet
         (sim/robot.py's Body: server/ros's simulated Q.bo node, or a real robot)."""
         self.scenario = scenario

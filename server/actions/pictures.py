@@ -1,4 +1,4 @@
-"""The pictures of an episode's record, like the paper's Figs. 3 and 5.
+"""The pictures of a run's record, like the paper's Figs. 3 and 5.
 
 trajectory.png: a top-down map: the targets (a mission's goals numbered in order,
 home among them), the obstacles (those placed by an event hatched), the distractors,
@@ -159,14 +159,14 @@ def save_figure(figure, path: Path, **savefig_options) -> None:
 def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
                 track: list, events: list[dict], snapshots: list[tuple[str, object]],
                 status: str) -> None:
-    """trajectory.png and figure.png of one episode, into its record folder."""
+    """trajectory.png and figure.png of one run, into its record folder."""
     draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
     if snapshots:  # none when the world renders in another process (a ROS node)
         draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
 
 
 def draw_record_from(data_path: str) -> None:
-    """In the drawing process: draw_record on the episode's data as draw() saved it; the
+    """In the drawing process: draw_record on the run's data as draw() saved it; the
     file is removed, drawn or not."""
     try:
         with open(data_path, "rb") as data:
@@ -176,10 +176,10 @@ def draw_record_from(data_path: str) -> None:
 
 
 class PictureQueue:
-    """Draws the episodes' pictures in one background process, in the order they ended.
+    """Draws the runs' pictures in one background process, in the order they ended.
 
-    Drawing takes 0.3-0.7 s an episode; done on the listener's path it kept the next
-    client waiting (answered `busy`) that long.  Here the episode hands its data over
+    Drawing takes 0.3-0.7 s a run; done on the listener's path it kept the next
+    client waiting (answered `busy`) that long.  Here the run hands its data over
     and the listener is free at once.  The process is started on the first picture and
     stopped, by `close`, after every picture handed over is written.
 
@@ -196,7 +196,7 @@ class PictureQueue:
     def draw(self, out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
              track: list, events: list[dict], snapshots: list[tuple[str, object]],
              status: str) -> None:
-        """Queue one episode's pictures (see draw_record); returns at once."""
+        """Queue one run's pictures (see draw_record); returns at once."""
         if self._pool is None:
             self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=ignore_ctrl_c_and_end_with_parent,
@@ -210,7 +210,7 @@ class PictureQueue:
 
     def wait(self) -> None:
         """Block until every queued picture is written; a failure is reported on stderr
-        (the episode's record stays valid without its pictures)."""
+        (the run's record stays valid without its pictures)."""
         while self._pending:
             data_path, out_dir, future = self._pending[0]
             try:

@@ -1,6 +1,6 @@
-"""Watching an episode as it runs: what the atomic actions sensed and did, in robot time.
+"""Watching a run as it runs: what the atomic actions sensed and did, in robot time.
 
-An `EpisodeObserver` is told everything a viewer of the run needs (the world, every
+An `RunObserver` is told everything a viewer of the run needs (the world, every
 control tick's poses, every sonar reading and camera image the actions used, every
 decision's trace record, the events), as it happens.  The Foxglove recorder
 (server/foxglove/) is one; the executor calls none when it has no observer.
@@ -26,10 +26,10 @@ if TYPE_CHECKING:
 Pose2D = tuple[float, float, float]  # world x (m), y (m), yaw (degrees CCW)
 
 
-class EpisodeObserver(Protocol):
-    """Told what happens in one episode; every `t_s` is the robot's clock (seconds).
+class RunObserver(Protocol):
+    """Told what happens in one run; every `t_s` is the robot's clock (seconds).
 
-    All calls come from the episode's thread, in time order.
+    All calls come from the run's thread, in time order.
     """
 
     busy_s: float  # wall seconds spent in these calls so far (summary.json's "recording")
@@ -57,21 +57,21 @@ class EpisodeObserver(Protocol):
         """After each decision: its trace record (the line of trace.jsonl)."""
 
     def event(self, t_s: float, event: dict) -> None:
-        """An episode event (target_found, obstacle_found, reached, ...)."""
+        """A run event (target_found, obstacle_found, reached, ...)."""
 
     def wire(self, t_s: float, side: str, text: str) -> None:
         """A transcript entry: a line to or from the decision program (wire/transcript.py)."""
 
     def end(self) -> None:
-        """Once, last, also when the episode was interrupted or failed: whatever the
+        """Once, last, also when the run was interrupted or failed: whatever the
         observer writes must be whole after this."""
 
 
 class Observers:
     """Several observers as one: each call goes to every one of them, in order (the
-    episode's file, then the live view); `busy_s` is what they cost together."""
+    run's file, then the live view); `busy_s` is what they cost together."""
 
-    def __init__(self, *observers: EpisodeObserver):
+    def __init__(self, *observers: RunObserver):
         self.observers = observers
 
     @property
@@ -88,7 +88,7 @@ class Observers:
         return every
 
 
-_OBSERVER_CALLS = frozenset(name for name in vars(EpisodeObserver)
+_OBSERVER_CALLS = frozenset(name for name in vars(RunObserver)
                             if not name.startswith("_") and name != "busy_s")
 
 
@@ -103,7 +103,7 @@ class WatchedRobot:
     poses after each tick and every sonar reading; the rest of the Robot protocol is
     passed on as it is."""
 
-    def __init__(self, robot: Robot, observer: EpisodeObserver,
+    def __init__(self, robot: Robot, observer: RunObserver,
                  truth: Callable[[], Pose2D] | None = None):
         self._robot = robot
         self._observer = observer

@@ -41,15 +41,15 @@ def bench_evaluation(n: int = 5) -> list[Row]:
                             100 * rate, "%", ">= 90", None, rate >= 0.9))
     walls = {g["method"]: g["median_wall_s"] for g in summary["table"]
              if g["suite"] == "static"}
-    # 4n episodes ran two at a time; a paper episode costs about what a paper-python one does
+    # 4n runs ran two at a time; a paper run costs about what a paper-python one does
     per_hundred = 100 * wall / len(jobs_list)
     rows += [
-        Row("eval", f"{len(jobs_list)} episodes, 2 workers", wall, "s wall"),
-        Row("eval", "projected: 100 episodes of a suite, 2 workers", per_hundred, "s wall",
+        Row("eval", f"{len(jobs_list)} runs, 2 workers", wall, "s wall"),
+        Row("eval", "projected: 100 runs of a suite, 2 workers", per_hundred, "s wall",
             "<= 600", None, per_hundred <= 600),
-        Row("eval", "paper episode, median (static)", walls["paper"], "s wall", "",
+        Row("eval", "paper run, median (static)", walls["paper"], "s wall", "",
             walls["paper"] / walls["paper-python"]),
-        Row("eval", "paper-python episode, median (static)", walls["paper-python"], "s wall"),
+        Row("eval", "paper-python run, median (static)", walls["paper-python"], "s wall"),
         Row("eval", "operators equal, paper vs paper-python",
             summary["paper_vs_paper_python"]["equal"], "worlds",
             f"= {summary['paper_vs_paper_python']['compared']}", None,
@@ -63,22 +63,22 @@ def _noop(task: int) -> int:
     return task
 
 
-SCALING_EPISODES = 12  # paper-python, static and dynamic seeds 1-6
+SCALING_RUNS = 12  # paper-python, static and dynamic seeds 1-6
 
 
 def bench_scaling() -> list[Row]:
-    """Episodes per second with 1 and 2 workers, per engine, in the steady state (from
-    each worker's first episode end to the last end: the engine's start-up and the
+    """Runs per second with 1 and 2 workers, per engine, in the steady state (from
+    each worker's first run end to the last end: the engine's start-up and the
     workers' imports are paid once a run, and shown apart); each engine's own cost per
-    task (a task that does nothing), as a share of a median episode."""
+    task (a task that does nothing), as a share of a median run."""
     import tempfile
 
     from server.evaluation.cluster import ENGINES, run_tasks
     from server.evaluation.harness import plan_jobs, run_job
 
-    jobs_list = plan_jobs(["static", "dynamic"], SCALING_EPISODES // 2, 1, ["paper-python"],
+    jobs_list = plan_jobs(["static", "dynamic"], SCALING_RUNS // 2, 1, ["paper-python"],
                           [1.0])
-    rows, episode_walls = [], []
+    rows, run_walls = [], []
     for engine in ENGINES:
         rates = {}
         for workers in (1, 2):
@@ -87,7 +87,7 @@ def bench_scaling() -> list[Row]:
             def on_end(_task, end, ends=ends) -> None:
                 ends.append(time.perf_counter())
                 if end.ok:
-                    episode_walls.append(end.value["row"]["wall_time_s"])
+                    run_walls.append(end.value["row"]["wall_time_s"])
 
             with tempfile.TemporaryDirectory() as tmp:
                 started = time.perf_counter()
@@ -95,24 +95,24 @@ def bench_scaling() -> list[Row]:
                           timeout_s=300, on_end=on_end)
             rates[workers] = (len(ends) - workers) / (ends[-1] - ends[workers - 1])
             rows.append(Row("scaling", f"{engine}: {workers} worker(s), steady state",
-                            rates[workers], "episodes/s"))
+                            rates[workers], "runs/s"))
             rows.append(Row("scaling", f"{engine}: {workers} worker(s), start to first end",
                             ends[0] - started, "s wall"))
         speedup = rates[2] / rates[1]
         rows.append(Row("scaling", f"{engine}: 2 workers over 1", speedup, "x", ">= 1.8",
                         None, speedup >= 1.8))
-    episode_s = sorted(episode_walls)[len(episode_walls) // 2]
+    run_s = sorted(run_walls)[len(run_walls) // 2]
     tasks = 200
     for engine in ENGINES:
         run_tasks(engine, [0], _noop, jobs=1, timeout_s=60, on_end=lambda *_: None)  # warm
         started = time.perf_counter()
         run_tasks(engine, range(tasks), _noop, jobs=1, timeout_s=60, on_end=lambda *_: None)
         per_task = (time.perf_counter() - started) / tasks
-        share = 100 * per_task / episode_s
+        share = 100 * per_task / run_s
         rows.append(Row("scaling", f"{engine}: {1000 * per_task:.1f} ms a task ({tasks} no-op "
-                                   "tasks, start-up incl.)", share, "% of episode", "<= 2",
+                                   "tasks, start-up incl.)", share, "% of run", "<= 2",
                         None, share <= 2))
-    rows.append(Row("scaling", "paper-python episode, median", episode_s, "s wall"))
+    rows.append(Row("scaling", "paper-python run, median", run_s, "s wall"))
     return rows
 
 
@@ -131,6 +131,6 @@ def bench_suite(n: int = 100) -> list[Row]:
             summary = _evaluate_or_stop(jobs_list, Path(tmp), engine=engine)
             wall = time.perf_counter() - started
         reached = summary["table"][0]["reached"]
-        rows.append(Row("suite", f"{engine}: {n} paper episodes, 2 workers ({reached} reached)",
+        rows.append(Row("suite", f"{engine}: {n} paper runs, 2 workers ({reached} reached)",
                         wall, "s wall", "<= 300", None, wall <= 300))
     return rows

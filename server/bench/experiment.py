@@ -32,7 +32,7 @@ def bench_experiment() -> list[Row]:
 
 
 def bench_mcap(pairs: int = 6) -> list[Row]:
-    """What episode.mcap costs `make run-experiment1`: runs with and without it,
+    """What run.mcap costs `make run-experiment1`: runs with and without it,
     alternated (and which goes first, too) so that both see the same machine; the best
     of each compared (this machine's run-to-run spread, +-15 %, is larger than the cost),
     in wall time (the goal) and CPU time; the recorder's own share; the file's size."""
@@ -54,17 +54,17 @@ def bench_mcap(pairs: int = 6) -> list[Row]:
                     summary = read_summary(Path(out))
                     recording.append(summary.wall_time_split_s["recording"]
                                      / summary.wall_time_s)
-        size_mb = (Path(tmp) / "with0" / "episode.mcap").stat().st_size / 1e6
+        size_mb = (Path(tmp) / "with0" / "run.mcap").stat().st_size / 1e6
     without, with_mcap = (min(wall[k]) for k in kinds)
     cpu_without, cpu_with = (min(cpu[k]) for k in kinds)
     ratio = with_mcap / without
     return [Row("mcap", f"run-experiment1 without the file, best of {pairs}", without,
                 "s wall"),
-            Row("mcap", f"run-experiment1 with episode.mcap, best of {pairs}", with_mcap,
+            Row("mcap", f"run-experiment1 with run.mcap, best of {pairs}", with_mcap,
                 "s wall", "<= 1.10 x without", ratio, ratio <= 1.10),
             Row("mcap", "  CPU time with / without, best of each", cpu_with, "s CPU", "",
                 cpu_with / cpu_without),
             Row("mcap", "  the recorder's own time in the episode",
                 statistics.median(recording) * 100, "% episode"),
-            Row("mcap", "experiment 1's episode.mcap", size_mb, "MB", "<= 2", None,
+            Row("mcap", "experiment 1's run.mcap", size_mb, "MB", "<= 2", None,
                 size_mb <= 2)]

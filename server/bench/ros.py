@@ -44,7 +44,7 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
                     operators[experiment, seed, kind] = [
                         json.loads(line)["operator"]
                         for line in (Path(out) / "trace.jsonl").read_text().splitlines()]
-        bag_mb = (Path(tmp) / f"experiment1-{seeds[0]}-ros" / "episode.bag").stat().st_size / 1e6
+        bag_mb = (Path(tmp) / f"experiment1-{seeds[0]}-ros" / "run.bag").stat().st_size / 1e6
 
     def rtf(kind: str, whole: bool, experiments=("experiment1",)) -> float:
         return statistics.median(
@@ -69,7 +69,7 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
             Row("ros", "cmd_vel -> odom latency p95 (robot time), median over runs", p95, "s",
                 f"<= {period:.4f} (one odom period)", p95 / period, p95 <= period),
             Row("ros", "  late control ticks (a period or more), median", late * 100, "% ticks"),
-            Row("ros", "experiment 1's episode.bag", bag_mb, "MB")]
+            Row("ros", "experiment 1's run.bag", bag_mb, "MB")]
     same = 0
     for (experiment, seed, kind), (summary, _) in sorted(runs.items()):
         if kind != "ros":

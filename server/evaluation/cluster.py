@@ -1,9 +1,9 @@
-"""Evaluations on a Dask cluster: the engine schedules, the episode runs as locally.
+"""Evaluations on a Dask cluster: the engine schedules, the run runs as locally.
 
 Dask (distributed) only schedules here.  Each Dask worker runs one task at a time
-(one thread), and a task is one episode in that worker's `EpisodeSlot`
+(one thread), and a task is one run in that worker's `WorkerSlot`
 (server/evaluation/workers.py): a supervised child process of its own session, with
-the same timeout, so a crash, an exception or a hang is the episode's status exactly
+the same timeout, so a crash, an exception or a hang is the run's status exactly
 as with the local pool, and the Dask worker itself stays well.  (Dask's own
 `client.cancel` cannot stop a running task: the slot's timeout does.)
 
@@ -28,9 +28,9 @@ import time
 from collections.abc import Callable, Iterable
 
 from server.evaluation.workers import (
-    EpisodeSlot,
     TaskEnd,
     WorkerFailure,
+    WorkerSlot,
     process_alive,
     run_supervised,
 )
@@ -40,9 +40,9 @@ CLUSTER_STOP_S = 10.0  # seconds a stopped worker process is given before SIGKIL
 
 # Dask settings of every cluster this module starts.
 DASK_CONFIG = {
-    "distributed.worker.daemon": False,  # a daemonic process may not start the episode's
+    "distributed.worker.daemon": False,  # a daemonic process may not start the run's
     "distributed.scheduler.allowed-failures": 0,  # a task whose worker died is not re-run
-    "distributed.worker.memory.terminate": False,  # the episode's memory is its slot's
+    "distributed.worker.memory.terminate": False,  # the run's memory is its slot's
     "distributed.worker.profile.enabled": False,  # its stack sampling costs CPU all along
 }
 
@@ -67,13 +67,13 @@ def check_engine(engine: str, address: str | None = None) -> None:
 
 
 @functools.cache
-def _slot(work: Callable) -> EpisodeSlot:
+def _slot(work: Callable) -> WorkerSlot:
     """In a Dask worker process: one slot per work function, made at its first task."""
-    return EpisodeSlot(work)
+    return WorkerSlot(work)
 
 
 def run_in_slot(task, work: Callable, timeout_s: float) -> TaskEnd:
-    """A Dask task: one episode in this worker process's slot."""
+    """A Dask task: one run in this worker process's slot."""
     return _slot(work).run(task, timeout_s)
 
 
@@ -100,7 +100,7 @@ def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
         else:
             client = stack.enter_context(Client(address, timeout=30))
         futures = {client.submit(run_in_slot, task, work, timeout_s, pure=False,
-                                 key=f"episode-{i}"): task for i, task in enumerate(tasks)}
+                                 key=f"run-{i}"): task for i, task in enumerate(tasks)}
         try:
             for future in as_completed(futures):
                 try:
@@ -117,7 +117,7 @@ def run_on_dask(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: float,
 
 def stop_local_cluster(cluster) -> None:
     """Close a LocalCluster, then make sure of it by pid: a worker process still there
-    after CLUSTER_STOP_S is killed (its episode slot ends with it)."""
+    after CLUSTER_STOP_S is killed (its run slot ends with it)."""
     pids = [nanny.pid for nanny in cluster.workers.values() if getattr(nanny, "pid", None)]
     with contextlib.suppress(Exception):  # already closing after Ctrl-C: still kill below
         cluster.close(timeout=CLUSTER_STOP_S)

@@ -2,17 +2,17 @@
 
 The worlds come from sim/generator.py (seeds S, S+1, ...; one list per suite), so the
 same seed gives the same worlds and, PyBullet being deterministic, the same results
-(wall times aside).  Each episode runs in a supervised worker process
+(wall times aside).  Each run runs in a supervised worker process
 (server/evaluation/workers.py), scheduled by the local pool or by Dask
-(server/evaluation/cluster.py); a crash or a hang is recorded as that episode's status
+(server/evaluation/cluster.py); a crash or a hang is recorded as that run's status
 and the evaluation goes on.  In DIR:
 
-- results.csv: one row per episode and method, appended as episodes end (so that an
+- results.csv: one row per run and method, appended as runs end (so that an
   interrupted evaluation keeps what it did), sorted when the evaluation ends; in the
-  mission suite an episode is a mission (its goals, how many were reached, each goal's
+  mission suite a run is a mission (its goals, how many were reached, each goal's
   status; the distances are its last goal's);
-- paths.jsonl: each episode's true path, for the trajectory plots;
-- episodes/<suite>-<seed>-<method>-noise<scale>/: summary.json, trace.jsonl (and for
+- paths.jsonl: each run's true path, for the trajectory plots;
+- runs/<suite>-<seed>-<method>-noise<scale>/: summary.json, trace.jsonl (and for
   `paper` transcript.txt, log.txt), the traces to learn from;
 - summary.json: success rate (with a 95 % Wilson interval), time to goal and the rest
   per method, suite and noise scale (a mission succeeds when every goal is reached; its
@@ -49,7 +49,7 @@ COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
            "final_distance_m", "odometry_heading_error_deg", "goals", "goals_reached",
            "goal_statuses", "operators_sha1", "error")
-EPISODE_TIMEOUT_S = 300.0  # wall seconds; an episode that takes longer has hung
+RUN_TIMEOUT_S = 300.0  # wall seconds; a run that takes longer has hung
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,7 @@ class Job:
     method: str
     noise: float
     program: str = ""  # a user's decision program (its path); `method` is then its name
-    mcap: bool = False  # also write the episode's episode.mcap (qbo eval --mcap)
+    mcap: bool = False  # also write the run's run.mcap (qbo eval --mcap)
 
     @property
     def key(self) -> str:
@@ -71,7 +71,7 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
               mcap: bool = False) -> list[Job]:
     """Every (world, method) pair: the registered `methods`, then each decision program
     of `programs` (paths; a method named after its file); each also writing its
-    episode.mcap when `mcap`."""
+    run.mcap when `mcap`."""
     named: dict[str, str] = {}
     for path in programs or []:
         method = program_method(path)  # raises for a bad file or a name already taken
@@ -105,7 +105,7 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
 @functools.cache
 def _worker_recognizer(out: str):
     """A worker process's first task sets it up: its output into the record's
-    workers.log, the trained eye loaded once for all its episodes."""
+    workers.log, the trained eye loaded once for all its runs."""
     from classifier.recognizer import load_or_train
 
     _quiet_into(Path(out) / "workers.log")
@@ -113,14 +113,14 @@ def _worker_recognizer(out: str):
 
 
 def run_job(job_and_out: tuple[Job, str]) -> dict:
-    """One episode (in a worker process): its results.csv row, path and operators."""
+    """One run (in a worker process): its results.csv row, path and operators."""
     from server.evaluation.methods import run_method
     from sim.generator import random_scenario
 
     job, out = job_and_out
     recognizer = _worker_recognizer(out)
     scenario = random_scenario(job.seed, job.suite, job.noise)
-    folder = Path(out) / "episodes" / job.key
+    folder = Path(out) / "runs" / job.key
     run = run_method(job.method, scenario, recognizer, folder, program=job.program,
                      mcap=job.mcap)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
@@ -162,7 +162,7 @@ class EvalOptions:
     """Where and how an evaluation runs."""
 
     jobs: int = 2  # workers
-    timeout_s: float = EPISODE_TIMEOUT_S  # an episode's bound (wall), then it is `hung`
+    timeout_s: float = RUN_TIMEOUT_S  # a run's bound (wall), then it is `hung`
     pictures: bool = True  # the plots of the record
     engine: str = "local"  # cluster.ENGINES
     address: str | None = None  # a running Dask scheduler's (engine dask)
@@ -192,7 +192,7 @@ def evaluate(jobs_list: list[Job], out: Path, options: EvalOptions = EvalOptions
                                         "reached": row["reached"], "goals": end.value["goals"],
                                         "path": end.value["path"]}) + "\n")
                 paths.flush()
-            else:  # the episode never gave a row: record how it ended instead
+            else:  # the run never gave a row: record how it ended instead
                 row = {**_job_fields(job), "status": end.failure, "reached": False,
                        "error": end.error.strip().splitlines()[-1]}
             rows.append(row)
@@ -251,15 +251,15 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1
         ran = [r for r in members if "sim_time_s" in r]
         table.append({
-            "method": method, "suite": suite, "noise": noise, "episodes": len(members),
+            "method": method, "suite": suite, "noise": noise, "runs": len(members),
             "reached": len(reached), "success_rate": round(len(reached) / len(members), 4),
             "success_95ci": [round(low, 4), round(high, 4)],
             "median_time_to_goal_s": median([r["sim_time_s"] for r in reached]),
             "median_decisions_to_goal": median([r["decisions"] for r in reached]),
             "median_path_to_goal_m": median([r["path_length_m"] for r in reached]),
             "median_wall_s": median([r["wall_time_s"] for r in ran]),
-            "episodes_with_collisions": sum(1 for r in ran if r["collisions"]),
-            # of the episodes that did not reach it: ended farther than they started
+            "runs_with_collisions": sum(1 for r in ran if r["collisions"]),
+            # of the runs that did not reach it: ended farther than they started
             "failed_farther_than_start": sum(1 for r in ran if not r["reached"]
                                              and r["final_distance_m"] > r["start_distance_m"]),
             "median_abs_heading_error_deg": {
@@ -270,7 +270,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
         })
         if suite == "mission":
             table[-1]["goal_success"] = goal_success(members)
-    return {"episodes": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
+    return {"runs": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
             "jobs": jobs, "wall_time_s": round(wall_s, 1), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),
                      "seeds": sorted({j.seed for j in jobs_list}),
@@ -296,7 +296,7 @@ def _agreement(rows: list[dict]) -> dict:
 def format_table(summary: dict) -> str:
     """The summary as a Markdown table (for the terminal and the README)."""
     lines = ["| noise | suite | method | reached | success (95 % CI) | median time to goal (s) "
-             "| median decisions | episodes with collisions | other ends "
+             "| median decisions | runs with collisions | other ends "
              "| failures ending farther than they started |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for g in summary["table"]:
@@ -307,9 +307,9 @@ def format_table(summary: dict) -> str:
             else f"{g['median_decisions_to_goal']:.0f}"
         low, high = g["success_95ci"]
         lines.append(f"| {g['noise']:g} | {g['suite']} | {g['method']} | {g['reached']}/"
-                     f"{g['episodes']} | {100 * g['success_rate']:.0f} % ({100 * low:.0f}-"
+                     f"{g['runs']} | {100 * g['success_rate']:.0f} % ({100 * low:.0f}-"
                      f"{100 * high:.0f}) | {time_to_goal} | {decisions} | "
-                     f"{g['episodes_with_collisions']} | {others or '-'} | "
+                     f"{g['runs_with_collisions']} | {others or '-'} | "
                      f"{g['failed_farther_than_start']} |")
     return "\n".join(lines)
 
@@ -327,13 +327,13 @@ def format_goal_table(summary: dict) -> str:
         cells += [g["goal_success"]["targets"], g["goal_success"]["home"]]
         text = ["-" if c is None else f"{c['reached']}/{c['planned']} ({c['tried']} tried)"
                 for c in cells]
-        lines.append(f"| {g['noise']:g} | {g['method']} | {g['reached']}/{g['episodes']} | "
+        lines.append(f"| {g['noise']:g} | {g['method']} | {g['reached']}/{g['runs']} | "
                      + " | ".join(text) + " |")
     return "\n".join(lines)
 
 
 class _Progress:
-    """A progress bar on a terminal; one line per episode otherwise (logs, CI)."""
+    """A progress bar on a terminal; one line per run otherwise (logs, CI)."""
 
     def __init__(self, total: int, stream):
         self.total, self.done, self.reached, self.stream = total, 0, 0, stream

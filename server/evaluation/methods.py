@@ -2,7 +2,7 @@
 
 Every method drives the same GoalExecutor (the same robot, recogniser, events and
 judge), so that only the deciding differs.  A method is a function that runs one
-episode on a fresh executor and returns what it decided; a new method is one
+run on a fresh executor and returns what it decided; a new method is one
 `register(...)` call, and a name registered twice is an error.
 
 - `paper`: prolog/decide.pl (the swipl executable) over TCP to the action server.
@@ -49,13 +49,13 @@ IDLE_TIMEOUT_S = 60.0  # a decision program silent this long has hung
 
 @dataclass(frozen=True)
 class Decided:
-    """What a method decided in one episode."""
+    """What a method decided in one run."""
 
     operators: list[str]  # in order (paper, paper-python: as the wire carries them)
     error: str = ""  # the decision program's own message, when it failed
 
 
-# A method runs one episode: (executor, max_decisions, record folder or None) -> Decided.
+# A method makes one run: (executor, max_decisions, record folder or None) -> Decided.
 # It must end with executor.finish called exactly once.
 MethodRun = Callable[[GoalExecutor, int, "Path | None"], Decided]
 
@@ -111,7 +111,7 @@ def program_method(path: Path | str) -> Method:
 
 
 @dataclass
-class EpisodeRun:
+class RunResult:
     """What one method did in one world."""
 
     summary: Summary  # the mission's (summary.json): status, decisions, times, path, ...
@@ -122,10 +122,10 @@ class EpisodeRun:
 
 def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
                out_dir: Path | None = None, program: str = "", mcap: bool = False) \
-        -> EpisodeRun:
-    """One episode of method `name` (or of the decision program at `program`) in
+        -> RunResult:
+    """One run of method `name` (or of the decision program at `program`) in
     `scenario`'s world; the record goes to out_dir if given (summary.json, trace.jsonl;
-    for a decision program also transcript.txt and log.txt; with `mcap` episode.mcap)."""
+    for a decision program also transcript.txt and log.txt; with `mcap` run.mcap)."""
     method = program_method(program) if program else get_method(name)
     if scenario.is_mission and not method.missions:
         raise ValueError(f"method {method.name!r} does not run missions of several goals "
@@ -136,12 +136,12 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
         # the SDK only where it is used
         from server.foxglove.recorder import RunDescription, mcap_recorder
 
-        observer = mcap_recorder(out_dir / "episode.mcap", RunDescription(
+        observer = mcap_recorder(out_dir / "run.mcap", RunDescription(
             scenario, method.program, method=method.name))
     executor = GoalExecutor.start(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
     path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
-    return EpisodeRun(executor.mission.final_summary, decided.operators, path, decided.error)
+    return RunResult(executor.mission.final_summary, decided.operators, path, decided.error)
 
 
 def _program_over_tcp(program: Path) -> MethodRun:
@@ -152,9 +152,9 @@ def _program_over_tcp(program: Path) -> MethodRun:
 
 def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
                 out_dir: Path | None, *, idle_timeout_s: float = IDLE_TIMEOUT_S) -> Decided:
-    """One episode of a decision program (swipl, a free port of its own, so that parallel
+    """One run of a decision program (swipl, a free port of its own, so that parallel
     runs never meet); for a mission, its goals one connection each.  A program that
-    fails to load, throws, hangs or speaks badly ends its episode with the server's
+    fails to load, throws, hangs or speaks badly ends its run with the server's
     status, and `error` says why in one line."""
     error, kind = "", ""
     mission = executor.mission

@@ -47,7 +47,7 @@ def _success(path: Path, rows, methods, groups) -> None:
                  capsize=2, label=method)
     axes.set_xticks([g + 0.4 - width / 2 for g in range(len(groups))],
                     [f"{suite}\nnoise {noise:g}" for suite, noise in groups])
-    axes.set_ylabel("target reached (% of episodes, 95 % CI;\nmissions: every goal)")
+    axes.set_ylabel("target reached (% of runs, 95 % CI;\nmissions: every goal)")
     axes.set_ylim(0, 105)
     axes.legend(fontsize=7, loc="lower left")
     save_figure(figure, path, dpi=110, bbox_inches="tight")
@@ -63,7 +63,7 @@ def _time_to_goal(path: Path, rows, methods, groups) -> None:
             labels.append(f"{method}\n{suite} {noise:g}")
     axes.boxplot([d if d else [float("nan")] for d in data], tick_labels=labels)
     axes.tick_params(axis="x", labelsize=6, rotation=90)
-    axes.set_ylabel("robot time to reach the target (s), reached episodes")
+    axes.set_ylabel("robot time to reach the target (s), reached runs")
     save_figure(figure, path, dpi=110, bbox_inches="tight")
 
 
@@ -72,16 +72,16 @@ def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
                                   squeeze=False, sharex=True, sharey=True)
     # a mission's panels frame its goals, 2 m round them: a lost program drives on
     # for tens of metres, off the panel
-    places = [place for episode in paths for place in episode["goals"]] or [(0.0, 0.0)]
+    places = [place for run in paths for place in run["goals"]] or [(0.0, 0.0)]
     frame = (min(x for x, _ in places) - 2, max(x for x, _ in places) + 2,
              min(y for _, y in places) - 2, max(y for _, y in places) + 2)
     for panel, method in zip(panels[0], methods, strict=True):
-        for episode in (p for p in paths if p["method"] == method):
-            xs = [x for x, _ in episode["path"]]
-            ys = [y for _, y in episode["path"]]
-            panel.plot(xs, ys, lw=0.6, alpha=0.6, color="tab:green" if episode["reached"]
+        for run in (p for p in paths if p["method"] == method):
+            xs = [x for x, _ in run["path"]]
+            ys = [y for _, y in run["path"]]
+            panel.plot(xs, ys, lw=0.6, alpha=0.6, color="tab:green" if run["reached"]
                        else "tab:red")
-            for x, y in episode["goals"]:
+            for x, y in run["goals"]:
                 panel.plot(x, y, marker="*", color="tab:orange", ms=4)
         panel.plot(0, 0, marker="o", color="black", ms=4)
         panel.set_title(method, fontsize=9)

@@ -1,4 +1,4 @@
-"""Supervised episode processes: a task runs in a process of its own, and a task that
+"""Supervised run processes: a task runs in a process of its own, and a task that
 crashes or hangs costs that task only.
 
 Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that
@@ -12,7 +12,7 @@ SIGKILL, kills its group: nothing outlives the evaluation.
 
 Two ways to use them:
 - `run_supervised`: a local pool of `jobs` workers (`qbo eval`, the default engine);
-- `EpisodeSlot`: one worker reused task after task, for a distributed engine's worker
+- `WorkerSlot`: one worker reused task after task, for a distributed engine's worker
   process that runs one task at a time (server/evaluation/cluster.py).
 """
 
@@ -36,7 +36,7 @@ PARENT_CHECK_S = 0.5  # how often a worker looks whether its parent is still the
 
 class WorkerFailure(StrEnum):
     """How a task failed to give a value (an evaluation row's status, as its value);
-    apart from a goal's EndStatus, which an episode that ran gives itself."""
+    apart from a goal's EndStatus, which a goal that ran gives itself."""
 
     ERROR = "error"  # the task raised before it could end by itself
     CRASHED = "crashed"  # its worker process died
@@ -113,7 +113,7 @@ class _Worker:
 def _spawn_context():
     if multiprocessing.current_process().daemon:
         raise RuntimeError(
-            "episodes run in child processes, which a daemonic process may not start: "
+            "evaluation runs are made in child processes, which a daemonic process may not start: "
             "start dask workers with DASK_DISTRIBUTED__WORKER__DAEMON=False (README)")
     return multiprocessing.get_context("spawn")
 
@@ -149,7 +149,7 @@ def run_supervised(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: flo
             worker.stop(kill=worker.task is not None)
 
 
-class EpisodeSlot:
+class WorkerSlot:
     """One supervised worker, reused from task to task (its imports and recogniser are
     paid once), replaced after a crash or a hang."""
 

@@ -1,4 +1,4 @@
-"""The Foxglove layout for an episode, in two formats kept in docs/foxglove/ (a test
+"""The Foxglove layout for a run, in two formats kept in docs/foxglove/ (a test
 checks that the files are what this builds, and that every topic they name is one that
 topics.py logs):
 

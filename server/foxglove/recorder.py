@@ -1,11 +1,11 @@
-"""An episode on Foxglove's channels: the EpisodeObserver that feeds an MCAP file and
+"""A run on Foxglove's channels: the RunObserver that feeds an MCAP file and
 the live view.
 
 Each call of the observer becomes messages on the topics of topics.py, stamped with the
-robot's clock plus `clock_offset_s` (0 in a file: it spans the episode's robot time; a
-live session's clock goes on from one episode to the next, server/foxglove/live.py).
+robot's clock plus `clock_offset_s` (0 in a file: it spans the run's robot time; a
+live session's clock goes on from one run to the next, server/foxglove/live.py).
 With `mcap_path` the recorder writes the file (to `NAME.partial`, renamed when the
-episode ends, so that an `episode.mcap` is always whole); with `pace` it holds each
+run ends, so that an `run.mcap` is always whole); with `pace` it holds each
 control tick back until the wall clock has caught up with robot time / pace, for people
 watching live, and tells `on_time` the time of each tick.
 """
@@ -60,7 +60,7 @@ from sim.scenario_file import dump_scenario
 from sim.version import version
 
 # robot seconds between two chunks written out to the file: a process killed outright
-# (SIGKILL, a power cut) leaves an episode.mcap.partial whose streaming read recovers
+# (SIGKILL, a power cut) leaves a run.mcap.partial whose streaming read recovers
 # everything up to at most this long before the kill (the writer's 1 MiB chunks held
 # experiment 1's first 51 s, and a kill in them left nothing readable)
 FLUSH_EVERY_S = 1.0
@@ -89,7 +89,7 @@ def _timed(method):
 
 @dataclass(frozen=True)
 class RunDescription:
-    """What an episode.mcap says it is a run of: its metadata record `qbo.run` and its
+    """What a run.mcap says it is a run of: its metadata record `qbo.run` and its
     attachments (the scenario as it ran, and the decision program's file when known)."""
 
     scenario: Scenario
@@ -115,7 +115,7 @@ class RunDescription:
 
 
 class FoxgloveRecorder:
-    """Logs one episode on `channels`; writes it to `mcap_path` when given, with what
+    """Logs one run on `channels`; writes it to `mcap_path` when given, with what
     `description` says of the run as its metadata and attachments."""
 
     def __init__(self, channels: Channels, *, mcap_path: Path | None = None,
@@ -130,7 +130,7 @@ class FoxgloveRecorder:
         self._writer = None
         if mcap_path is not None:
             mcap_path.parent.mkdir(parents=True, exist_ok=True)
-            # one compression thread: an episode process uses one core (sim/host/cores.py)
+            # one compression thread: a run process uses one core (sim/host/cores.py)
             self._writer = foxglove.open_mcap(
                 self._partial_path(), allow_overwrite=True, context=channels.context,
                 writer_options=MCAPWriteOptions(compression_threads=0))
@@ -165,7 +165,7 @@ class FoxgloveRecorder:
         """The time (robot time + clock_offset_s) of the last message logged."""
         return self._last_t_s
 
-    # ------------------------------------------------------------ EpisodeObserver
+    # ------------------------------------------------------------ RunObserver
 
     @_timed
     def begin(self, scenario: Scenario, obstacles: Sequence[tuple[str, Box]],
@@ -341,6 +341,6 @@ def detection_annotations(detection: Detection, t_s: float, width: int,
 
 def mcap_recorder(mcap_path: Path, description: RunDescription | None = None) \
         -> FoxgloveRecorder:
-    """A recorder that writes one episode to `mcap_path`, on channels of its own."""
+    """A recorder that writes one run to `mcap_path`, on channels of its own."""
     return FoxgloveRecorder(Channels(foxglove.Context()), mcap_path=mcap_path,
                             description=description)

@@ -202,7 +202,7 @@ def _transform(t_s: float, parent: str, child: str, xyz: tuple[float, float, flo
 
 def static_transforms(t_s: float, start: tuple[float, float, float],
                       body: str) -> list[FrameTransform]:
-    """The frames that never move within an episode: where odometry began (`start`: x,
+    """The frames that never move within a run: where odometry began (`start`: x,
     y, yaw degrees), the sonar mounts on `body` (the true body, or the believed one on
     a robot with no ground truth), the left eye on the head, and its optical frame."""
     return [

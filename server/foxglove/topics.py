@@ -1,7 +1,7 @@
-"""Every channel an episode is logged on, as data; the layout and the tests read it too.
+"""Every channel a run is logged on, as data; the layout and the tests read it too.
 
 Times: every message's log time is the robot's clock in nanoseconds (0 when the world
-was built), so an MCAP file spans [0, the episode's robot time].
+was built), so an MCAP file spans [0, the run's robot time].
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ TOPICS = (
           "each operator, each wire line (decision program and server), each event"),
     Topic("/decision", foxglove.Channel, "each decision's trace record (trace.jsonl's line)",
           _json_schema("qbo.Decision")),
-    Topic("/events", foxglove.Channel, "each event of the episode (summary.json's)",
+    Topic("/events", foxglove.Channel, "each event of the run (summary.json's)",
           _json_schema("qbo.Event")),
 )
 TOPIC_NAMES = tuple(topic.name for topic in TOPICS)

@@ -21,7 +21,7 @@ from server.ros.session import RosSession
 from sim.robot import Body
 from sim.scenario import Scenario
 
-BAG_NAME = "episode.bag"
+BAG_NAME = "run.bag"
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,10 @@
-"""One core per episode.
+"""One core per run.
 
 numpy's OpenBLAS starts a thread per core and spins them on the recogniser's small
 matrix products, for no gain: measured on a 2-core Xeon (issue 16), 12 `paper-python`
-episodes took 39.2 s with one worker and 34.7 s with two (1.13x), user time 63 s for
+runs took 39.2 s with one worker and 34.7 s with two (1.13x), user time 63 s for
 39 s of wall; with one BLAS thread per process, 22.3 s with two workers.  So every
-process that runs episodes (qbo run, serve, eval, bench, every evaluation worker, on
+process that runs runs (qbo run, serve, eval, bench, every evaluation worker, on
 any engine) keeps its numerical libraries to one thread.
 """
 

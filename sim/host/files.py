@@ -1,6 +1,6 @@
 """Record files written whole: a temporary file beside the target, then a rename.
 
-The one writer of every package's records (episode summaries, evaluation rows,
+The one writer of every package's records (run summaries, evaluation rows,
 pictures, trained models, reports): an interrupted run leaves the old file or the new
 one, never half of one.  (sim/host/: the machine's helpers)
 """

@@ -152,13 +152,13 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
     the next client is served once the episode has ended, and its pictures are drawn in
     the background.  How soon it is served is measured in `qbo bench --part listener`;
     the 30 s bound here is what must never happen, far above a loaded machine's time."""
-    server, address = _serve(tmp_path, "--episodes", "2")
+    server, address = _serve(tmp_path, "--runs", "2")
     try:
         client = LineClient(address)
         client.lines(4)
         client.conn.sendall(b"forward_Qbo(0.0)\n")
         client.close()
-        summary = tmp_path / "episode1" / "summary.json"  # written when the episode ends
+        summary = tmp_path / "run1" / "summary.json"  # written when the episode ends
         deadline = time.monotonic() + 60
         while not summary.exists() and time.monotonic() < deadline:
             time.sleep(0.01)
@@ -180,9 +180,9 @@ def test_disconnect_in_the_middle_of_forward_and_the_next_client(tmp_path):
     record = json.loads(summary.read_text())
     assert record["status"] == "client_disconnected", record
     assert record["decisions"] == 1
-    transcript = (tmp_path / "episode1" / "transcript.txt").read_text().splitlines()
+    transcript = (tmp_path / "run1" / "transcript.txt").read_text().splitlines()
     assert transcript[-1].endswith("end\tclient_disconnected"), transcript[-3:]
-    for episode in ("episode1", "episode2"):  # drawn before the server exited
+    for episode in ("run1", "run2"):  # drawn before the server exited
         assert (tmp_path / episode / "trajectory.png").exists(), episode
         assert (tmp_path / episode / "figure.png").exists(), episode
     assert not list(tmp_path.glob("*/*.tmp")), "a half-written file was left"
@@ -203,7 +203,7 @@ def test_a_killed_server_leaves_no_process_behind(tmp_path):
         client.lines(4)
         client.close()  # the episode ends: its pictures start the drawing process
         deadline = time.monotonic() + 60
-        while not (tmp_path / "episode1" / "figure.png").exists() \
+        while not (tmp_path / "run1" / "figure.png").exists() \
                 and time.monotonic() < deadline:
             time.sleep(0.05)
         children = _children(server.pid)
@@ -227,7 +227,7 @@ def test_a_killed_server_leaves_no_process_behind(tmp_path):
 def test_interrupted_server_records_interrupted(tmp_path, how):
     """SIGINT or SIGTERM during an action: summary.json says `interrupted`, the transcript
     runs to its last line."""
-    server, address = _serve(tmp_path, "--episodes", "1")
+    server, address = _serve(tmp_path, "--runs", "1")
     try:
         client = LineClient(address)
         client.lines(4)
@@ -246,8 +246,8 @@ def test_interrupted_server_records_interrupted(tmp_path, how):
     assert all(len(line.split("\t")) == 4 for line in transcript), transcript
     assert transcript[-1].endswith("end\tinterrupted"), transcript[-3:]
     assert not list(tmp_path.glob("*.tmp*")), "a half-written file was left"
-    assert not list(tmp_path.glob("*.partial")), "episode.mcap was not finished"
-    _, messages = read_mcap(tmp_path / "episode.mcap")  # whole: its summary reads back
+    assert not list(tmp_path.glob("*.partial")), "run.mcap was not finished"
+    _, messages = read_mcap(tmp_path / "run.mcap")  # whole: its summary reads back
     assert messages["/log"][-1][1].message == "end: interrupted"
 
 

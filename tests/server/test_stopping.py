@@ -64,7 +64,7 @@ def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
     assert summary["status"] == "interrupted", said
     assert not list(out.glob("*.partial")) and not list(out.glob("*.tmp*")), \
         sorted(p.name for p in out.iterdir())
-    _, messages = read_mcap(out / "episode.mcap")  # whole: its summary section reads back
+    _, messages = read_mcap(out / "run.mcap")  # whole: its summary section reads back
     assert messages["/log"][-1][1].message == "end: interrupted"
     # the trace's records, the action cut short included (the summary counts the
     # decisions answered)
@@ -121,10 +121,10 @@ def test_ctrl_c_on_qbo_eval_keeps_a_consistent_record_and_leaves_nothing(tmp_pat
     assert _stop(run, signal.SIGINT, group=True, log=log) == 130, log.read_text()
     summary = json.loads((out / "summary.json").read_text())
     rows = list(csv.DictReader(results.open()))
-    assert summary["interrupted"] and summary["episodes"] == len(rows) >= 1, log.read_text()
+    assert summary["interrupted"] and summary["runs"] == len(rows) >= 1, log.read_text()
     for row in rows:  # each finished episode's file is whole
-        folder = out / "episodes" / f"{row['suite']}-{row['seed']}-{row['method']}-noise1"
-        read_mcap(folder / "episode.mcap")
+        folder = out / "runs" / f"{row['suite']}-{row['seed']}-{row['method']}-noise1"
+        read_mcap(folder / "run.mcap")
     assert "Traceback" not in log.read_text(), log.read_text()
     time.sleep(1)  # the kernel reaps what was killed
     left = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
@@ -135,7 +135,7 @@ def test_ctrl_c_on_qbo_eval_keeps_a_consistent_record_and_leaves_nothing(tmp_pat
 def test_a_run_killed_outright_keeps_its_record_up_to_seconds_before(tmp_path, kill_at_s):
     """SIGKILL (nothing of the process runs) once a viewer of the live view has seen
     `kill_at_s` of robot time go by: the streaming reader recovers from
-    episode.mcap.partial every message up to at most 5 s before (FLUSH_EVERY_S)."""
+    run.mcap.partial every message up to at most 5 s before (FLUSH_EVERY_S)."""
     server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=10,
                                                  start_new_session=True)
     program = None
@@ -157,7 +157,7 @@ def test_a_run_killed_outright_keeps_its_record_up_to_seconds_before(tmp_path, k
         if program is not None:
             program.kill()
             program.wait()
-    partial = tmp_path / "episode.mcap.partial"
+    partial = tmp_path / "run.mcap.partial"
     recovered = recover_messages(partial)
     assert recovered, f"nothing recovered from {partial.stat().st_size} bytes"
     last_ns = max(t for _, t in recovered)

@@ -2,7 +2,7 @@
 
 The loader's mission keys and their rejections; a whole mission by beliefs.pl with its
 record (a row per goal, one transcript per goal, odometry continuous from goal to
-goal, `home` answered false without a look, episode.mcap across the goals); decide.pl
+goal, `home` answered false without a look, run.mcap across the goals); decide.pl
 unchanged on the same mission; a goal that ends unreached ends the mission and the
 next connection finds a fresh world; the mission suite of `qbo eval`.
 """
@@ -95,7 +95,7 @@ def test_beliefs_completes_mission1_with_a_row_per_goal(beliefs_mission):
     assert all(row["reached"] for row in summary["per_goal"])
     assert summary["decisions"] == sum(row["decisions"] for row in summary["per_goal"])
     for name in ("transcript-1-red.txt", "transcript-2-blue.txt", "transcript-3-home.txt",
-                 "trace.jsonl", "trajectory.png", "figure.png", "episode.mcap", "log.txt"):
+                 "trace.jsonl", "trajectory.png", "figure.png", "run.mcap", "log.txt"):
         assert (out / name).is_file(), name
     kinds = [(e["goal"], e["kind"]) for e in summary["events"]]
     assert ("blue", "goal_started") in kinds and ("home", "reached") in kinds, kinds
@@ -149,7 +149,7 @@ def test_home_is_not_looked_at(beliefs_mission):
 def test_the_mission_file_holds_every_goal(beliefs_mission):
     out, _ = beliefs_mission
     summary = json.loads((out / "summary.json").read_text())
-    _, messages = read_mcap(out / "episode.mcap")
+    _, messages = read_mcap(out / "run.mcap")
     trace = [json.loads(line) for line in (out / "trace.jsonl").read_text().splitlines()]
     assert [record for _, record in messages["/decision"]] == trace
     assert [r["goal"] for r in trace][-1] == "home"
@@ -210,7 +210,7 @@ def test_a_goal_not_reached_ends_the_mission_and_the_next_connection_starts_afre
     path = tmp_path / "short.toml"
     path.write_text(dump_scenario(scenario))
     server = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", str(path),
-                               "--port", "0", "--episodes", "2", "--out", str(tmp_path / "rec"),
+                               "--port", "0", "--runs", "2", "--out", str(tmp_path / "rec"),
                                "--no-mcap"], stdout=subprocess.PIPE, text=True)
     try:
         line = server.stdout.readline()
@@ -231,9 +231,9 @@ def test_a_goal_not_reached_ends_the_mission_and_the_next_connection_starts_afre
         if server.poll() is None:
             server.kill()
             server.wait()
-    assert "episode 1 goal 1 (red): budget_exhausted" in output, output
-    assert "episode 2 goal 1 (red): budget_exhausted" in output, output
-    summary = json.loads((tmp_path / "rec" / "episode1" / "summary.json").read_text())
+    assert "run 1 goal 1 (red): budget_exhausted" in output, output
+    assert "run 2 goal 1 (red): budget_exhausted" in output, output
+    summary = json.loads((tmp_path / "rec" / "run1" / "summary.json").read_text())
     assert summary["status"] == "budget_exhausted"
     assert [r["goal"] for r in summary["per_goal"]] == ["red"]
 
@@ -267,7 +267,7 @@ def test_a_short_mission_evaluation_records_per_goal_success(tmp_path):
     jobs = plan_jobs(["mission"], 1, 2, ["beliefs"], [1.0])
     summary = evaluate(jobs, tmp_path, EvalOptions(jobs=1), progress=None)
     row = summary["table"][0]
-    assert row["suite"] == "mission" and row["episodes"] == 1
+    assert row["suite"] == "mission" and row["runs"] == 1
     places = row["goal_success"]["by_place"]
     assert list(places) == [f"goal {k}" for k in range(1, len(places) + 1)]
     csv_text = (tmp_path / "results.csv").read_text()

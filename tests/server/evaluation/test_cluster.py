@@ -109,7 +109,7 @@ def test_ctrl_c_stops_a_dask_evaluation_and_everything_it_started(tmp_path):
     assert run.returncode == 130, output
     summary = json.loads((tmp_path / "summary.json").read_text())
     rows = list(csv.DictReader(results.open()))
-    assert summary["interrupted"] and summary["episodes"] == len(rows) >= 1, output
+    assert summary["interrupted"] and summary["runs"] == len(rows) >= 1, output
     assert len(seen) >= 4, seen  # 2 Dask workers and their slots at least
     time.sleep(1)  # the kernel reaps what was killed
     left = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]

@@ -34,7 +34,7 @@ def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):
     assert [(r["seed"], r["status"]) for r in rows] == [("1", "reached"), ("2", "crashed"),
                                                         ("3", "reached")], rows
     assert "exit code 9" in rows[1]["error"]
-    assert summary["table"][0]["reached"] == 2 and summary["table"][0]["episodes"] == 3
+    assert summary["table"][0]["reached"] == 2 and summary["table"][0]["runs"] == 3
     for picture in ("success_rate.png", "time_to_goal.png", "trajectories_static.png"):
         assert (tmp_path / picture).stat().st_size > 1000, picture
 
@@ -81,7 +81,7 @@ def test_a_short_real_evaluation_agrees_and_repeats_on_dask(tmp_path):
         before = rows[(row["seed"], row["method"])]
         same = {k: v for k, v in row.items() if k != "wall_time_s"}
         assert same == {k: v for k, v in before.items() if k != "wall_time_s"}, (before, row)
-    episode = tmp_path / "a" / "episodes" / "static-3-paper-noise1"
+    episode = tmp_path / "a" / "runs" / "static-3-paper-noise1"
     assert json.loads((episode / "summary.json").read_text())["status"] == rows[("3", "paper")][
         "status"]
     assert (episode / "transcript.txt").exists() and (episode / "operators.txt").exists()

@@ -1,4 +1,4 @@
-"""Runs you can look at: episode.mcap read back with the `mcap` reader, and the live view
+"""Runs you can look at: run.mcap read back with the `mcap` reader, and the live view
 received by a WebSocket client on 127.0.0.1 (Foxglove's protocol, foxglove.sdk.v1)."""
 
 from __future__ import annotations
@@ -38,10 +38,10 @@ SCHEMAS = {"/world": "foxglove.SceneUpdate", "/robot": "foxglove.SceneUpdate",
 @pytest.fixture(scope="module")
 def experiment2(shared_runs):
     """`qbo run experiment2` (the golden run, made once a session): its record folder,
-    episode.mcap read back."""
+    run.mcap read back."""
     record = shared_runs("experiment2")
     assert record.exit_code == 0, (record.folder / "transcript.txt").read_text()
-    schemas, messages = read_mcap(record.folder / "episode.mcap")
+    schemas, messages = read_mcap(record.folder / "run.mcap")
     return record.folder, schemas, messages, record.trace, record.summary
 
 
@@ -164,7 +164,7 @@ def test_the_file_says_what_it_is_a_run_of(experiment2):
     from server.wire.decision_client import DECIDE_PL
 
     out = experiment2[0]
-    with (out / "episode.mcap").open("rb") as stream:
+    with (out / "run.mcap").open("rb") as stream:
         reader = make_reader(stream)
         metadata = {record.name: record.metadata for record in reader.iter_metadata()}
         attachments = {a.name: a.data for a in reader.iter_attachments()}
@@ -275,16 +275,16 @@ def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):
     assert summary["status"] == "reached"
     # held to robot time x 20: experiment 1's ~105 robot seconds take some 5 s, not 2.5
     assert wall >= 0.8 * summary["sim_time_s"] / 20, (wall, summary["sim_time_s"])
-    _, messages = read_mcap(tmp_path / "episode.mcap")
+    _, messages = read_mcap(tmp_path / "run.mcap")
     assert len(messages["/decision"]) == summary["decisions"], "the file is recorded too"
 
 
 def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_path):
     """Every message a viewer receives over two episodes is stamped after the one before
-    on its topic; episode 2 starts with the last world deleted and an episode_start
+    on its topic; episode 2 starts with the last world deleted and a run_start
     event; the server's time broadcasts follow robot time; the files keep their own."""
     server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=50,
-                                                 episodes=2)
+                                                 runs=2)
     topics = ["/tf", "/world", "/events", "/log"]
     try:
         with LiveClient(live_port) as viewer:
@@ -306,10 +306,10 @@ def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_pat
         stamps = [t for name, t, _ in got if name == topic]
         before = operator.le if topic in ("/log", "/events") else operator.lt
         assert all(before(a, b) for a, b in itertools.pairwise(stamps)), topic
-    starts = [(t, m) for name, t, m in got if name == "/events" and m["kind"] == "episode_start"]
+    starts = [(t, m) for name, t, m in got if name == "/events" and m["kind"] == "run_start"]
     # episode 1's start is logged when its client connects, and may come before the
     # server has taken the subscription in
-    assert [m["episode"] for _, m in starts] in ([1, 2], [2]), starts
+    assert [m["run"] for _, m in starts] in ([1, 2], [2]), starts
     second_start = starts[-1][0]
     first = [t for name, t, _ in got if name == "/tf" and t < second_start]
     assert first and max(first) < second_start
@@ -318,7 +318,7 @@ def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_pat
     assert viewer.times and viewer.times == sorted(viewer.times)
     assert abs(viewer.times[-1] - max(t for name, t, _ in got if name == "/tf")) < 1e6
     for episode in (1, 2):  # each file on its own clock, from 0
-        _, messages = read_mcap(tmp_path / f"episode{episode}" / "episode.mcap")
+        _, messages = read_mcap(tmp_path / f"run{episode}" / "run.mcap")
         assert messages["/tf"][0][0] < 1e9
 
 
@@ -344,8 +344,8 @@ def test_a_late_viewer_leaves_the_record_as_a_run_without_viewers(tmp_path, shar
         if server.poll() is None:
             server.kill()
             server.wait()
-    assert raw_messages(tmp_path / "episode.mcap") == \
-        raw_messages(shared_runs("experiment1").folder / "episode.mcap")
+    assert raw_messages(tmp_path / "run.mcap") == \
+        raw_messages(shared_runs("experiment1").folder / "run.mcap")
 
 
 def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):
@@ -353,12 +353,12 @@ def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):
 
     scenario = load_scenario("experiment1")
     run = run_method("paper", scenario, recognizer, tmp_path / "on", mcap=True)
-    _, messages = read_mcap(tmp_path / "on" / "episode.mcap")
+    _, messages = read_mcap(tmp_path / "on" / "run.mcap")
     assert len(messages["/decision"]) == run.summary.decisions
     said = [log.message for _, log in messages["/log"] if log.name == "decision program"]
     assert said[:1] == ["client: none"], "the wire lines come through the episode thread"
     run_method("paper", scenario, recognizer, tmp_path / "off")
-    assert not (tmp_path / "off" / "episode.mcap").exists(), "off by default"
+    assert not (tmp_path / "off" / "run.mcap").exists(), "off by default"
 
 
 def test_the_layout_files_are_the_ones_the_code_builds_and_name_only_logged_topics():

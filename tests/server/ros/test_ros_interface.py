@@ -176,7 +176,7 @@ def test_a_robot_topic_of_another_type_is_one_line_and_exit_2(tmp_path, command)
         assert impostor.stdout.readline().startswith("up")
         server = subprocess.Popen([*QBO, command, "experiment1", "--robot", "ros",
                                    "--no-ros-sim", "--port", "0", "--out", str(tmp_path),
-                                   *(["--episodes", "1"] if command == "serve" else [])],
+                                   *(["--runs", "1"] if command == "serve" else [])],
                                   cwd=REPO, env=env, stdout=subprocess.PIPE,
                                   stderr=subprocess.PIPE, text=True)
         if command == "serve":  # the body is made for a client: it fails, the server ends

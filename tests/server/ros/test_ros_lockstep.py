@@ -42,8 +42,8 @@ def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_run
     odom = summary["ros_timing"]["odom"]  # every /odom of the node's ticks in the bag
     assert odom["heard"] == odom["published"] > 1000, odom
     # the rosbag, read back by rosbag's own `rosbag info`
-    bag = tmp_path / "ros" / "episode.bag"
-    assert bag.exists() and not bag.with_name("episode.bag.active").exists()
+    bag = tmp_path / "ros" / "run.bag"
+    assert bag.exists() and not bag.with_name("run.bag.active").exists()
     info = subprocess.run(["rosbag", "info", "--yaml", str(bag)], capture_output=True,
                           text=True, timeout=60, env=ros_env())
     assert info.returncode == 0, info.stderr
@@ -76,7 +76,7 @@ def test_experiment2_in_lockstep_reaches_after_the_placed_obstacle_as_sim(tmp_pa
     assert summary["collisions"] == 0, summary["contacts"]
     import rosbag
 
-    with rosbag.Bag(str(tmp_path / "episode.bag")) as bag:  # the placed obstacle is in it
+    with rosbag.Bag(str(tmp_path / "run.bag")) as bag:  # the placed obstacle is in it
         placed = [json.loads(m.data) for _, m, _ in bag.read_messages(["/qbo_sim/place_obstacle"])]
         worlds = [json.loads(m.data) for _, m, _ in bag.read_messages(["/qbo_sim/world"])]
     assert len(placed) == 1 and any(o["placed"] for o in worlds[-1]["obstacles"]), worlds

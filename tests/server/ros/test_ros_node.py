@@ -48,7 +48,7 @@ def test_an_empty_room_with_the_driver_s_silent_sonars_starts_and_reaches(tmp_pa
     assert ros.returncode == 0, f"{ros.stdout[-3000:]}\n{ros.stderr[-3000:]}"
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["reached"] and summary["collisions"] == 0, summary["events"]
-    with rosbag.Bag(str(tmp_path / "episode.bag")) as bag:
+    with rosbag.Bag(str(tmp_path / "run.bag")) as bag:
         sonar = bag.get_message_count("/distance_sensors_state/front_left_srf10")
         frames = {m.header.frame_id for _, m, _ in
                   bag.read_messages(["/distance_sensors_state/front_left_srf10"])}
@@ -165,7 +165,7 @@ def test_a_ros_episode_is_live_for_a_foxglove_viewer(tmp_path):
     file is whole and nothing is left."""
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
-                               "--out", str(tmp_path), "--episodes", "1", "--live",
+                               "--out", str(tmp_path), "--runs", "1", "--live",
                                "--live-port", "0"], cwd=REPO, env=ros_env(),
                               stdout=subprocess.PIPE, stderr=errors, text=True)
     watch = ProcessWatch(server)
@@ -197,5 +197,5 @@ def test_a_ros_episode_is_live_for_a_foxglove_viewer(tmp_path):
     assert len(stamps) > 10 and stamps == sorted(stamps), stamps[:20]
     assert "client: search_Qbo(0.0)" in [m.message for topic, _, m in got if topic == "/log"]
     watch.assert_all_gone()
-    _, messages = read_mcap(tmp_path / "episode.mcap")
+    _, messages = read_mcap(tmp_path / "run.mcap")
     assert messages["/log"][-1][1].message == "end: interrupted"

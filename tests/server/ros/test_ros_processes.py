@@ -50,7 +50,7 @@ def test_a_signal_stops_the_master_and_the_node_and_keeps_the_record(tmp_path, s
     watch.assert_all_gone()
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "interrupted", summary
-    assert (tmp_path / "episode.bag").exists()
+    assert (tmp_path / "run.bag").exists()
 
 
 @pytest.mark.ros
@@ -67,7 +67,7 @@ def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
         watch.stop()
     assert len(watch.ros_processes()) == 2, watch.seen
     watch.assert_all_gone()
-    assert (tmp_path / "episode.bag.active").exists()  # as `rosbag record` leaves it
+    assert (tmp_path / "run.bag.active").exists()  # as `rosbag record` leaves it
 
 
 @pytest.mark.ros
@@ -106,9 +106,9 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
         second.close()
     said = (tmp_path.parent / f"{tmp_path.name}-serve.err").read_text()
     assert "the next client gets a fresh node" in said and "Traceback" not in said, said
-    lost = json.loads((tmp_path / "episode1" / "summary.json").read_text())
+    lost = json.loads((tmp_path / "run1" / "summary.json").read_text())
     assert lost["status"] == "server_error", lost["status"]
-    assert (tmp_path / "episode2").exists()
+    assert (tmp_path / "run2").exists()
     watch.assert_all_gone()
 
 
@@ -123,7 +123,7 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
     line for line in lockstep."""
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--lockstep",
-                               "--port", "0", "--out", str(tmp_path), "--episodes", "2",
+                               "--port", "0", "--out", str(tmp_path), "--runs", "2",
                                "--no-mcap"], cwd=REPO, env=ros_env(), stdout=subprocess.PIPE,
                               stderr=errors, text=True)
     watch = ProcessWatch(server)
@@ -151,5 +151,5 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
     assert "/qbo_sim" in cmd_vel.stdout.split("Subscribers:")[1], cmd_vel.stdout
     assert len([c for c in watch.ros_processes().values() if "server.ros.sim_node" in c]) == 1, \
         watch.seen
-    assert_same_run(tmp_path / "episode2", tmp_path / "episode1")
+    assert_same_run(tmp_path / "run2", tmp_path / "run1")
     watch.assert_all_gone()
