@@ -98,7 +98,7 @@ class LiveClient:
         return [(topic, log_time, self._decoders.decoder_for("protobuf", schema)(message[13:]))]
 
 
-def serve_live(scenario: str, out, *extra: str, speed: float = 20.0, episodes: int = 1,
+def serve_live(scenario: str, out, *extra: str, speed: float = 20.0, runs: int = 1,
                **popen):
     """`qbo serve SCENARIO --runs N --live` on free ports, its stdout read up to the
     two addresses: (process, (host, port) of the action server, live view's port)."""
@@ -106,7 +106,7 @@ def serve_live(scenario: str, out, *extra: str, speed: float = 20.0, episodes: i
 
     server = subprocess.Popen(
         [sys.executable, "-m", "server.cli", "serve", scenario, "--port", "0",
-         "--runs", str(episodes), "--live", "--live-port", "0", "--live-speed",
+         "--runs", str(runs), "--live", "--live-port", "0", "--live-speed",
          f"{speed:g}", "--out", str(out), *extra], stdout=subprocess.PIPE, text=True, **popen)
     lines = {}
     while len(lines) < 2:

@@ -279,9 +279,9 @@ def test_qbo_serve_live_streams_an_episode_paced_to_robot_time(tmp_path):
     assert len(messages["/decision"]) == summary["decisions"], "the file is recorded too"
 
 
-def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_path):
-    """Every message a viewer receives over two episodes is stamped after the one before
-    on its topic; episode 2 starts with the last world deleted and a run_start
+def test_two_live_runs_are_one_session_whose_time_only_moves_forward(tmp_path):
+    """Every message a viewer receives over two runs is stamped after the one before
+    on its topic; run 2 starts with the last world deleted and a run_start
     event; the server's time broadcasts follow robot time; the files keep their own."""
     server, (host, port), live_port = serve_live("experiment1", tmp_path, speed=50,
                                                  runs=2)
@@ -292,7 +292,7 @@ def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_pat
             viewer.subscribe(topics)  # before the first client: the world is built then
             done, got = threading.Event(), []
             reader = threading.Thread(target=lambda: got.extend(viewer.collect(2.0, done)))
-            reader.start()  # read while the episodes run, as a viewer does
+            reader.start()  # read while the runs go on, as a viewer does
             run_pyswip(host, port)
             run_pyswip(host, port)
             assert server.wait(60) == 0
@@ -307,7 +307,7 @@ def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_pat
         before = operator.le if topic in ("/log", "/events") else operator.lt
         assert all(before(a, b) for a, b in itertools.pairwise(stamps)), topic
     starts = [(t, m) for name, t, m in got if name == "/events" and m["kind"] == "run_start"]
-    # episode 1's start is logged when its client connects, and may come before the
+    # run 1's start is logged when its client connects, and may come before the
     # server has taken the subscription in
     assert [m["run"] for _, m in starts] in ([1, 2], [2]), starts
     second_start = starts[-1][0]
@@ -317,8 +317,8 @@ def test_two_live_episodes_are_one_session_whose_time_only_moves_forward(tmp_pat
     assert cleared and cleared[0].deletions, "the last world is deleted first"
     assert viewer.times and viewer.times == sorted(viewer.times)
     assert abs(viewer.times[-1] - max(t for name, t, _ in got if name == "/tf")) < 1e6
-    for episode in (1, 2):  # each file on its own clock, from 0
-        _, messages = read_mcap(tmp_path / f"run{episode}" / "run.mcap")
+    for run in (1, 2):  # each file on its own clock, from 0
+        _, messages = read_mcap(tmp_path / f"run{run}" / "run.mcap")
         assert messages["/tf"][0][0] < 1e9
 
 
@@ -348,7 +348,7 @@ def test_a_late_viewer_leaves_the_record_as_a_run_without_viewers(tmp_path, shar
         raw_messages(shared_runs("experiment1").folder / "run.mcap")
 
 
-def test_an_evaluation_episode_writes_its_file_when_asked(tmp_path, recognizer):
+def test_an_evaluation_run_writes_its_file_when_asked(tmp_path, recognizer):
     from server.evaluation.methods import run_method
 
     scenario = load_scenario("experiment1")
