@@ -11,7 +11,10 @@
 - docs/results/tables.md: the evaluation tables, from the summaries committed under
   docs/eval*/ (`qbo eval` wrote them), each with the command that reproduces it;
 - docs/results/bench.md: the benchmark results committed under docs/bench/ (`qbo bench
-  --out`), each with its command, date and machine.
+  --out`), each with its command, date and machine;
+- in the hand-written results pages (TABLE_PAGES), each block between
+  `<!-- table from FILE... -->` and `<!-- end of table -->`: the `qbo eval` table of those
+  committed summaries (rows of several merged), with the command, date and machine.
 
 `make docs` runs it before `mkdocs build --strict`; tests/server/test_docs.py fails when a
 committed page differs from what its sources generate.
@@ -20,7 +23,9 @@ committed page differs from what its sources generate.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -118,7 +123,6 @@ def prolog_reference() -> str:
 
 def _exports(text: str) -> set[str]:
     """The names in the file's `:- module(Name, [...])` list."""
-    import re
 
     declaration = re.search(r":- module\(\s*\w+\s*,\s*\[(.*?)\]\s*\)", text, re.S)
     if declaration is None:
@@ -153,16 +157,13 @@ def evaluation_tables() -> str:
              "mean.", ""]
     for name in EVALUATIONS:
         summary = json.loads((DOCS / name).read_text())
-        plan = summary["plan"]
-        seeds = plan["seeds"]
-        command = (f"qbo eval --suite {_suite(plan['suites'])} --n {len(seeds)} "
-                   f"--seed {seeds[0]} --method {' '.join(plan['methods'])} "
-                   f"--noise {' '.join(f'{n:g}' for n in plan['noises'])}")
+        command = eval_command(summary)
         lines += [f"## `docs/{name}`", "",
                   f"{summary['runs']} runs of {summary['planned']} planned, "
                   f"{summary['jobs']} {summary['engine']} workers, "
                   f"{summary['wall_time_s']:.0f} s of wall time"
-                  + (" (interrupted)" if summary["interrupted"] else "") + ".", "",
+                  + (" (interrupted)" if summary["interrupted"] else "")
+                  + f"; {_where(summary)}.", "",
                   "```sh", command, "```", "",
                   "| method | suite | noise | reached | success (95 % CI) | median robot "
                   "time to goal (s) | median decisions | runs with a collision |",
@@ -181,6 +182,57 @@ def evaluation_tables() -> str:
                           f"{agreement['equal']} of {agreement['compared']} worlds."]
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
+
+
+def eval_command(summary: dict) -> str:
+    """The `qbo eval` command that reproduces a summary (the worlds come from the seeds)."""
+    plan = summary["plan"]
+    seeds, programs = plan["seeds"], plan.get("programs", {})
+    methods = [m for m in plan["methods"] if m not in programs]
+    return (f"qbo eval --suite {_suite(plan['suites'])} --n {len(seeds)} --seed {seeds[0]}"
+            + (f" --method {' '.join(methods)}" if methods else "")
+            + (f" --program {' '.join(programs.values())}" if programs else "")
+            + f" --noise {' '.join(f'{n:g}' for n in plan['noises'])}")
+
+
+def _where(record: dict) -> str:
+    """When and on what a run was made, as its record says (older records did not)."""
+    machine = record.get("machine")
+    if machine is None:
+        return "date and machine not recorded (the summary predates them)"
+    return (f"{record['date'][:10]} on {machine['cpu']}, {machine['cores']} cores, "
+            f"{machine['memory']}, {machine['os']}, Python {machine['python']}, "
+            f"{machine['swipl']}")
+
+
+# ---------------------------------------------------------------- tables in prose pages
+
+TABLE_PAGES = ("results/evaluation.md",)  # hand-written pages with generated tables
+TABLE_BLOCK = re.compile(r"(<!-- table from (?P<files>[^>]+?) -->\n).*?(<!-- end of table -->)",
+                         re.DOTALL)
+
+
+def eval_table(files: list[str]) -> str:
+    """The committed summaries `files` (paths under the repository) as one `qbo eval`
+    table, their rows merged by noise and suite, each file's command and provenance."""
+    from server.evaluation.harness import format_table
+
+    summaries = [json.loads((REPO / name).read_text()) for name in files]
+    lines = []
+    for name, summary in zip(files, summaries, strict=True):
+        lines.append(f"`{eval_command(summary)}`: `{name}`, {summary['runs']} runs in "
+                     f"{summary['wall_time_s']:,.0f} s wall with {summary['jobs']} "
+                     f"{summary['engine']} workers; {_where(summary)}.")
+    merged = sorted((row for summary in summaries for row in summary["table"]),
+                    key=lambda row: (row["noise"], row["suite"]))
+    return "\n\n".join(["\n\n".join(lines), format_table({"table": merged})]) + "\n"
+
+
+def fill_tables(page: str) -> str:
+    """The hand-written `page` (under docs/) with each of its table blocks generated."""
+    text = (DOCS / page).read_text()
+    return TABLE_BLOCK.sub(lambda m: m.group(1) + "\n" + eval_table(m.group("files").split())
+                           + "\n" + m.group(3), text)
 
 
 def _suite(suites: list[str]) -> str:
@@ -225,7 +277,8 @@ def bench_tables() -> str:
 
 PAGES = {"reference/cli.md": cli_reference, "reference/scenarios.md": scenarios_reference,
          "reference/prolog.md": prolog_reference, "results/tables.md": evaluation_tables,
-         "results/bench.md": bench_tables}
+         "results/bench.md": bench_tables,
+         **{page: functools.partial(fill_tables, page) for page in TABLE_PAGES}}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,6 +34,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 from server.actions.summary import MissionSummary
@@ -42,6 +43,7 @@ from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
+from server.machine import describe_machine
 from sim.generator import SUITES
 from sim.host.files import write_atomically
 
@@ -271,12 +273,25 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
         if suite == "mission":
             table[-1]["goal_success"] = goal_success(members)
     return {"runs": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
-            "jobs": jobs, "wall_time_s": round(wall_s, 1), "table": table,
+            "jobs": jobs, "wall_time_s": round(wall_s, 1),
+            # when and where, so that a page showing the table can say so (docs_pages.py)
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "machine": describe_machine(), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),
                      "seeds": sorted({j.seed for j in jobs_list}),
                      "methods": order,
-                     "noises": sorted({j.noise for j in jobs_list})},
+                     "noises": sorted({j.noise for j in jobs_list}),
+                     "programs": {j.method: _shown_path(j.program)
+                                  for j in jobs_list if j.program}},
             "paper_vs_paper_python": _agreement(rows)}
+
+
+def _shown_path(path: str) -> str:
+    """A --program file as a command in this folder would name it."""
+    try:
+        return str(Path(path).relative_to(Path.cwd()))
+    except ValueError:
+        return path
 
 
 def _agreement(rows: list[dict]) -> dict:

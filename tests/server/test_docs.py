@@ -3,6 +3,7 @@ what their sources generate (server/docs_pages.py)."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -20,6 +21,13 @@ def test_every_generated_page_is_what_its_sources_generate():
     for name, generate in docs_pages.PAGES.items():
         committed = (REPO / "docs" / name).read_text()
         assert committed == generate(), f"docs/{name}: run python -m server.docs_pages"
+
+
+def test_a_table_says_the_command_that_reproduces_it_programs_included():
+    summary = json.loads((REPO / "docs" / "eval-beliefs" / "summary.json").read_text())
+    assert docs_pages.eval_command(summary) == (
+        "qbo eval --suite all --n 100 --seed 1 --method beliefs planner-replan "
+        "--program prolog/examples/last_seen.pl --noise 1")
 
 
 def test_the_site_builds_strictly(tmp_path):

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -27,7 +28,7 @@ def test_a_crashed_failed_or_hung_task_is_recorded_and_the_rest_go_on():
     assert [ends[t].value for t in (0, 1, 5, 6, 7)] == [0, 10, 50, 60, 70]
 
 
-def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):
+def test_an_evaluation_records_a_crashed_run_and_finishes(tmp_path):
     jobs = plan_jobs(["static"], 3, 1, ["bug2"], [1.0])
     summary = evaluate(jobs, tmp_path, EvalOptions(jobs=2), work=fake_episode, progress=None)
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
@@ -35,6 +36,8 @@ def test_an_evaluation_records_a_crashed_episode_and_finishes(tmp_path):
                                                         ("3", "reached")], rows
     assert "exit code 9" in rows[1]["error"]
     assert summary["table"][0]["reached"] == 2 and summary["table"][0]["runs"] == 3
+    # when and where, for the pages that show it (server/docs_pages.py)
+    assert summary["date"][:4] >= "2026" and summary["machine"]["cores"] == str(os.cpu_count())
     for picture in ("success_rate.png", "time_to_goal.png", "trajectories_static.png"):
         assert (tmp_path / picture).stat().st_size > 1000, picture
 
