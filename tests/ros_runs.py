@@ -73,7 +73,10 @@ class ProcessWatch:
             for process in tree:
                 try:
                     command = " ".join(process.cmdline())
-                    self.seen.setdefault(process.pid, command)
+                    # the latest: a child caught between fork and exec still shows its
+                    # parent's command line (seen under load: the master looked like qbo)
+                    if command:
+                        self.seen[process.pid] = command
                     for connection in process.net_connections(kind="inet"):
                         if connection.status == psutil.CONN_LISTEN:
                             self.listening.add((connection.laddr.ip, connection.laddr.port,
@@ -83,8 +86,18 @@ class ProcessWatch:
             time.sleep(0.05)
 
     def ros_processes(self) -> dict[int, str]:
-        return {pid: command for pid, command in self.seen.items()
+        return {pid: command for pid, command in dict(self.seen).items()  # a copy: it grows
                 if any(mark in command for mark in ROS_PROCESS_MARKS)}
+
+    def wait_for(self, mark: str, within_s: float = 30.0) -> str:
+        """The command line of the first ROS process whose command has `mark`, once the
+        watch has seen it (a process that its parent has just started may not be yet)."""
+        give_up = time.monotonic() + within_s
+        while not (found := [c for c in self.ros_processes().values() if mark in c]):
+            if time.monotonic() > give_up:
+                raise AssertionError(f"no {mark} process seen in {within_s:g} s: {self.seen}")
+            time.sleep(0.05)
+        return found[0]
 
     def stop(self) -> None:
         self._stop.set()

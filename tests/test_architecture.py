@@ -23,7 +23,7 @@ ALLOWED = {
     "server.ros": {"server.ros", "sim"},
     "classifier": {"classifier", "sim"},
     "sim": {"sim"},
-    # the machine's helpers (atomic files, process lifetime, stops, quiet, cores)
+    # the machine's helpers (atomic files, process lifetime, stops, quiet, cores, machine)
     "sim.host": set(),
 }
 for _allowed in ALLOWED.values():  # every layer may use the machine's helpers
@@ -97,7 +97,7 @@ def test_imports_run_one_way():
     for module, imported in sorted(_graph().items()):
         layer = _layer(module)
         if layer is None:
-            continue  # the server's top level: cli, run, bench, machine
+            continue  # the server's top level: cli, run, bench, docs_pages
         for other in sorted(imported):
             if (_layer(other) or other) not in ALLOWED[layer]:
                 wrong.append(f"{module} imports {other}")

@@ -21,8 +21,8 @@ from server.bench.listener import bench_listener
 from server.bench.protocol import bench_protocol
 from server.bench.ros import bench_ros, bench_ros_attached, bench_ros_loaded, bench_ros_viewer
 from server.bench.rows import Row, format_table
-from server.machine import describe_machine
 from sim.host.files import write_atomically
+from sim.host.machine import describe_machine
 
 PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,

@@ -43,9 +43,9 @@ from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
-from server.machine import describe_machine
 from sim.generator import SUITES
 from sim.host.files import write_atomically
+from sim.host.machine import describe_machine
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",

@@ -132,7 +132,7 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
         assert line.startswith("qbo serve: listening on"), line
         threading.Thread(target=server.stdout.read, daemon=True).start()
         host, port = line.split()[4].rsplit(":", 1)
-        master = next(c for c in watch.ros_processes().values() if "server.ros.master" in c)
+        master = watch.wait_for("server.ros.master")
         env = ros_env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
         clock = subprocess.run(["rostopic", "echo", "-n", "1", "/clock"], env=env,
                                capture_output=True, text=True, timeout=60)

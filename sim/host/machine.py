@@ -1,4 +1,4 @@
-"""A description of the machine a benchmark ran on, printed beside its numbers."""
+"""A description of the machine a benchmark or an evaluation ran on, kept beside its numbers."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import subprocess
 
 
 def describe_machine() -> dict[str, str]:
+    """CPU model, cores, memory, OS, Python and SWI-Prolog versions, as strings."""
     return {
         "cpu": _cpu_model(),
         "cores": str(os.cpu_count()),
