@@ -207,9 +207,9 @@ def _where(record: dict) -> str:
 
 # ---------------------------------------------------------------- tables in prose pages
 
-TABLE_PAGES = ("results/evaluation.md",)  # hand-written pages with generated tables
-TABLE_BLOCK = re.compile(r"(<!-- table from (?P<files>[^>]+?) -->\n).*?(<!-- end of table -->)",
-                         re.DOTALL)
+TABLE_PAGES = ("results/evaluation.md", "results/missions.md")  # prose, generated tables
+TABLE_BLOCK = re.compile(r"(<!-- (?P<kind>goal table|table) from (?P<files>[^>]+?) -->\n)"
+                         r".*?(<!-- end of table -->)", re.DOTALL)
 
 
 def eval_table(files: list[str]) -> str:
@@ -228,11 +228,22 @@ def eval_table(files: list[str]) -> str:
     return "\n\n".join(["\n\n".join(lines), format_table({"table": merged})]) + "\n"
 
 
+def goal_table(file: str) -> str:
+    """A committed mission summary's per-goal table: reached / planned (tried)."""
+    from server.evaluation.harness import format_goal_table
+
+    return format_goal_table(json.loads((REPO / file).read_text())) + "\n"
+
+
 def fill_tables(page: str) -> str:
-    """The hand-written `page` (under docs/) with each of its table blocks generated."""
-    text = (DOCS / page).read_text()
-    return TABLE_BLOCK.sub(lambda m: m.group(1) + "\n" + eval_table(m.group("files").split())
-                           + "\n" + m.group(3), text)
+    """The hand-written `page` (under docs/) with each of its table blocks generated:
+    `table from FILE...` (eval_table), `goal table from FILE` (goal_table)."""
+    def block(match: re.Match) -> str:
+        files = match.group("files").split()
+        table = goal_table(*files) if match.group("kind") == "goal table" else eval_table(files)
+        return f"{match.group(1)}\n{table}\n{match.group(4)}"
+
+    return TABLE_BLOCK.sub(block, (DOCS / page).read_text())
 
 
 def _suite(suites: list[str]) -> str:
