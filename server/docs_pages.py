@@ -12,6 +12,8 @@
   docs/eval*/ (`qbo eval` wrote them), each with the command that reproduces it;
 - docs/results/bench.md: the benchmark results committed under docs/bench/ (`qbo bench
   --out`), each with its command, date and machine;
+- docs/results/overview.md: one row per result, each from the file it names
+  (server/docs_overview.py);
 - in the hand-written results pages (TABLE_PAGES), each block between
   `<!-- table from FILE... -->` and `<!-- end of table -->`: the `qbo eval` table of those
   committed summaries (rows of several merged), with the command, date and machine.
@@ -28,6 +30,8 @@ import json
 import re
 import sys
 from pathlib import Path
+
+from server.docs_overview import overview
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs"
@@ -289,6 +293,7 @@ def bench_tables() -> str:
 PAGES = {"reference/cli.md": cli_reference, "reference/scenarios.md": scenarios_reference,
          "reference/prolog.md": prolog_reference, "results/tables.md": evaluation_tables,
          "results/bench.md": bench_tables,
+         "results/overview.md": lambda: overview(GENERATED_BY),
          **{page: functools.partial(fill_tables, page) for page in TABLE_PAGES}}
 
 
