@@ -211,7 +211,8 @@ def _where(record: dict) -> str:
 
 # ---------------------------------------------------------------- tables in prose pages
 
-TABLE_PAGES = ("results/evaluation.md", "results/missions.md")  # prose, generated tables
+# hand-written pages with generated blocks in them
+TABLE_PAGES = ("results/evaluation.md", "results/missions.md", "benchmarks.md")
 TABLE_BLOCK = re.compile(r"(<!-- (?P<kind>goal table|table) from (?P<files>[^>]+?) -->\n)"
                          r".*?(<!-- end of table -->)", re.DOTALL)
 
@@ -239,6 +240,21 @@ def goal_table(file: str) -> str:
     return format_goal_table(json.loads((REPO / file).read_text())) + "\n"
 
 
+BENCH_PARTS_BLOCK = re.compile(r"(<!-- bench parts -->\n).*?(<!-- end of bench parts -->)",
+                               re.DOTALL)
+
+
+def bench_parts() -> str:
+    """Each `qbo bench` part: its name, then what it measures (its function's docstring)."""
+    from server.bench import PARTS
+
+    lines = []
+    for name, part in PARTS.items():
+        what = " ".join((part.__doc__ or "").split())
+        lines.append(f"- **`{name}`** (`{part.__module__}`): {what}")
+    return "\n".join(lines) + "\n"
+
+
 def fill_tables(page: str) -> str:
     """The hand-written `page` (under docs/) with each of its table blocks generated:
     `table from FILE...` (eval_table), `goal table from FILE` (goal_table)."""
@@ -247,7 +263,8 @@ def fill_tables(page: str) -> str:
         table = goal_table(*files) if match.group("kind") == "goal table" else eval_table(files)
         return f"{match.group(1)}\n{table}\n{match.group(4)}"
 
-    return TABLE_BLOCK.sub(block, (DOCS / page).read_text())
+    text = TABLE_BLOCK.sub(block, (DOCS / page).read_text())
+    return BENCH_PARTS_BLOCK.sub(lambda m: f"{m.group(1)}\n{bench_parts()}\n{m.group(2)}", text)
 
 
 def _suite(suites: list[str]) -> str:
