@@ -44,19 +44,21 @@ $(STAMP): pyproject.toml Makefile
 WORLDS ?= 100
 PYTEST := $(PY) -m pytest -q -n 3 --dist loadgroup --worlds $(WORLDS)
 
+# each run's outcome, wall and CPU time, commit and machine go to runs/test-record.json
+# (tests/session_record.py); docs/tests/ keeps the ones the documentation shows
 test: setup
 	$(VENV)/bin/ruff check .
-	$(PYTEST)
+	$(PYTEST) --record runs/test-record.json
 
 # the inner loop: ruff, the unit tests and plunit (no whole run, ROS or Dask)
 check: setup
 	$(VENV)/bin/ruff check .
-	$(PYTEST) -m 'not slow and not ros and not dask'
+	$(PYTEST) -m 'not slow and not ros and not dask' --record runs/check-record.json
 
 # the whole suite with two CPU-burning processes beside it (stopped by their pids)
 test-loaded: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m tests.busy --burners 2 -- $(PYTEST)
+	$(PY) -m tests.busy --burners 2 -- $(PYTEST) --record runs/test-loaded-record.json
 
 # the documentation site in site/ (open site/index.html): the generated pages first
 # (server/docs_pages.py), then a strict build (a broken link or a page out of the nav fails)

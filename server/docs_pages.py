@@ -212,7 +212,8 @@ def _where(record: dict) -> str:
 # ---------------------------------------------------------------- tables in prose pages
 
 # hand-written pages with generated blocks in them
-TABLE_PAGES = ("results/evaluation.md", "results/missions.md", "benchmarks.md")
+TABLE_PAGES = ("results/evaluation.md", "results/missions.md", "benchmarks.md",
+               "reference/tests.md")
 TABLE_BLOCK = re.compile(r"(<!-- (?P<kind>goal table|table) from (?P<files>[^>]+?) -->\n)"
                          r".*?(<!-- end of table -->)", re.DOTALL)
 
@@ -240,6 +241,28 @@ def goal_table(file: str) -> str:
     return format_goal_table(json.loads((REPO / file).read_text())) + "\n"
 
 
+TEST_RECORDS_BLOCK = re.compile(r"(<!-- test records -->\n).*?(<!-- end of test records -->)",
+                                re.DOTALL)
+TEST_RECORDS = DOCS / "tests"  # `make test`'s runs/test-record.json files, kept (--record)
+
+
+def test_records() -> str:
+    """The committed test-session records (tests/session_record.py) as one table."""
+    lines = ["| record | outcome | wall | CPU (all processes) | CPU / cores | commit, date, "
+             "machine | command |", "|---|---|---|---|---|---|---|"]
+    for path in sorted(TEST_RECORDS.glob("*.json")):
+        record = json.loads(path.read_text())
+        outcomes = ", ".join(f"{n} {key}" for key, n in record["outcomes"].items() if n)
+        machine = record["machine"]
+        cores = int(machine["cores"])
+        lines.append(
+            f"| `docs/tests/{path.name}` | {outcomes} | {record['wall_s']:.0f} s | "
+            f"{record['cpu_s']:,.0f} s | {record['cpu_s'] / cores:.0f} s | "
+            f"{record['commit']}, {record['date'][:10]}, {machine['cpu']}, {cores} cores, "
+            f"{machine['memory']} | `{_cell(record['command'])}` |")
+    return "\n".join(lines) + "\n"
+
+
 BENCH_PARTS_BLOCK = re.compile(r"(<!-- bench parts -->\n).*?(<!-- end of bench parts -->)",
                                re.DOTALL)
 
@@ -264,6 +287,8 @@ def fill_tables(page: str) -> str:
         return f"{match.group(1)}\n{table}\n{match.group(4)}"
 
     text = TABLE_BLOCK.sub(block, (DOCS / page).read_text())
+    text = TEST_RECORDS_BLOCK.sub(lambda m: f"{m.group(1)}\n{test_records()}\n{m.group(2)}",
+                                  text)
     return BENCH_PARTS_BLOCK.sub(lambda m: f"{m.group(1)}\n{bench_parts()}\n{m.group(2)}", text)
 
 

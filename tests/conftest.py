@@ -12,6 +12,7 @@ import pytest
 
 from classifier.recognizer import Recognizer, load_or_train
 from tests.records import shared_run
+from tests.session_record import SESSION_RECORD, SessionRecord
 
 # the property test of tests/server/test_hardening.py: its random worlds come in shards this size
 WORLDS_PER_SHARD = 25
@@ -21,6 +22,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--worlds", type=int, default=100, metavar="N",
                      help="how many random worlds the actions' property test draws "
                           f"(in shards of {WORLDS_PER_SHARD}, each with its own fixed seed)")
+    parser.addoption("--record", default=None, metavar="FILE",
+                     help="write the session's outcome, wall and CPU time, commit and "
+                          "machine to FILE as JSON (make test: runs/test-record.json)")
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
@@ -40,7 +44,23 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     process without xdist).  Workers then load the saved model; without this, two
     workers of a fresh clone would each train it for a quarter of a minute."""
     if not hasattr(session.config, "workerinput"):
+        session.config.stash[SESSION_RECORD] = SessionRecord(session.config)
         load_or_train("svm")
+
+
+def pytest_terminal_summary(terminalreporter, config: pytest.Config) -> None:
+    """The outcome counts, as the terminal's last line gives them (xdist's workers'
+    reports arrive here in the controller)."""
+    if (record := config.stash.get(SESSION_RECORD, None)) is not None:
+        record.outcomes = {key: len(terminalreporter.stats.get(key, []))
+                           for key in ("passed", "failed", "error", "skipped")}
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """With --record: the file, written once the workers (and what they started) have
+    ended, so that their CPU time is counted."""
+    if (record := config.stash.get(SESSION_RECORD, None)) is not None:
+        record.write()
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
