@@ -105,7 +105,7 @@ def _bench() -> Iterator[tuple[str, str, str]]:
             if row["met"] is None or row["goal"] in ("", "reached"):
                 continue  # a measurement without a goal, or one run of many
             verdict = "met" if row["met"] else "MISSED"
-            yield (f"`{record['command']}`: {row['what'].strip()}",
+            yield (f"benchmark `{row['part']}`: {row['what'].strip()}",
                    f"{row['value']:.4g} {row['unit']} (goal {row['goal']}: {verdict})",
                    f"`docs/bench/{path.name}`, {record['date'][:10]}")
 
