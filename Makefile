@@ -61,9 +61,9 @@ test-loaded: setup
 	$(PY) -m tests.busy --burners 2 -- $(PYTEST) --record runs/test-loaded-record.json
 
 # the documentation site in site/ (open site/index.html): the generated pages first
-# (server/docs_pages.py), then a strict build (a broken link or a page out of the nav fails)
+# (server/docs/pages.py), then a strict build (a broken link or a page out of the nav fails)
 docs: setup
-	$(PY) -m server.docs_pages
+	$(PY) -m server.docs
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
 lint: setup

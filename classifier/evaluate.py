@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ import numpy as np
 from classifier.dataset import Sample, Seen, load_image, load_manifest
 from classifier.recognizer import CLASSES, METHODS, NONE, Detection, Recognizer, model_path, train
 from sim.host.files import write_atomically
+from sim.host.machine import describe_machine
 from sim.looks import TARGET_NAMES
 
 
@@ -140,7 +142,9 @@ def train_and_report(methods=METHODS, out: Path | None = None, seed: int = 0) ->
     print(format_reports(reports))
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
-        write_atomically(out, json.dumps([asdict(r) for r in reports], indent=2) + "\n")
+        record = {"date": datetime.now(UTC).isoformat(timespec="seconds"),
+                  "machine": describe_machine(), "reports": [asdict(r) for r in reports]}
+        write_atomically(out, json.dumps(record, indent=2) + "\n")
         print(f"written: {out}")
     return reports
 

@@ -1,7 +1,7 @@
 """`pytest --record FILE`: what a test session did, where and how long, as JSON.
 
 The tests page of the documentation shows the committed records (docs/tests/*.json,
-server/docs_pages.py), so that how long `make test` takes is read from a file, with the
+server/docs/pages.py), so that how long `make test` takes is read from a file, with the
 commit and the machine it ran on, not typed.  CPU time is the whole tree's: the
 controller's, its xdist workers' and everything they started and waited for (swipl,
 masters, nodes, servers), which is what bounds the suite on a machine of few cores.

@@ -97,7 +97,7 @@ def test_imports_run_one_way():
     for module, imported in sorted(_graph().items()):
         layer = _layer(module)
         if layer is None:
-            continue  # the server's top level: cli, run, bench, docs_pages
+            continue  # the server's top level: cli, cli_robot, run
         for other in sorted(imported):
             if (_layer(other) or other) not in ALLOWED[layer]:
                 wrong.append(f"{module} imports {other}")

@@ -1,5 +1,5 @@
 """The documentation: the README short, the site built strictly, the generated pages
-what their sources generate (server/docs_pages.py)."""
+what their sources generate (server/docs/pages.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import os
 import subprocess
 import sys
 
-from server import docs_pages
+from server.docs import pages as docs_pages
 from tests.paths import REPO
 
 
@@ -20,7 +20,7 @@ def test_the_readme_is_at_most_250_lines():
 def test_every_generated_page_is_what_its_sources_generate():
     for name, generate in docs_pages.PAGES.items():
         committed = (REPO / "docs" / name).read_text()
-        assert committed == generate(), f"docs/{name}: run python -m server.docs_pages"
+        assert committed == generate(), f"docs/{name}: run python -m server.docs"
 
 
 def test_a_table_says_the_command_that_reproduces_it_programs_included():

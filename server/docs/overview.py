@@ -2,7 +2,7 @@
 
 Each row reads a committed file (a golden transcript, a `qbo eval` summary, a `qbo bench`
 record) and says which; a row whose file is absent, or whose benchmark row is not in it,
-is left out rather than typed.  server/docs_pages.py writes the page and the tests check
+is left out rather than typed.  server/docs/pages.py writes the page and the tests check
 it is what the files generate.
 """
 
@@ -12,7 +12,7 @@ import json
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 GOLDEN = REPO / "tests" / "golden"
 
 
