@@ -97,6 +97,22 @@ def _evaluations() -> Iterator[tuple[str, str, str]]:
                    f"{goals['home']['planned']}", "`docs/eval-mission/summary.json`")
 
 
+def _eye() -> Iterator[tuple[str, str, str]]:
+    path = REPO / "docs" / "eye" / "recogniser-report.json"
+    if not path.exists():
+        return
+    for report in json.loads(path.read_text())["reports"]:
+        classes = report["classes"]
+        yield (f"recogniser `{report['method']}`, {report['images']} held-out images",
+               "accuracy " + ", ".join(f"{name} {c['accuracy']:.3f}"
+                                       for name, c in classes.items())
+               + "; median bearing error " + ", ".join(
+                   f"{c['bearing_error_median_deg']:.2f}°" for c in classes.values())
+               + f"; targets called another target's class "
+               f"{report['confusion_between_targets']:.1%}",
+               "`docs/eye/recogniser-report.json`")
+
+
 def _bench() -> Iterator[tuple[str, str, str]]:
     """The goal rows of every committed benchmark record, with their verdicts."""
     for path in sorted((REPO / "docs" / "bench").glob("*.json")):
@@ -111,7 +127,7 @@ def _bench() -> Iterator[tuple[str, str, str]]:
 
 
 SECTIONS: tuple[Callable[[], Iterator[tuple[str, str, str]]], ...] = (
-    _experiments, _evaluations, _bench)
+    _experiments, _evaluations, _eye, _bench)
 
 
 def overview(generated_by: str) -> str:
