@@ -62,7 +62,6 @@ class GoalExecutor:
         self.echoes = mission.echoes
         self.goal_index = goal_index
         self.goal = self.scenario.goals[goal_index]
-        self.goal_position = self.scenario.goal_position(self.goal)
         self.record = GoalRecord(mission, goal_index)
         self._sighting: Sighting | None = None  # the last look's, while driving toward it
         self._sighted_at = (0.0, 0.0)  # where the robot was (odometry) when it looked
@@ -236,7 +235,7 @@ class GoalExecutor:
                 self._event("obstacle_to_place")
                 continue
             x, y, _ = self.robot.true_pose()
-            tx, ty = self.goal_position
+            tx, ty = self.record.goal_position
             heading = math.atan2(ty - y, tx - x)
             cx = x + event.ahead * math.cos(heading) - event.lateral * math.sin(heading)
             cy = y + event.ahead * math.sin(heading) + event.lateral * math.cos(heading)

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from server.docs.blocks import DOCS, REPO
+
 GOLDEN = REPO / "tests" / "golden"
 
 
 def _summary(name: str) -> dict | None:
-    path = REPO / "docs" / name
+    path = DOCS / name
     return json.loads(path.read_text()) if path.exists() else None
 
 
@@ -98,7 +98,7 @@ def _evaluations() -> Iterator[tuple[str, str, str]]:
 
 
 def _eye() -> Iterator[tuple[str, str, str]]:
-    path = REPO / "docs" / "eye" / "recogniser-report.json"
+    path = DOCS / "eye" / "recogniser-report.json"
     if not path.exists():
         return
     for report in json.loads(path.read_text())["reports"]:
@@ -115,7 +115,7 @@ def _eye() -> Iterator[tuple[str, str, str]]:
 
 def _bench() -> Iterator[tuple[str, str, str]]:
     """The goal rows of every committed benchmark record, with their verdicts."""
-    for path in sorted((REPO / "docs" / "bench").glob("*.json")):
+    for path in sorted((DOCS / "bench").glob("*.json")):
         record = json.loads(path.read_text())
         for row in record["rows"]:
             if row["met"] is None or row["goal"] in ("", "reached"):

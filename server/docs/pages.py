@@ -17,8 +17,8 @@
 - in the hand-written pages of server/docs/blocks.py's BLOCK_PAGES, each generated block
   (a `qbo eval` table, the eye's report, the test records, ...) from the files it names.
 
-`make docs` runs it before `mkdocs build --strict`; tests/server/test_docs.py fails when a
-committed page differs from what its sources generate.
+`make docs` runs it before `mkdocs build --strict`; tests/server/docs/test_pages.py fails
+when a committed page differs from what its sources generate.
 """
 
 from __future__ import annotations
@@ -146,6 +146,8 @@ def _pldoc_blocks(text: str) -> list[tuple[str, list[str]]]:
 # ---------------------------------------------------------------- the evaluations
 
 def evaluation_tables() -> str:
+    from server.evaluation.harness import format_table
+
     lines = [GENERATED_BY, "# Evaluation tables", "",
              "Each table is a committed `summary.json` of `qbo eval`, shown whole: the "
              "command under it reproduces it (the worlds are drawn from the seeds; wall "
@@ -160,28 +162,13 @@ def evaluation_tables() -> str:
                   f"{summary['wall_time_s']:.0f} s of wall time"
                   + (" (interrupted)" if summary["interrupted"] else "")
                   + f"; {where(summary)}.", "",
-                  "```sh", command, "```", "",
-                  "| method | suite | noise | reached | success (95 % CI) | median robot "
-                  "time to goal (s) | median decisions | runs with a collision |",
-                  "|---|---|---|---|---|---|---|---|"]
-        for row in summary["table"]:
-            low, high = row["success_95ci"]
-            lines.append(
-                f"| {row['method']} | {row['suite']} | {row['noise']:g} | "
-                f"{row['reached']}/{row['runs']} | {row['success_rate']:.0%} "
-                f"({low:.0%}-{high:.0%}) | {_number(row['median_time_to_goal_s'])} | "
-                f"{_number(row['median_decisions_to_goal'])} | "
-                f"{row['runs_with_collisions']} |")
+                  "```sh", command, "```", "", format_table(summary)]
         agreement = summary["paper_vs_paper_python"]
         if agreement.get("compared"):
             lines += ["", f"`paper` and `paper-python` chose the same operators on "
                           f"{agreement['equal']} of {agreement['compared']} worlds."]
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
-
-
-def _number(value) -> str:
-    return "-" if value is None else f"{value:g}"
 
 
 # ---------------------------------------------------------------- the benchmarks
