@@ -53,10 +53,13 @@ def eval_command(summary: dict) -> str:
 
 
 def where(record: dict) -> str:
-    """When and on what a record was made, as it says (older records did not)."""
+    """When and on what a record was made, as it says.  The summaries made before `qbo
+    eval` recorded either carry the date of the commit that added their rows, found in
+    git's history and said so (`date_from`), and no machine."""
     machine = record.get("machine")
     if machine is None:
-        return "date and machine not recorded (the file predates them)"
+        return (f"{record['date']} ({record['date_from']}); machine not recorded (the file "
+                f"predates it)")
     return (f"{record['date'][:10]} on {machine['cpu']}, {machine['cores']} cores, "
             f"{machine['memory']}, {machine['os']}, Python {machine['python']}, "
             f"{machine['swipl']}")

@@ -1,7 +1,8 @@
 """The documentation pages that are generated, never typed: `python -m server.docs`.
 
     python -m server.docs            # write them under docs/
-    python -m server.docs --check    # exit 1, naming each, if one is not up to date
+    python -m server.docs --check    # exit 1, naming each, if one is not up to date, and
+                                     # each figure typed into prose (server/docs/figures.py)
 
 - docs/reference/cli.md: every `qbo` command with its usage and options, from the
   argument parser itself (server/cli.py), so a new option is documented by its help text;
@@ -29,6 +30,7 @@ import json
 import re
 import sys
 
+from server.docs import figures
 from server.docs.blocks import BLOCK_PAGES, DOCS, REPO, cell, eval_command, fill_blocks, where
 from server.docs.overview import overview
 
@@ -214,7 +216,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m server.docs",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--check", action="store_true",
-                        help="write nothing; exit 1 naming each page that is not up to date")
+                        help="write nothing; exit 1 naming each page that is not up to date "
+                             "and each figure typed into a hand-written page")
     args = parser.parse_args(argv)
     stale = []
     for name, generate in PAGES.items():
@@ -228,5 +231,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in stale:
         print(f"docs/{name} is not what its sources generate: run python -m server.docs",
               file=sys.stderr)
-    return 1 if stale else 0
+    typed = figures.check(set(PAGES)) if args.check else []
+    for line in typed:
+        print(line, file=sys.stderr)
+    return 1 if stale or typed else 0
 

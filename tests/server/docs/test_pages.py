@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 
+from server.docs import figures as docs_figures
 from server.docs import pages as docs_pages
 from tests.paths import REPO
 
@@ -50,3 +51,17 @@ def test_every_cli_option_is_in_the_reference():
     for action in build_parser()._subparsers._group_actions[0].choices["run"]._actions:
         for flag in action.option_strings:
             assert f"`{flag}" in page or f", {flag}" in page, flag
+
+
+def test_no_figure_is_typed_into_a_hand_written_page():
+    """A measured figure in prose comes from a committed file; what
+    server/docs/figures.py finds in README.md and docs/ is a bound or a listed parameter."""
+    assert docs_figures.check(set(docs_pages.PAGES)) == []
+
+
+def test_a_typed_figure_is_found_and_a_bound_or_a_parameter_is_not():
+    text = ("two workers gave 1.13-1.22× one worker, now 1.8×; beliefs reached 97 % in\n"
+            "10 decisions and 71.7 s wall; the goal is ≥ 90 %; `3 %` in code; errors (3 %)")
+    assert docs_figures.typed_figures("concepts/body.md", text) == [
+        "1.13-1.22×", "1.8×", "97 %", "10 decisions", "71.7 s wall"]
+    assert docs_figures.typed_figures("any.md", "13 %") == ["13 %"]
