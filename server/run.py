@@ -98,7 +98,7 @@ def ros_session(ros: RosOptions):
 
 def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> None:
     from server.actions.goal_executor import GoalExecutor
-    from server.actions.pictures import PictureQueue
+    from server.actions.picture_queue import PictureQueue
     from server.foxglove.recorder import RunDescription, mcap_recorder
     from server.ros.errors import RobotLost  # imports no ROS
 
@@ -178,6 +178,8 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
         if current is None and runs is not None and missions >= runs:
             server.close()  # the last mission is over: serve() returns
 
+    if out is not None and (ros is None or ros.simulate):  # the runs will have pictures
+        pictures.start()
     try:
         server.serve(episode)
     finally:  # the records are whole before the server exits, interrupted or not

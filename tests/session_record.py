@@ -2,7 +2,9 @@
 
 The tests page of the documentation shows the committed records (docs/tests/*.json,
 server/docs/pages.py), so that how long `make test` takes is read from a file, with the
-commit and the machine it ran on, not typed.  CPU time is the whole tree's: the
+commit and the machine it ran on, not typed, and the machine's pace after the session
+(physics steps/s, server/bench/body.py's `machine_pace`: about a second), since a day's
+load on a shared host moves every timing.  CPU time is the whole tree's: the
 controller's, its xdist workers' and everything they started and waited for (swipl,
 masters, nodes, servers), which is what bounds the suite on a machine of few cores.
 """
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from server.bench.body import machine_pace
 from sim.host.files import write_atomically
 from sim.host.machine import describe_machine
 from tests.paths import REPO
@@ -46,6 +49,9 @@ class SessionRecord:
             "outcomes": self.outcomes,
             "wall_s": round(time.perf_counter() - self.started, 1),
             "cpu_s": round(sum(u.ru_utime + u.ru_stime for u in (own, children)), 1),
+            # measured once the workers are done: the times above compare across days
+            # and machines only beside how fast the machine ran
+            "pace_steps_per_s": round(machine_pace()),
         }
         path = Path(self.path)
         path.parent.mkdir(parents=True, exist_ok=True)

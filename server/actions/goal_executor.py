@@ -43,7 +43,7 @@ from sim.robot import Body, Robot
 from sim.scenario import Box, Scenario
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
-    from server.actions.pictures import PictureQueue
+    from server.actions.picture_queue import PictureQueue
 
 
 class GoalExecutor:

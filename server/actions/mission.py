@@ -28,7 +28,7 @@ from sim.scenario import Scenario
 from sim.world import World
 
 if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
-    from server.actions.pictures import PictureQueue
+    from server.actions.picture_queue import PictureQueue
 
 
 class Mission:

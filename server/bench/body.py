@@ -26,9 +26,21 @@ def _physics_steps_per_s(scenario, seconds: float) -> float:
     return ticks * robot.steps_per_tick / elapsed
 
 
+def machine_pace(seconds: float = 20.0) -> float:
+    """Physics steps/s of the robot alone on experiment 1's floor (the `body` part's
+    ceiling), over `seconds` of robot time: how fast this machine runs the simulation
+    today, kept beside a timing that another day or machine is compared with (the test
+    records: tests/session_record.py)."""
+    from dataclasses import replace
+
+    from sim.scenario_file import load_scenario
+
+    scenario = load_scenario("experiment1")
+    return _physics_steps_per_s(replace(scenario, obstacles=(), distractors=()), seconds)
+
+
 def bench_body() -> list[Row]:
     """Physics steps/s and real-time factor in experiment 1's world; camera ms per image."""
-    from dataclasses import replace
 
     from sim.disturbances import Disturbances
     from sim.qbo import SimQbo
@@ -36,9 +48,8 @@ def bench_body() -> list[Row]:
     from sim.world import PHYSICS_STEP_S, World
 
     scenario = load_scenario("experiment1")
-    empty = replace(scenario, obstacles=(), distractors=())
     rate = _physics_steps_per_s(scenario, 60.0)
-    ceiling = _physics_steps_per_s(empty, 60.0)
+    ceiling = machine_pace(60.0)
     rtf = rate * PHYSICS_STEP_S
     rows = [Row("body", "physics, robot alone on the floor", ceiling, "steps/s"),
             Row("body", "physics, experiment 1 world", rate, "steps/s", "", rate / ceiling),

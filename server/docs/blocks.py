@@ -129,8 +129,8 @@ def recogniser_report(files: list[str]) -> str:
 
 def test_records(_files: list[str]) -> str:
     """The committed test-session records (tests/session_record.py) as one table."""
-    lines = ["| record | outcome | wall | CPU (all processes) | CPU / cores | commit, date, "
-             "machine | command |", "|---|---|---|---|---|---|---|"]
+    lines = ["| record | outcome | wall | CPU (all processes) | CPU / cores | the machine's "
+             "pace | commit, date, machine | command |", "|---|---|---|---|---|---|---|---|"]
     for path in sorted(TEST_RECORDS.glob("*.json")):
         record = json.loads(path.read_text())
         outcomes = ", ".join(f"{n} {key}" for key, n in record["outcomes"].items() if n)
@@ -138,10 +138,16 @@ def test_records(_files: list[str]) -> str:
         cores = int(machine["cores"])
         lines.append(
             f"| `docs/tests/{path.name}` | {outcomes} | {record['wall_s']:.0f} s | "
-            f"{record['cpu_s']:,.0f} s | {record['cpu_s'] / cores:.0f} s | "
+            f"{record['cpu_s']:,.0f} s | {record['cpu_s'] / cores:.0f} s | {_pace(record)} | "
             f"{record['commit']}, {record['date'][:10]}, {machine['cpu']}, {cores} cores, "
             f"{machine['memory']} | `{cell(record['command'])}` |")
     return "\n".join(lines) + "\n"
+
+
+def _pace(record: dict) -> str:
+    """How fast the machine ran the simulation after the session, where it was measured."""
+    pace = record.get("pace_steps_per_s")
+    return "not measured" if pace is None else f"{pace:,} physics steps/s"
 
 
 def bench_parts(_files: list[str]) -> str:
