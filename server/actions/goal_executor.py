@@ -20,7 +20,6 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
 from server.actions.atomic import OBSTACLE_THRESHOLD_M, forward_qbo, looking_qbo, search_qbo
@@ -35,15 +34,13 @@ from server.actions.executor import (
 )
 from server.actions.goal_record import GoalRecord
 from server.actions.mission import Mission, rounded
+from server.actions.picture_queue import PictureQueue
 from server.actions.sensed_end import sensed_reached
 from server.actions.summary import GoalSummary
 from server.actions.watch import RunObserver
 from sim.looks import HOME
 from sim.robot import Body, Robot
 from sim.scenario import Box, Scenario
-
-if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
-    from server.actions.picture_queue import PictureQueue
 
 
 class GoalExecutor:
@@ -224,23 +221,36 @@ class GoalExecutor:
         self.record.event(kind, self.decisions, picture)
 
     def _fire(self, when: str) -> None:
-        """Place the obstacles of the events that happen now (ground truth geometry)."""
+        """Place the obstacles of the events that happen now, `ahead` and `lateral` of
+        where the robot is (its true pose) on the line to the target.  In a real world
+        the operator places it: the request is printed, and sent to the world (which a
+        simulated Q.bo standing on its own honours, at the robot's believed pose)."""
         pending = self.mission.pending_events
         for event in [e for e in pending if e.when == when]:
             pending.remove(event)
-            if not self.mission.has_truth:  # a real world: the operator places it
-                print(f"qbo serve: {when}: place the scenario's obstacle now, "
-                      f"{event.ahead:g} m ahead of the robot toward the target and "
-                      f"{event.lateral:g} m to its left", flush=True)
-                self._event("obstacle_to_place")
-                continue
-            x, y, _ = self.robot.true_pose()
+            x, y = self.robot.true_pose()[:2] if self.mission.has_truth else self._believed_xy()
             tx, ty = self.record.goal_position
             heading = math.atan2(ty - y, tx - x)
             cx = x + event.ahead * math.cos(heading) - event.lateral * math.sin(heading)
             cy = y + event.ahead * math.sin(heading) + event.lateral * math.cos(heading)
             box = Box(cx, cy, event.size, math.degrees(heading))
+            if not self.mission.has_truth:
+                print(f"qbo serve: {when}: place the scenario's obstacle now, "
+                      f"{event.ahead:g} m ahead of the robot toward the target and "
+                      f"{event.lateral:g} m to its left (at x {cx:.2f} m, y {cy:.2f} m)",
+                      flush=True)
+                self.world.add_obstacle(box, placed=True)
+                self._event("obstacle_to_place")
+                continue
             body = self.world.add_obstacle(box, placed=True)
             if self.observer is not None:
                 self.observer.obstacle_placed(self.robot.time_s(), self.world.body_name(body), box)
             self._event("obstacle_placed")
+
+    def _believed_xy(self) -> tuple[float, float]:
+        """Where the odometry puts the robot in the world (m): the odometry frame begins
+        at the scenario's start pose (PROTOCOL.md)."""
+        start, odometry = self.scenario.robot, self.robot.odometry()
+        yaw = math.radians(start.yaw_deg)
+        return (start.x + math.cos(yaw) * odometry.x_m - math.sin(yaw) * odometry.y_m,
+                start.y + math.sin(yaw) * odometry.x_m + math.cos(yaw) * odometry.y_m)

@@ -13,10 +13,10 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from classifier.recognizer import Recognizer
 from server.actions.echoes import EchoMemory
+from server.actions.picture_queue import PictureQueue
 from server.actions.summary import GoalSummary, MissionSummary, Summary
 from server.actions.watch import RunObserver, WatchedRobot
 from sim.disturbances import Disturbances
@@ -26,9 +26,6 @@ from sim.qbo import SimQbo
 from sim.robot import Body, MissionWorld, Robot, TrackedRobot
 from sim.scenario import Scenario
 from sim.world import World
-
-if TYPE_CHECKING:  # drawing imports matplotlib: only a server that draws loads it
-    from server.actions.picture_queue import PictureQueue
 
 
 class Mission:

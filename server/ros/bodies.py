@@ -121,23 +121,37 @@ class RealQbo(RosQbo):
 
 
 class RealWorld:
-    """A real world: nothing about it is known but what the robot senses."""
+    """A real world: nothing about it is known but what the robot senses.  Its
+    obstacles are placed by hand; a scenario event's is asked for on
+    /qbo_sim/place_obstacle as well, which a simulated Q.bo standing on its own (`qbo
+    sim-node`, attached with `--no-ros-sim`) honours as the room's operator would."""
 
     obstacles: list = []  # noqa: RUF012  (read only: none known)
 
-    def __init__(self, on_close: Callable[[], None]):
+    def __init__(self, on_close: Callable[[], None], *, record: Record | None = None):
+        """`record`: the bag's writer, told each request as it is sent."""
         self._on_close = on_close
+        self._record = record
+        # advertised now: the request, seconds later, reaches a subscriber connected by then
+        self._place = advertise(SIM_PLACE_OBSTACLE, String)
 
     def body_name(self, name: str) -> str:
         return name
 
     def add_obstacle(self, box: Box, *, placed: bool = False) -> str:
-        raise RobotLost("a real world's obstacles are placed by hand")
+        """Ask for `box` (world frame, as the robot believes it) and return at once: the
+        robot finds out whether it stands by its sonars, as on a real floor."""
+        message = String(json.dumps(box_fields(box)))
+        self._place.publish(message)
+        if self._record is not None:
+            self._record(SIM_PLACE_OBSTACLE, message, rospy.Time.now())
+        return "requested"
 
     def snapshot(self) -> None:
         return None
 
     def close(self) -> None:
+        self._place.unregister()
         self._on_close()
 
 

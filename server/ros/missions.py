@@ -65,7 +65,7 @@ def mission_body(session: RosSession, scenario: Scenario, options: RosOptions,
             robot = LockstepQbo(interface, record=record, truth=False) if options.lockstep \
                 else RealQbo(interface, record=record)
             releases.append(robot.close)
-            world = RealWorld(release)
+            world = RealWorld(release, record=record)
     except BaseException:
         release()
         raise

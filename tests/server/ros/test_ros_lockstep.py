@@ -10,7 +10,9 @@ import os
 import subprocess
 
 import pytest
+import yaml
 
+from server.ros.interface import SIM_WORLD
 from tests.ros_runs import (
     QBO,
     REPO,
@@ -21,6 +23,7 @@ from tests.ros_runs import (
     own_master,
     qbo_run,
     ros_env,
+    ros_tool,
 )
 
 
@@ -116,4 +119,43 @@ def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path, shared_
     # the sensed end came where --robot sim's did: the same decisions, one by one
     assert operators(tmp_path / "run") == operators(sim.folder)
     assert not watch.ros_processes(), "attached, the server starts no ROS process"
+    watch.assert_all_gone()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_attached_the_event_s_obstacle_is_asked_for_and_a_standing_simulator_places_it(
+        tmp_path, shared_runs):
+    """Experiment 2 attached to `qbo sim-node experiment2`: no ground truth, so the server
+    asks the room's operator for the obstacle (a printed line, and /qbo_sim/place_obstacle
+    at the robot's believed pose), and the simulated Q.bo, standing on its own, places it
+    as an operator would: the robot meets it on its way, as in `--robot sim`."""
+    sim = shared_runs("experiment2")
+    master, env = own_master(tmp_path)
+    node = None
+    try:
+        node = subprocess.Popen([*QBO, "sim-node", "experiment2", "--lockstep",
+                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
+                                stdout=subprocess.PIPE, text=True)
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        run, watch = qbo_run(["experiment2", "--robot", "ros", "--no-ros-sim", "--no-mcap",
+                               "--lockstep"], tmp_path / "run", env=env)
+        # the node's world as it reports it (latched), read as a ROS user would
+        echoed = ros_tool(env, "rostopic", "echo", "-n", "1", SIM_WORLD).split("\n---")[0]
+        world = json.loads(yaml.safe_load(echoed)["data"])
+    finally:
+        for process in (node, master):
+            if process is not None:
+                process.terminate()
+                process.wait(10)
+    assert run.returncode == 0, f"{run.stdout[-3000:]}\n{run.stderr[-3000:]}"
+    assert "place the scenario's obstacle now" in run.stderr, run.stderr[-2000:]
+    placed = [o["box"] for o in world["obstacles"] if o["placed"]]
+    assert len(placed) == 1, world
+    # it stood where --robot sim places it (the robot's odometry is its true pose when it
+    # first sees the target, from its start): the run is sim's, decision for decision
+    assert operators(tmp_path / "run") == operators(sim.folder)
+    asked = ["obstacle_placed" if kind == "obstacle_to_place" else kind
+             for kind in event_kinds(tmp_path / "run")]
+    assert asked == event_kinds(sim.folder), (asked, event_kinds(sim.folder))
     watch.assert_all_gone()
