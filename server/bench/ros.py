@@ -171,8 +171,9 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
     """What a real Q.bo gets: for each scenario and seed, a master of its own and `qbo
     sim-node` on it with the real driver's profile (silent sonars without an echo), its
     time running at 1x as a robot's, then `qbo run --robot ros --no-ros-sim` attached to
-    it (no ground truth: the episode ends by what the robot senses).  Each run's status
-    and decisions against `--robot sim`'s on the same world."""
+    it (no ground truth: the episode ends by what the robot senses; experiment 2's
+    obstacle is asked of the room's operator, which the node is).  Each run's status and
+    decisions against `--robot sim`'s on the same world."""
     import sys
     import tempfile
 

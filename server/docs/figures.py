@@ -16,10 +16,11 @@ from pathlib import Path
 
 from server.docs.blocks import DOCS, REPO
 
-# a number (or a range) with a measurement's unit
+# a number (or a range) with a measurement's unit, a count of a count, a decision's number
 FIGURE = re.compile(r"(?<![\w.])\d[\d,]*(?:\.\d+)?(?:[-–]\d[\d,]*(?:\.\d+)?)?\s?"
                     r"(?:×(?!\s?\d)|x real time|%|cycles/s|steps/s|ms/image|ms an image|"
-                    r"runs/s|decisions|s wall|CPU-s|passed)")
+                    r"runs/s|decisions|s wall|CPU-s|passed)"
+                    r"|(?<![\w.])\d+ of \d+\b|\bdecision \d+\b")
 # what makes a number a bound or a goal rather than a result
 BOUND = re.compile(r"(?:[≥≤<>±]|\bat (?:least|most)|\bup to|\bgoal of|\bbudget of)\s*$")
 # inline code, code fences and generated blocks hold no typed prose

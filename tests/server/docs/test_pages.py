@@ -65,3 +65,5 @@ def test_a_typed_figure_is_found_and_a_bound_or_a_parameter_is_not():
     assert docs_figures.typed_figures("concepts/body.md", text) == [
         "1.13-1.22×", "1.8×", "97 %", "10 decisions", "71.7 s wall"]
     assert docs_figures.typed_figures("any.md", "13 %") == ["13 %"]
+    assert docs_figures.typed_figures("any.md", "it ended at decision 10 in 9 of 10 runs") == [
+        "decision 10", "9 of 10"]

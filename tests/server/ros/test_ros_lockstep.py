@@ -86,32 +86,43 @@ def test_experiment2_in_lockstep_reaches_after_the_placed_obstacle_as_sim(tmp_pa
     watch.assert_all_gone()
 
 
-@pytest.mark.ros
-@pytest.mark.slow
-# lockstep: no load changes what it does, so it needs no turn of its own in the
-# "ros" group (its master and node are its own, on free ports)
-def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path, shared_runs):
-    """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets, no ground truth.  The
-    robot here is a simulated node that the test starts on its own master with `qbo
-    sim-node`, as a user starts one, in lockstep: free-running, the same run beside the
-    whole suite once wandered for 240 s after the target slipped out of view at 0.66 m
-    (CI, stop 29), which tests the machine, not the attachment."""
-    sim = shared_runs("open_space")
+def _attached_in_lockstep(tmp_path, scenario: str):
+    """`qbo run SCENARIO --robot ros --no-ros-sim --lockstep` attached to a master of the
+    test's own where `qbo sim-node SCENARIO --lockstep` stands, as a user starts one:
+    the run, its process watch, and the node's world as it reports it after the run
+    (the latched /qbo_sim/world, read with rostopic as a ROS user would)."""
     master, env = own_master(tmp_path)
     node = None
     try:
-        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--lockstep",
+        node = subprocess.Popen([*QBO, "sim-node", scenario, "--lockstep",
                                  "--parent", str(os.getpid())], cwd=REPO, env=env,
                                 stdout=subprocess.PIPE, text=True)
         assert node.stdout.readline().startswith("qbo_sim: ready")
-        run, watch = qbo_run(["open_space", "--robot", "ros", "--no-ros-sim", "--no-mcap",
-                               "--lockstep"], tmp_path / "run", env=env)
+        run, watch = qbo_run([scenario, "--robot", "ros", "--no-ros-sim", "--no-mcap",
+                              "--lockstep"], tmp_path / "run", env=env)
+        echoed = ros_tool(env, "rostopic", "echo", "-n", "1", SIM_WORLD).split("\n---")[0]
+        world = json.loads(yaml.safe_load(echoed)["data"])
     finally:
         for process in (node, master):
             if process is not None:
                 process.terminate()
                 process.wait(10)
     assert run.returncode == 0, f"{run.stdout[-3000:]}\n{run.stderr[-3000:]}"
+    return run, watch, world
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+# lockstep: no load changes what it does, so it needs no turn of its own in the
+# "ros" group (its master and node are its own, on free ports)
+def test_attached_to_a_robots_master_it_ends_by_what_it_senses(tmp_path, shared_runs):
+    """--no-ros-sim on ROS_MASTER_URI: what a real Q.bo gets, no ground truth.  The
+    robot here is a simulated node that the test starts on its own master, in lockstep:
+    free-running, the same run beside the whole suite once wandered for 240 s after the
+    target slipped out of view at 0.66 m (CI, stop 29), which tests the machine, not the
+    attachment."""
+    sim = shared_runs("open_space")
+    _, watch, _ = _attached_in_lockstep(tmp_path, "open_space")
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     # no ground truth on a real robot: the record says so rather than guess
     assert summary["final_distance_m"] is None and summary["collisions"] is None, summary
@@ -131,24 +142,7 @@ def test_attached_the_event_s_obstacle_is_asked_for_and_a_standing_simulator_pla
     at the robot's believed pose), and the simulated Q.bo, standing on its own, places it
     as an operator would: the robot meets it on its way, as in `--robot sim`."""
     sim = shared_runs("experiment2")
-    master, env = own_master(tmp_path)
-    node = None
-    try:
-        node = subprocess.Popen([*QBO, "sim-node", "experiment2", "--lockstep",
-                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
-                                stdout=subprocess.PIPE, text=True)
-        assert node.stdout.readline().startswith("qbo_sim: ready")
-        run, watch = qbo_run(["experiment2", "--robot", "ros", "--no-ros-sim", "--no-mcap",
-                               "--lockstep"], tmp_path / "run", env=env)
-        # the node's world as it reports it (latched), read as a ROS user would
-        echoed = ros_tool(env, "rostopic", "echo", "-n", "1", SIM_WORLD).split("\n---")[0]
-        world = json.loads(yaml.safe_load(echoed)["data"])
-    finally:
-        for process in (node, master):
-            if process is not None:
-                process.terminate()
-                process.wait(10)
-    assert run.returncode == 0, f"{run.stdout[-3000:]}\n{run.stderr[-3000:]}"
+    run, watch, world = _attached_in_lockstep(tmp_path, "experiment2")
     assert "place the scenario's obstacle now" in run.stderr, run.stderr[-2000:]
     placed = [o["box"] for o in world["obstacles"] if o["placed"]]
     assert len(placed) == 1, world
