@@ -1,0 +1,24 @@
+"""`pytest --record FILE` (tests/session_record.py): the record a session leaves, read back."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from tests.paths import REPO
+
+
+def test_a_session_s_record_says_what_it_did_where_and_how_long(tmp_path):
+    path = tmp_path / "record.json"
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           "tests/server/docs/test_pages.py::test_the_readme_is_at_most_250_lines",
+                           "--record", str(path)], cwd=REPO, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    record = json.loads(path.read_text())
+    assert record["outcomes"]["passed"] == 1, record
+    assert record["command"].startswith("pytest -q"), record
+    assert record["wall_s"] > 0 and record["cpu_s"] > 0, record
+    assert record["pace_steps_per_s"] > 0, record
+    assert {"cpu", "cores", "memory", "os", "python", "swipl"} <= set(record["machine"]), record
