@@ -42,23 +42,26 @@ $(STAMP): pyproject.toml Makefile
 # WORLDS: how many random worlds the actions' property test draws (1.3 s of CPU each;
 # `make test WORLDS=500` for the wide sweep)
 WORLDS ?= 100
-PYTEST := $(PY) -m pytest -q -n 3 --dist loadgroup --worlds $(WORLDS)
+# the suite's own options as --name=value: written `--record FILE`, pytest's first look at
+# the arguments (before it loads tests/conftest.py, which defines them) takes FILE for a
+# test path once the file exists, looks for conftests there, and then knows no --record
+PYTEST := $(PY) -m pytest -q -n 3 --dist loadgroup --worlds=$(WORLDS)
 
 # each run's outcome, wall and CPU time, commit and machine go to runs/test-record.json
 # (tests/session_record.py); docs/tests/ keeps the ones the documentation shows
 test: setup
 	$(VENV)/bin/ruff check .
-	$(PYTEST) --record runs/test-record.json
+	$(PYTEST) --record=runs/test-record.json
 
 # the inner loop: ruff, the unit tests and plunit (no whole run, ROS or Dask)
 check: setup
 	$(VENV)/bin/ruff check .
-	$(PYTEST) -m 'not slow and not ros and not dask' --record runs/check-record.json
+	$(PYTEST) -m 'not slow and not ros and not dask' --record=runs/check-record.json
 
 # the whole suite with two CPU-burning processes beside it (stopped by their pids)
 test-loaded: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m tests.busy --burners 2 -- $(PYTEST) --record runs/test-loaded-record.json
+	$(PY) -m tests.busy --burners 2 -- $(PYTEST) --record=runs/test-loaded-record.json
 
 # the documentation site in site/ (open site/index.html): the generated pages first
 # (server/docs/pages.py), then a strict build (a broken link or a page out of the nav fails)

@@ -24,7 +24,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                           f"(in shards of {WORLDS_PER_SHARD}, each with its own fixed seed)")
     parser.addoption("--record", default=None, metavar="FILE",
                      help="write the session's outcome, wall and CPU time, commit and "
-                          "machine to FILE as JSON (make test: runs/test-record.json)")
+                          "machine to FILE as JSON (make test: runs/test-record.json); "
+                          "write it --record=FILE (the Makefile says why)")
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:

@@ -1,4 +1,4 @@
-"""`pytest --record FILE`: what a test session did, where and how long, as JSON.
+"""`pytest --record=FILE`: what a test session did, where and how long, as JSON.
 
 The tests page of the documentation shows the committed records (docs/tests/*.json,
 server/docs/pages.py), so that how long `make test` takes is read from a file, with the

@@ -1,4 +1,4 @@
-"""`pytest --record FILE` (tests/session_record.py): the record a session leaves, read back."""
+"""`pytest --record=FILE` (tests/session_record.py): the record a session leaves, read back."""
 
 from __future__ import annotations
 
@@ -9,12 +9,15 @@ import sys
 from tests.paths import REPO
 
 
+def _pytest(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           *args], cwd=REPO, capture_output=True, text=True, timeout=300)
+
+
 def test_a_session_s_record_says_what_it_did_where_and_how_long(tmp_path):
     path = tmp_path / "record.json"
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           "tests/server/docs/test_pages.py::test_the_readme_is_at_most_250_lines",
-                           "--record", str(path)], cwd=REPO, capture_output=True, text=True,
-                          timeout=300)
+    done = _pytest("tests/server/docs/test_pages.py::test_the_readme_is_at_most_250_lines",
+                   f"--record={path}")
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     record = json.loads(path.read_text())
     assert record["outcomes"]["passed"] == 1, record
@@ -22,3 +25,8 @@ def test_a_session_s_record_says_what_it_did_where_and_how_long(tmp_path):
     assert record["wall_s"] > 0 and record["cpu_s"] > 0, record
     assert record["pace_steps_per_s"] > 0, record
     assert {"cpu", "cores", "memory", "os", "python", "swipl"} <= set(record["machine"]), record
+    # as the Makefile runs it (no test path, the record there from the session before):
+    # `--record FILE` would send pytest looking for conftests beside FILE
+    again = _pytest("--collect-only", "--worlds=1", f"--record={path}")
+    assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
+    assert json.loads(path.read_text())["date"] >= record["date"]
