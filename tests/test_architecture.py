@@ -141,12 +141,14 @@ def test_no_python_file_is_longer_than_a_sitting():
 
 def test_the_tests_mirror_the_packages():
     """A module's tests are found where the module is: tests/server/ros/ for server/ros/,
-    tests/prolog/ for prolog/ (only the architecture's own test stands at the top)."""
+    tests/prolog/ for prolog/; at the top stand only the architecture's own test and the
+    tests of the suite's own modules (tests/session_record.py: test_session_record.py)."""
     tests = REPO / "tests"
     packages = {"prolog", "sim", "classifier", "server",
                 *(f"server/{p.name}" for p in (REPO / "server").iterdir()
                   if (p / "__init__.py").is_file() or (p.is_dir() and any(p.glob("*.py"))))}
     wrong = [str(path.relative_to(tests)) for path in sorted(tests.rglob("test_*.py"))
              if path.parent != tests and str(path.parent.relative_to(tests)) not in packages]
-    top = [p.name for p in tests.glob("test_*.py") if p.name != "test_architecture.py"]
+    top = [p.name for p in tests.glob("test_*.py") if p.name != "test_architecture.py"
+           and not (tests / p.name.removeprefix("test_")).is_file()]
     assert not wrong and not top, f"tests outside a package's folder: {wrong + top}"
