@@ -87,7 +87,11 @@ def test_ctrl_c_on_qbo_run_at_any_decision_leaves_a_whole_interrupted_record(tmp
     _await(lambda: _decisions(out) >= after, run, log)
     assert _stop(run, signal.SIGINT, group=True, log=log) == 130, log.read_text()
     summary = _assert_whole_interrupted_record(out, log)
-    assert summary["decisions"] >= after
+    # nothing before the signal is lost: the trace keeps the decisions it had, and the
+    # summary counts those answered: all of them, or all but the last when the signal came
+    # between its trace line and its reply (a loaded machine's scheduling: make test-loaded)
+    traced = len((out / "trace.jsonl").read_text().splitlines())
+    assert traced >= after and summary["decisions"] >= after - 1, (traced, summary["decisions"])
     assert f"qbo run: experiment1 seed 1: interrupted after {summary['decisions']} " \
            f"decisions" in log.read_text()
 
