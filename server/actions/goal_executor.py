@@ -38,6 +38,7 @@ from server.actions.picture_queue import PictureQueue
 from server.actions.sensed_end import sensed_reached
 from server.actions.summary import GoalSummary
 from server.actions.watch import RunObserver
+from sim.geometry import world_from_odometry
 from sim.looks import HOME
 from sim.robot import Body, Robot
 from sim.scenario import Box, Scenario
@@ -248,9 +249,6 @@ class GoalExecutor:
             self._event("obstacle_placed")
 
     def _believed_xy(self) -> tuple[float, float]:
-        """Where the odometry puts the robot in the world (m): the odometry frame begins
-        at the scenario's start pose (PROTOCOL.md)."""
+        """Where the odometry puts the robot in the world (m)."""
         start, odometry = self.scenario.robot, self.robot.odometry()
-        yaw = math.radians(start.yaw_deg)
-        return (start.x + math.cos(yaw) * odometry.x_m - math.sin(yaw) * odometry.y_m,
-                start.y + math.sin(yaw) * odometry.x_m + math.cos(yaw) * odometry.y_m)
+        return world_from_odometry(start.x, start.y, start.yaw_deg, odometry.x_m, odometry.y_m)

@@ -21,6 +21,7 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
+from sim.geometry import world_from_odometry
 from sim.host.files import write_atomically
 from sim.looks import HOME, TARGET_COLOURS
 from sim.scenario import Box, Scenario
@@ -81,11 +82,11 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
             axes.text(place[0], place[1] - reach, f"goal {number}: {goal}", ha="center",
                       va="top", fontsize=7, color=colour)
     start = scenario.robot
-    yaw = math.radians(start.yaw_deg)
     true_x = [p[1] for p in track]
     true_y = [p[2] for p in track]
-    odo_x = [start.x + math.cos(yaw) * p[3] - math.sin(yaw) * p[4] for p in track]
-    odo_y = [start.y + math.sin(yaw) * p[3] + math.cos(yaw) * p[4] for p in track]
+    odometry = [world_from_odometry(start.x, start.y, start.yaw_deg, p[3], p[4]) for p in track]
+    odo_x = [x for x, _ in odometry]
+    odo_y = [y for _, y in odometry]
     axes.plot(true_x, true_y, color="black", linewidth=1.6, label="true path")
     axes.plot(odo_x, odo_y, color="#2277cc", linewidth=1.0, linestyle="--",
               label="odometry path")

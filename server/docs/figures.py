@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from server.docs.blocks import DOCS, REPO
+from server.docs.blocks import BLOCK, DOCS, REPO
 
 # a number (or a range) with a measurement's unit, a count of a count, a decision's number
 FIGURE = re.compile(r"(?<![\w.])\d[\d,]*(?:\.\d+)?(?:[-–]\d[\d,]*(?:\.\d+)?)?\s?"
@@ -23,10 +23,8 @@ FIGURE = re.compile(r"(?<![\w.])\d[\d,]*(?:\.\d+)?(?:[-–]\d[\d,]*(?:\.\d+)?)?\
                     r"|(?<![\w.])\d+ of \d+\b|\bdecision \d+\b")
 # what makes a number a bound or a goal rather than a result
 BOUND = re.compile(r"(?:[≥≤<>±]|\bat (?:least|most)|\bup to|\bgoal of|\bbudget of)\s*$")
-# inline code, code fences and generated blocks hold no typed prose
+# inline code and code fences hold no typed prose, nor do generated blocks (blocks.BLOCK)
 CODE = re.compile(r"```.*?```|`[^`\n]*`", re.S)
-BLOCK = re.compile(r"<!-- (?:table from|goal table from|recogniser report from|test records"
-                   r"|bench parts)\b.*?<!-- end of [^>]*-->", re.S)
 
 # page -> the parameters its prose names, each with the place that sets it
 PARAMETERS: dict[str, dict[str, str]] = {
