@@ -27,6 +27,22 @@ from sim.scenario import Box, Distractor, Scenario, Target
 p = import_pybullet()
 from pybullet_utils.bullet_client import BulletClient  # noqa: E402  (after the quiet import)
 
+
+class _Client(BulletClient):
+    """pybullet_utils' BulletClient, each function looked up once.
+
+    BulletClient.__getattr__ wraps the pybullet function in a new functools.partial on
+    every call (after an inspect.isbuiltin): 141,000 calls in one mission1 run, 3 % of
+    the server's CPU (cProfile).  Kept on the instance, the next lookup finds the
+    partial there and never reaches __getattr__; the calls themselves are the same."""
+
+    def __getattr__(self, name):
+        attribute = super().__getattr__(name)
+        if name != "disconnect":  # BulletClient marks itself disconnected on each lookup
+            setattr(self, name, attribute)
+        return attribute
+
+
 PHYSICS_STEP_S = 1.0 / 240.0  # PyBullet's default step; stable for wheel contacts
 # Half the floor's side: farther than a robot wandering at 0.2 m/s goes in a goal's
 # default budget of 600 s robot time (a mission's lost goal must not drive off it).
@@ -70,7 +86,7 @@ class World:
 
     def __init__(self, scenario: Scenario, *, gui: bool = False):
         with silenced():
-            self.bullet = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+            self.bullet = _Client(connection_mode=p.GUI if gui else p.DIRECT)
         b = self.bullet
         b.setGravity(0, 0, -9.81)
         b.setTimeStep(PHYSICS_STEP_S)
