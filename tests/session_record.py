@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import resource
-import subprocess
 import time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -22,8 +21,7 @@ import pytest
 
 from server.bench.body import machine_pace
 from sim.host.files import write_atomically
-from sim.host.machine import describe_machine
-from tests.paths import REPO
+from sim.host.machine import describe_machine, source_commit
 
 SESSION_RECORD = pytest.StashKey["SessionRecord"]()
 
@@ -45,7 +43,7 @@ class SessionRecord:
                          (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
         record = {
             "command": " ".join(["pytest", *self.args]), "date": self.date,
-            "commit": _commit(), "machine": describe_machine(),
+            "commit": source_commit(), "machine": describe_machine(),
             "outcomes": self.outcomes,
             "wall_s": round(time.perf_counter() - self.started, 1),
             "cpu_s": round(sum(u.ru_utime + u.ru_stime for u in (own, children)), 1),
@@ -57,8 +55,3 @@ class SessionRecord:
         path.parent.mkdir(parents=True, exist_ok=True)
         write_atomically(path, json.dumps(record, indent=2) + "\n")
 
-
-def _commit() -> str:
-    done = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"], cwd=REPO,
-                          capture_output=True, text=True, check=False)
-    return done.stdout.strip() or "unknown"

@@ -22,7 +22,7 @@ from server.bench.protocol import bench_protocol
 from server.bench.ros import bench_ros, bench_ros_attached, bench_ros_loaded, bench_ros_viewer
 from server.bench.rows import Row, format_table
 from sim.host.files import write_atomically
-from sim.host.machine import describe_machine
+from sim.host.machine import describe_machine, source_commit
 
 PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,
@@ -54,7 +54,7 @@ def run_benchmarks(out: Path, parts: list[str] | None = None) -> int:
     print(format_table(rows))
     command = "qbo bench" + (f" --part {' '.join(parts)}" if parts else "")
     record = {"command": command, "date": datetime.now(UTC).isoformat(timespec="seconds"),
-              "machine": machine, "rows": [asdict(row) for row in rows]}
+              "commit": source_commit(), "machine": machine, "rows": [asdict(row) for row in rows]}
     write_atomically(out, json.dumps(record, indent=2) + "\n")
     print(f"\nwritten: {out}")
     return 0

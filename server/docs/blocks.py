@@ -60,7 +60,8 @@ def where(record: dict) -> str:
     if machine is None:
         return (f"{record['date']} ({record['date_from']}); machine not recorded (the file "
                 f"predates it)")
-    return (f"{record['date'][:10]} on {machine['cpu']}, {machine['cores']} cores, "
+    commit = f" at commit {record['commit']}" if "commit" in record else ""
+    return (f"{record['date'][:10]}{commit} on {machine['cpu']}, {machine['cores']} cores, "
             f"{machine['memory']}, {machine['os']}, Python {machine['python']}, "
             f"{machine['swipl']}")
 

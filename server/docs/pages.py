@@ -187,11 +187,8 @@ def bench_tables() -> str:
              "what each part measures and how.", ""]
     for path in sorted(BENCH_DIR.glob("*.json")):
         record = json.loads(path.read_text())
-        machine = record["machine"]
         lines += [f"## `docs/bench/{path.name}`", "",
-                  f"`{record['command']}` on {record['date'][:10]}: {machine['cpu']}, "
-                  f"{machine['cores']} cores, {machine['memory']}, {machine['os']}, Python "
-                  f"{machine['python']}, {machine['swipl']}.", "",
+                  f"`{record['command']}`: {where(record)}.", "",
                   "| part | what | value | unit | ratio | goal | verdict |",
                   "|---|---|---|---|---|---|---|"]
         for row in record["rows"]:

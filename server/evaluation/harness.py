@@ -45,7 +45,7 @@ from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
 from sim.generator import SUITES
 from sim.host.files import write_atomically
-from sim.host.machine import describe_machine
+from sim.host.machine import describe_machine, source_commit
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
@@ -276,7 +276,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             "jobs": jobs, "wall_time_s": round(wall_s, 1),
             # when and where, so that a page showing the table can say so (server/docs/)
             "date": datetime.now(UTC).isoformat(timespec="seconds"),
-            "machine": describe_machine(), "table": table,
+            "commit": source_commit(), "machine": describe_machine(), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),
                      "seeds": sorted({j.seed for j in jobs_list}),
                      "methods": order,

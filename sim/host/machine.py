@@ -1,10 +1,14 @@
-"""A description of the machine a benchmark or an evaluation ran on, kept beside its numbers."""
+"""A description of the machine a benchmark or an evaluation ran on, and of the code it
+ran, kept beside its numbers."""
 
 from __future__ import annotations
 
 import os
 import platform
 import subprocess
+from pathlib import Path
+
+SOURCE = Path(__file__).resolve().parents[2]  # the checkout this module is part of
 
 
 def describe_machine() -> dict[str, str]:
@@ -44,4 +48,16 @@ def _swipl_version() -> str:
                               timeout=10, check=False)
     except OSError:
         return "not found"
+    return done.stdout.strip() or "unknown"
+
+
+def source_commit() -> str:
+    """The checkout's commit as `git describe` names it, with "-dirty" for uncommitted
+    changes; "unknown" outside a git checkout (an unpacked release)."""
+    try:
+        done = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
+                              cwd=SOURCE, capture_output=True, text=True, timeout=10,
+                              check=False)
+    except OSError:
+        return "unknown"
     return done.stdout.strip() or "unknown"

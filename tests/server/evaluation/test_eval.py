@@ -11,6 +11,7 @@ import pytest
 from server.evaluation.harness import EvalOptions, evaluate, format_table, plan_jobs
 from server.evaluation.stats import wilson_interval
 from server.evaluation.workers import WorkerFailure, run_supervised
+from sim.host.machine import source_commit
 from tests.workloads import fake_episode, flaky_work
 
 
@@ -36,8 +37,9 @@ def test_an_evaluation_records_a_crashed_run_and_finishes(tmp_path):
                                                         ("3", "reached")], rows
     assert "exit code 9" in rows[1]["error"]
     assert summary["table"][0]["reached"] == 2 and summary["table"][0]["runs"] == 3
-    # when and where, for the pages that show it (server/docs/pages.py)
+    # when, where and on what code, for the pages that show it (server/docs/pages.py)
     assert summary["date"][:4] >= "2026" and summary["machine"]["cores"] == str(os.cpu_count())
+    assert summary["commit"] == source_commit() != "unknown"
     for picture in ("success_rate.png", "time_to_goal.png", "trajectories_static.png"):
         assert (tmp_path / picture).stat().st_size > 1000, picture
 
