@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / "docs"
 # the hand-written pages that hold generated blocks
 BLOCK_PAGES = ("results/evaluation.md", "results/missions.md", "benchmarks.md",
-               "reference/tests.md", "concepts/eye.md")
+               "reference/tests.md", "concepts/eye.md", "../README.md")
 TEST_RECORDS = DOCS / "tests"  # `make test`'s runs/test-record.json files, kept (--record)
 
 
@@ -151,6 +151,18 @@ def _pace(record: dict) -> str:
     return "not measured" if pace is None else f"{pace:,} physics steps/s"
 
 
+def test_summary(files: list[str]) -> str:
+    """One test record (docs/tests/) as a sentence: what `make test` took, where."""
+    (name,) = files
+    record = _read(name)
+    machine = record["machine"]
+    outcomes = ", ".join(f"{n} {key}" for key, n in record["outcomes"].items() if n)
+    return (f"`make test` at commit {record['commit']} on {record['date'][:10]}: {outcomes} "
+            f"in {record['wall_s']:.0f} s of wall time, {record['cpu_s']:,.0f} s of CPU "
+            f"time (every process it started) on {machine['cpu']}, {machine['cores']} cores, "
+            f"{machine['memory']}, which ran the robot alone at {_pace(record)} that day.\n")
+
+
 def bench_parts(_files: list[str]) -> str:
     """Each `qbo bench` part: its name, then what it measures (its function's docstring)."""
     from server.bench import PARTS
@@ -168,6 +180,7 @@ BLOCKS: dict[str, tuple[str, Callable[[list[str]], str]]] = {
     "goal table": ("table", goal_table),
     "recogniser report": ("recogniser report", recogniser_report),
     "test records": ("test records", test_records),
+    "test summary": ("test summary", test_summary),
     "bench parts": ("bench parts", bench_parts),
 }
 BLOCK = re.compile(r"(?P<start><!-- (?P<kind>" + "|".join(sorted(BLOCKS, key=len, reverse=True))
@@ -175,12 +188,17 @@ BLOCK = re.compile(r"(?P<start><!-- (?P<kind>" + "|".join(sorted(BLOCKS, key=len
                    r"(?P<ends>[a-z ]+) -->)", re.DOTALL)
 
 
+def page_path(page: str) -> Path:
+    """A page's file relative to the repository, for messages (README.md is ../ of docs/)."""
+    return (DOCS / page).resolve().relative_to(REPO)
+
+
 def fill_blocks(page: str) -> str:
-    """The hand-written `page` (under docs/) with each of its blocks generated."""
+    """The hand-written `page` (relative to docs/) with each of its blocks generated."""
     def block(match: re.Match) -> str:
         ends, render = BLOCKS[match.group("kind")]
         if match.group("ends") != ends:
-            raise ValueError(f"docs/{page}: a {match.group('kind')!r} block closed by "
+            raise ValueError(f"{page_path(page)}: a {match.group('kind')!r} block closed by "
                              f"'end of {match.group('ends')}', not 'end of {ends}'")
         files = (match.group("files") or "").split()
         return f"{match.group('start')}\n{render(files)}\n{match.group('end')}"

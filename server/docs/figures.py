@@ -74,7 +74,7 @@ def typed_figures(name: str, text: str) -> list[str]:
     return found
 
 
-def hand_written_pages(generated: set[str]) -> dict[str, Path]:
+def hand_written_pages(generated: frozenset[str]) -> dict[str, Path]:
     """README.md and every page of docs/ that is not generated whole."""
     pages = {"README.md": REPO / "README.md"}
     pages |= {str(path.relative_to(DOCS)): path for path in sorted(DOCS.rglob("*.md"))
@@ -82,7 +82,7 @@ def hand_written_pages(generated: set[str]) -> dict[str, Path]:
     return pages
 
 
-def check(generated: set[str]) -> list[str]:
+def check(generated: frozenset[str]) -> list[str]:
     """One line for each typed figure in the hand-written pages."""
     return [f"{name}: '{figure}' is typed: generate it from a committed file (a block of "
             f"server/docs/blocks.py) or, if it is a bound or a parameter, say so "

@@ -10,6 +10,7 @@ import sys
 
 from server.docs import figures as docs_figures
 from server.docs import pages as docs_pages
+from server.docs.blocks import BLOCK_PAGES, page_path
 from tests.paths import REPO
 
 
@@ -56,7 +57,10 @@ def test_every_cli_option_is_in_the_reference():
 def test_no_figure_is_typed_into_a_hand_written_page():
     """A measured figure in prose comes from a committed file; what
     server/docs/figures.py finds in README.md and docs/ is a bound or a listed parameter."""
-    assert docs_figures.check(set(docs_pages.PAGES)) == []
+    checked = {path.resolve() for path in
+               docs_figures.hand_written_pages(docs_pages.WHOLE_PAGES).values()}
+    assert {REPO / page_path(page) for page in BLOCK_PAGES} <= checked  # README.md among them
+    assert docs_figures.check(docs_pages.WHOLE_PAGES) == []
 
 
 def test_a_typed_figure_is_found_and_a_bound_or_a_parameter_is_not():
