@@ -274,7 +274,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
             table[-1]["goal_success"] = goal_success(members)
     return {"runs": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
             "jobs": jobs, "wall_time_s": round(wall_s, 1),
-            # when and where, so that a page showing the table can say so (server/docs/)
+            # when, where and on what code, so that a page showing the table can say so
             "date": datetime.now(UTC).isoformat(timespec="seconds"),
             "commit": source_commit(), "machine": describe_machine(), "table": table,
             "plan": {"suites": sorted({j.suite for j in jobs_list}),

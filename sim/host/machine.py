@@ -58,6 +58,6 @@ def source_commit() -> str:
         done = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
                               cwd=SOURCE, capture_output=True, text=True, timeout=10,
                               check=False)
-    except OSError:
+    except (OSError, subprocess.TimeoutExpired):  # no git here, or a hung file system
         return "unknown"
     return done.stdout.strip() or "unknown"
