@@ -29,4 +29,6 @@ def test_a_session_s_record_says_what_it_did_where_and_how_long(tmp_path):
     # `--record FILE` would send pytest looking for conftests beside FILE
     again = _pytest("--collect-only", "--worlds=1", f"--record={path}")
     assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
-    assert json.loads(path.read_text())["date"] >= record["date"]
+    rewritten = json.loads(path.read_text())
+    assert "--collect-only" in rewritten["command"], rewritten  # the second session's own
+    assert rewritten["date"] >= record["date"], rewritten

@@ -134,15 +134,19 @@ def test_records(_files: list[str]) -> str:
              "pace | commit, date, machine | command |", "|---|---|---|---|---|---|---|---|"]
     for path in sorted(TEST_RECORDS.glob("*.json")):
         record = json.loads(path.read_text())
-        outcomes = ", ".join(f"{n} {key}" for key, n in record["outcomes"].items() if n)
         machine = record["machine"]
         cores = int(machine["cores"])
         lines.append(
-            f"| `docs/tests/{path.name}` | {outcomes} | {record['wall_s']:.0f} s | "
+            f"| `docs/tests/{path.name}` | {_outcomes(record)} | {record['wall_s']:.0f} s | "
             f"{record['cpu_s']:,.0f} s | {record['cpu_s'] / cores:.0f} s | {_pace(record)} | "
             f"{record['commit']}, {record['date'][:10]}, {machine['cpu']}, {cores} cores, "
             f"{machine['memory']} | `{cell(record['command'])}` |")
     return "\n".join(lines) + "\n"
+
+
+def _outcomes(record: dict) -> str:
+    """A test record's outcomes that happened, as "299 passed, 1 failed"."""
+    return ", ".join(f"{n} {key}" for key, n in record["outcomes"].items() if n)
 
 
 def _pace(record: dict) -> str:
@@ -156,11 +160,11 @@ def test_summary(files: list[str]) -> str:
     (name,) = files
     record = _read(name)
     machine = record["machine"]
-    outcomes = ", ".join(f"{n} {key}" for key, n in record["outcomes"].items() if n)
-    return (f"`make test` at commit {record['commit']} on {record['date'][:10]}: {outcomes} "
-            f"in {record['wall_s']:.0f} s of wall time, {record['cpu_s']:,.0f} s of CPU "
-            f"time (every process it started) on {machine['cpu']}, {machine['cores']} cores, "
-            f"{machine['memory']}, which ran the robot alone at {_pace(record)} that day.\n")
+    return (f"`make test` at commit {record['commit']} on {record['date'][:10]}: "
+            f"{_outcomes(record)} in {record['wall_s']:.0f} s of wall time, "
+            f"{record['cpu_s']:,.0f} s of CPU time (every process it started) on "
+            f"{machine['cpu']}, {machine['cores']} cores, {machine['memory']}, "
+            f"which ran the robot alone at {_pace(record)} that day.\n")
 
 
 def bench_parts(_files: list[str]) -> str:
