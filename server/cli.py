@@ -1,9 +1,10 @@
 """`qbo`: the command line of the project.
 
     qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--runs N] [--gui]
-             [--no-mcap] [--live [--live-port P] [--live-speed FACTOR]] [ROBOT]
+             [--no-mcap] [--no-pictures] [--live [--live-port P] [--live-speed FACTOR]]
+             [ROBOT]
     qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
-             [--program FILE.pl] [--gui] [--no-mcap] [ROBOT]
+             [--program FILE.pl] [--gui] [--no-mcap] [--no-pictures] [ROBOT]
     ROBOT: --robot sim|ros [--ros-sim | --no-ros-sim] [--ros-interface FILE.toml]
            [--real-time-factor X | --lockstep]
     qbo train [--method svm|opencv-svm ...] [--out report.json]
@@ -100,8 +101,8 @@ def _serve(args: argparse.Namespace) -> int:
         serve(_scenario(args), ServeOptions(
             args.host, args.port, args.out, runs=args.runs, gui=args.gui,
             idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
-            mcap=not args.no_mcap, live=live, ros=ros, program=args.record_program,
-            ready_fd=args.ready_fd))
+            mcap=not args.no_mcap, pictures=not args.no_pictures, live=live, ros=ros,
+            program=args.record_program, ready_fd=args.ready_fd))
     except ServerError as error:
         print(f"qbo serve: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -137,7 +138,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
         return run(args.scenario, scenario, args.out, RunOptions(
             port=args.port, seed=args.seed, client=client, gui=args.gui, program=program,
-            mcap=not args.no_mcap, robot_options=tuple(robot_flags(args))))
+            mcap=not args.no_mcap, pictures=not args.no_pictures,
+            robot_options=tuple(robot_flags(args))))
     except KeyboardInterrupt:
         return stopping.exit_code
 
@@ -238,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "descriptor and close it (how qbo run learns the port)")
     serve.add_argument("--no-mcap", action="store_true",
                        help="with --out, do not write run.mcap (README: Looking at a run)")
+    serve.add_argument("--no-pictures", action="store_true",
+                       help="with --out, do not draw trajectory.png and figure.png (each "
+                            "costs a second or two of CPU a run)")
     serve.add_argument("--live", action="store_true",
                        help="stream each run to Foxglove over WebSocket while it runs")
     serve.add_argument("--live-port", type=int, default=8765,
@@ -262,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true", help="open the PyBullet window")
     run.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
+    run.add_argument("--no-pictures", action="store_true",
+                     help="do not draw trajectory.png and figure.png")
     add_robot_options(run)
     run.set_defaults(handler=_run)
 

@@ -54,6 +54,7 @@ class ServeOptions:
     idle_timeout_s: float = 300.0  # a silent client is dropped after this
     allow_remote: bool = False  # listen on an address that is not loopback
     mcap: bool = True  # run.mcap in each record
+    pictures: bool = True  # trajectory.png and figure.png in each record
     live: LiveOptions | None = None  # a Foxglove WebSocket server streams every run
     ros: RosOptions | None = None  # the robot over ROS 1 (server/ros)
     program: Path | None = None  # the decision program that will connect, when known
@@ -134,7 +135,7 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
             recorder = None if mcap_path is None else mcap_recorder(mcap_path, about)
         body = None if ros is None else mission_body(session, scenario, ros, folder)
         # a real robot's record has no truth to draw
-        drawn = pictures if ros is None or ros.simulate else None
+        drawn = pictures if options.pictures and (ros is None or ros.simulate) else None
         return GoalExecutor.start(scenario, recognizer, folder, gui=options.gui, pictures=drawn,
                           observer=recorder, body=body)
 
@@ -178,7 +179,8 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
         if current is None and runs is not None and missions >= runs:
             server.close()  # the last mission is over: serve() returns
 
-    if out is not None and (ros is None or ros.simulate):  # the runs will have pictures
+    if out is not None and options.pictures and (ros is None or ros.simulate):
+        # the runs will have pictures
         pictures.start()
     try:
         server.serve(episode)
@@ -228,6 +230,7 @@ class RunOptions:
     gui: bool = False
     program: Path = DECIDE_PL
     mcap: bool = True
+    pictures: bool = True
     robot_options: tuple[str, ...] = ()  # `qbo serve`'s robot flags (--robot ros ...)
 
 
@@ -247,6 +250,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
         command.append("--gui")
     if not options.mcap:
         command.append("--no-mcap")
+    if not options.pictures:
+        command.append("--no-pictures")
     command += options.robot_options
     ready_read, ready_write = os.pipe()
     command += ["--ready-fd", str(ready_write)]

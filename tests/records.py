@@ -46,10 +46,13 @@ class Record:
         return [event["kind"] for event in self.summary["events"]]
 
 
-def record_run(scenario: str, seed: int, program: str, out: Path) -> Record:
-    """`qbo run SCENARIO --seed SEED` with `program` into `out`, now."""
+def record_run(scenario: str, seed: int, program: str, out: Path, *,
+               pictures: bool = True) -> Record:
+    """`qbo run SCENARIO --seed SEED` with `program` into `out`, now (`pictures`: False
+    is --no-pictures)."""
     code = run(scenario, load_scenario(scenario), out,
-               RunOptions(seed=seed, client=CLIENTS[program], program=PROGRAMS[program]))
+               RunOptions(seed=seed, client=CLIENTS[program], program=PROGRAMS[program],
+                          pictures=pictures))
     return Record(out, code)
 
 

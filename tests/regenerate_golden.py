@@ -32,7 +32,7 @@ def deterministic_lines(transcript: Path) -> list[str]:
 
 
 def fresh_transcript(scenario: str, seed: int, out: Path, program: str = "decide") -> list[str]:
-    record_run(scenario, seed, program, out)
+    record_run(scenario, seed, program, out, pictures=False)  # the transcript is all it reads
     return deterministic_lines(out / "transcript.txt")
 
 

@@ -128,7 +128,9 @@ def alive(pid: int) -> bool:
 
 def qbo_run(args: list[str], out: Path, env: dict[str, str] | None = None,
              timeout_s: float = 240) -> tuple[subprocess.CompletedProcess, ProcessWatch]:
-    process = subprocess.Popen([*QBO, "run", *args, "--out", str(out)], cwd=REPO,
+    """`qbo run ARGS --out OUT`, watched; without pictures, which no ROS test reads."""
+    process = subprocess.Popen([*QBO, "run", *args, "--out", str(out), "--no-pictures"],
+                               cwd=REPO,
                                env=env or ros_env(), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     watch = ProcessWatch(process)
@@ -178,10 +180,11 @@ def assert_same_run(ros: Path, sim: Path) -> None:
                                         if ros_summary.get(key) != sim_summary.get(key)}
 
 
-def serve_watched(tmp_path: Path) -> tuple[subprocess.Popen, ProcessWatch, tuple[str, int]]:
+def serve_watched(tmp_path: Path, *extra: str
+                  ) -> tuple[subprocess.Popen, ProcessWatch, tuple[str, int]]:
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")  # never a full pipe
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
-                               "--out", str(tmp_path), "--runs", "1", "--no-mcap"],
+                               "--out", str(tmp_path), "--runs", "1", "--no-mcap", *extra],
                               cwd=REPO, env=ros_env(), stdout=subprocess.PIPE, stderr=errors,
                               text=True)
     watch = ProcessWatch(server)

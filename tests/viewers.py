@@ -100,14 +100,16 @@ class LiveClient:
 
 def serve_live(scenario: str, out, *extra: str, speed: float = 20.0, runs: int = 1,
                **popen):
-    """`qbo serve SCENARIO --runs N --live` on free ports, its stdout read up to the
-    two addresses: (process, (host, port) of the action server, live view's port)."""
+    """`qbo serve SCENARIO --runs N --live` on free ports (without pictures: the live
+    tests read the view and run.mcap), its stdout read up to the two addresses:
+    (process, (host, port) of the action server, live view's port)."""
     from server.run import LISTENING, LIVE
 
     server = subprocess.Popen(
         [sys.executable, "-m", "server.cli", "serve", scenario, "--port", "0",
          "--runs", str(runs), "--live", "--live-port", "0", "--live-speed",
-         f"{speed:g}", "--out", str(out), *extra], stdout=subprocess.PIPE, text=True, **popen)
+         f"{speed:g}", "--out", str(out), "--no-pictures", *extra], stdout=subprocess.PIPE,
+        text=True, **popen)
     lines = {}
     while len(lines) < 2:
         line = server.stdout.readline()

@@ -136,6 +136,10 @@ def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, ob
                                 dpi=100, squeeze=False)
     for axes in grid.ravel():
         axes.axis("off")
+        # no ticks either: hidden, matplotlib would still lay out ~40 per axes to place the
+        # title (1 of its 1.5 s for eight snapshots)
+        axes.set_xticks([])
+        axes.set_yticks([])
     for number, ((key, image), axes) in enumerate(zip(snapshots, grid.ravel(), strict=False), 1):
         axes.imshow(image)
         axes.set_title(f"({number}) {CAPTIONS.get(key, key)}", fontsize=8)

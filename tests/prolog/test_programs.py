@@ -41,11 +41,13 @@ def _write(tmp_path, name, text):
 @pytest.mark.slow
 def test_qbo_run_runs_the_example_program(tmp_path):
     done = subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1",
-                           "--program", str(EXAMPLE), "--out", str(tmp_path)],
+                           "--program", str(EXAMPLE), "--out", str(tmp_path), "--no-pictures"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert "reached" in done.stdout and "forward_Qbo(" in done.stdout, done.stdout[-2000:]
     assert (tmp_path / "transcript.txt").exists() and (tmp_path / "log.txt").exists()
+    drawn = sorted(path.name for path in tmp_path.glob("*.png"))
+    assert drawn == [], f"--no-pictures, and yet {drawn}"
 
 
 def test_a_missing_program_is_a_usage_error(tmp_path):

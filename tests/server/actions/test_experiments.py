@@ -18,6 +18,21 @@ def _in_order(kinds, expected):
     return position == len(expected)
 
 
+def _assert_pictures_drawn(folder):
+    """trajectory.png and figure.png, as server/actions/pictures.py lays them out: the map
+    with one column of events beside it (8 x 6.4 in at 100 dpi), the snapshots 3.2 x 2.8 in
+    each, at most four a row.  The golden runs are where the suite looks at pictures of
+    whole runs (most of its other runs go without: --no-pictures)."""
+    from PIL import Image
+
+    with Image.open(folder / "trajectory.png") as trajectory:
+        assert (trajectory.format, trajectory.size) == ("PNG", (800, 640)), trajectory
+    with Image.open(folder / "figure.png") as figure:
+        width, height = figure.size
+        assert figure.format == "PNG" and width in (320, 640, 960, 1280), figure
+        assert height % 280 == 0 and height > 0, figure
+
+
 @pytest.mark.slow
 def test_experiment1_reaches_the_target_around_the_obstacle(shared_runs):
     """`qbo run experiment1` (seed 1, decide.pl through pyswip: the golden run)."""
@@ -28,6 +43,7 @@ def test_experiment1_reaches_the_target_around_the_obstacle(shared_runs):
     assert summary["final_distance_m"] <= 0.5
     assert _in_order(kinds, ["target_found", "obstacle_found", "obstacle_avoided", "reached"]), \
         kinds
+    _assert_pictures_drawn(record.folder)
     log = (record.folder / "log.txt").read_text().splitlines()
     assert log[:5] == ["Current_Direction 0.0", "Current_Xcoodination 0.0",
                        "Current_Ycoodination 0.0", "Object_exists:0none,1exist 0", "none"], log
@@ -44,6 +60,7 @@ def test_experiment2_keeps_the_initial_direction_when_the_target_is_hidden(share
     lost = [d for d in record.trace if d["look"] and not d["look"]["found"]]
     assert lost and all(d["operator"].endswith("(0.0)") for d in lost), \
         "with the target hidden, the program goes in the initial direction (0.0)"
+    _assert_pictures_drawn(record.folder)
 
 
 def test_forward_stops_at_an_obstacle():

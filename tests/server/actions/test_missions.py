@@ -78,6 +78,12 @@ def _run(tmp_path, *args) -> subprocess.CompletedProcess:
                            str(tmp_path)], capture_output=True, text=True, timeout=600)
 
 
+def _run_without_pictures(tmp_path, *args) -> subprocess.CompletedProcess:
+    """Where a test reads the transcripts and summary only (the beliefs run's pictures
+    are checked above)."""
+    return _run(tmp_path, *args, "--no-pictures")
+
+
 @pytest.fixture(scope="module")
 def beliefs_mission(tmp_path_factory):
     out = tmp_path_factory.mktemp("mission1")
@@ -168,7 +174,7 @@ def test_decide_pl_runs_a_mission_unchanged_and_home_is_answered_false(tmp_path)
     mission = (REPO / "data" / "scenarios" / "mission1.toml").read_text()
     short = tmp_path / "mission1.toml"
     short.write_text(mission.replace("max_decisions = 150", "max_decisions = 30"))
-    done = _run(tmp_path, str(short))
+    done = _run_without_pictures(tmp_path, str(short))
     summary = json.loads((tmp_path / "summary.json").read_text())
     rows = summary["per_goal"]
     assert [r["goal"] for r in rows][:2] == ["red", "blue"], done.stdout[-2000:]
@@ -211,7 +217,8 @@ def test_a_goal_not_reached_ends_the_mission_and_the_next_connection_starts_afre
     path.write_text(dump_scenario(scenario))
     server = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", str(path),
                                "--port", "0", "--runs", "2", "--out", str(tmp_path / "rec"),
-                               "--no-mcap"], stdout=subprocess.PIPE, text=True)
+                               "--no-mcap", "--no-pictures"], stdout=subprocess.PIPE,
+                              text=True)
     try:
         line = server.stdout.readline()
         host, port = line.split()[4].rsplit(":", 1)
@@ -282,7 +289,8 @@ def test_qbo_run_reports_a_mission_cut_short_without_blaming_the_program(tmp_pat
     which is the mission's end, not the program's failure."""
     path = tmp_path / "short.toml"
     path.write_text(dump_scenario(parse_scenario(MISSION + "\n[limits]\nmax_decisions = 2\n")))
-    done = _run(tmp_path / "rec", str(path), "--program", "prolog/beliefs.pl")
+    done = _run_without_pictures(tmp_path / "rec", str(path), "--program",
+                                 "prolog/beliefs.pl")
     assert done.returncode == 1, done.stderr
     assert "the decision program failed" not in done.stderr, done.stderr
     assert "budget_exhausted (goals red budget_exhausted)" in done.stdout, done.stdout[-500:]

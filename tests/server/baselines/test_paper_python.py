@@ -4,7 +4,7 @@ import pytest
 
 from server.actions.goal_executor import GoalExecutor
 from server.baselines.paper_python import run_in_process
-from server.run import run
+from server.run import RunOptions, run
 from server.wire.transcript import read_transcript
 from sim.generator import random_scenario
 from sim.scenario_file import dump_scenario, load_scenario
@@ -25,7 +25,7 @@ def test_python_rules_send_the_prolog_programs_operators(tmp_path, shared_runs, 
         source = tmp_path / f"{scenario.name}.toml"
         source.write_text(dump_scenario(scenario))
         paper = tmp_path / "paper"
-        run(str(source), scenario, paper)
+        run(str(source), scenario, paper, RunOptions(pictures=False))
     prolog = [text for _, side, text in read_transcript(paper / "transcript.txt")
               if side == "client"]
     executor = GoalExecutor.start(scenario, recognizer, None)

@@ -72,7 +72,7 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
     the base's odom->base_footprint on /tf, the head's joints on /tf and the fixed
     frames on /tf_static (server/ros/model.py: why not Debian's robot_state_publisher),
     camera_info for the eye; `rosparam`, `rostopic echo` and tf2 read them."""
-    server, watch, address = serve_watched(tmp_path)
+    server, watch, address = serve_watched(tmp_path, "--no-pictures")
     with interrupted_at_the_end(server, watch, tmp_path):
         client = connect_and_wait_for_node(address, watch)
         master = watch.wait_for("server.ros.master")
@@ -166,7 +166,7 @@ def test_a_ros_episode_is_live_for_a_foxglove_viewer(tmp_path):
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
                                "--out", str(tmp_path), "--runs", "1", "--live",
-                               "--live-port", "0"], cwd=REPO, env=ros_env(),
+                               "--live-port", "0", "--no-pictures"], cwd=REPO, env=ros_env(),
                               stdout=subprocess.PIPE, stderr=errors, text=True)
     watch = ProcessWatch(server)
     try:

@@ -76,7 +76,8 @@ def test_a_killed_server_takes_the_master_and_the_node_with_it(tmp_path):
 def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(tmp_path):
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--port", "0",
-                               "--out", str(tmp_path), "--no-mcap"], cwd=REPO, env=ros_env(),
+                               "--out", str(tmp_path), "--no-mcap", "--no-pictures"],
+                              cwd=REPO, env=ros_env(),
                               stdout=subprocess.PIPE, stderr=errors, text=True)
     watch = ProcessWatch(server)
     with interrupted_at_the_end(server, watch, tmp_path):
@@ -124,7 +125,8 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
     errors = (tmp_path.parent / f"{tmp_path.name}-serve.err").open("w")
     server = subprocess.Popen([*QBO, "serve", "experiment1", "--robot", "ros", "--lockstep",
                                "--port", "0", "--out", str(tmp_path), "--runs", "2",
-                               "--no-mcap"], cwd=REPO, env=ros_env(), stdout=subprocess.PIPE,
+                               "--no-mcap", "--no-pictures"], cwd=REPO, env=ros_env(),
+                              stdout=subprocess.PIPE,
                               stderr=errors, text=True)
     watch = ProcessWatch(server)
     try:
