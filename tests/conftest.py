@@ -41,9 +41,10 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
-    """Train the eye once, before any worker starts: in the controller (or the only
-    process without xdist).  Workers then load the saved model; without this, two
-    workers of a fresh clone would each train it for a quarter of a minute."""
+    """The eye, before any worker starts: in the controller (or the only process without
+    xdist).  It is committed (data/models/svm.npz), so this loads it; where it was
+    deleted, it is trained here once, and the workers load what this saved instead of
+    each training it for a quarter of a minute."""
     if not hasattr(session.config, "workerinput"):
         session.config.stash[SESSION_RECORD] = SessionRecord(session.config)
         load_or_train("svm")

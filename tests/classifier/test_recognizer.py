@@ -7,7 +7,7 @@ import pytest
 from classifier.dataset import load_image, load_manifest
 from classifier.evaluate import evaluate
 from classifier.features import proposals
-from classifier.recognizer import CLASSES, Recognizer, _fit, train, training_set
+from classifier.recognizer import CLASSES, Recognizer, _fit, model_path, train, training_set
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +39,23 @@ def test_training_is_reproducible_for_a_seed():
     assert np.array_equal(first.biases, second.biases)
     other = train("svm", seed=4, samples=subset)
     assert not np.array_equal(first.weights, other.weights)
+
+
+@pytest.mark.slow
+def test_the_committed_model_is_the_one_training_makes():
+    """data/models/svm.npz is committed, so that a fresh clone's first run (and `make
+    test`'s start, before its workers) need not train it: 20 s on one core.  Training
+    again from data/images gives it back (byte for byte on the machine that made it; the
+    tolerance is for another CPU's last bits in OpenCV's HOG).  `qbo train` rewrites it."""
+    committed = Recognizer.load(model_path("svm"))
+    trained = train("svm")
+    assert (committed.method, committed.classes) == (trained.method, trained.classes)
+    for name in ("weights", "biases"):
+        ours, theirs = getattr(committed, name), getattr(trained, name)
+        assert ours.shape == theirs.shape, (name, ours.shape, theirs.shape)
+        largest = float(np.max(np.abs(ours - theirs)))
+        assert np.allclose(ours, theirs, rtol=1e-4, atol=1e-6), \
+            f"{name} differ by up to {largest:g}: run `qbo train` and commit data/models/svm.npz"
 
 
 def test_saved_model_loads_and_answers_the_same(recognizer, test_images, tmp_path):
