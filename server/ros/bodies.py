@@ -128,20 +128,33 @@ class RealWorld:
 
     obstacles: list = []  # noqa: RUF012  (read only: none known)
 
-    def __init__(self, on_close: Callable[[], None], *, record: Record | None = None):
+    def __init__(self, on_close: Callable[[], None], *, record: Record | None = None,
+                 silence_s: float = 10.0):
         """`record`: the bag's writer, told each request as it is sent."""
         self._on_close = on_close
         self._record = record
-        # advertised now: the request, seconds later, reaches a subscriber connected by then
-        self._place = advertise(SIM_PLACE_OBSTACLE, String)
+        self.silence_s = silence_s
+        # advertised now, so that a standing simulator is connected when the request goes
+        # out; written at once (no queue's thread), ahead of the lockstep request after it
+        self._place = advertise(SIM_PLACE_OBSTACLE, String, queue_size=None)
 
     def body_name(self, name: str) -> str:
         return name
 
     def add_obstacle(self, box: Box, *, placed: bool = False) -> str:
-        """Ask for `box` (world frame, as the robot believes it) and return at once: the
-        robot finds out whether it stands by its sonars, as on a real floor."""
+        """Ask for `box` (world frame, as the robot believes it) and return: the robot
+        finds out whether it stands by its sonars, as on a real floor.  A subscriber the
+        master knows of (a standing simulator) is waited for, up to `silence_s`, until
+        it is connected: rospy drops a message published before, and in lockstep the
+        first look, which may see the target, comes a fraction of a wall second after
+        the start (a fresh clone's make test, an idle machine: the obstacle was never
+        placed).  With nobody subscribed (a real room) it goes out at once."""
         message = String(json.dumps(box_fields(box)))
+        subscribers = _subscribers_of(SIM_PLACE_OBSTACLE)
+        give_up = time.monotonic() + self.silence_s
+        while self._place.get_num_connections() < subscribers \
+                and time.monotonic() < give_up:
+            time.sleep(0.005)
         self._place.publish(message)
         if self._record is not None:
             self._record(SIM_PLACE_OBSTACLE, message, rospy.Time.now())
@@ -228,6 +241,14 @@ def odom_delivery(robot: RosQbo, within_s: float = 5.0) -> dict:
     while heard() < said["odom"] and time.monotonic() < give_up:
         time.sleep(0.01)
     return {"published": said["odom"], "heard": heard()}
+
+
+def _subscribers_of(topic: str) -> int:
+    """How many nodes the master lists as subscribing to `topic`."""
+    import rosgraph.masterapi
+
+    _, subscribed, _ = rosgraph.masterapi.Master(rospy.get_name()).getSystemState()
+    return next((len(nodes) for name, nodes in subscribed if name == topic), 0)
 
 
 def _await(condition: Callable[[], bool], within_s: float, failure: str) -> None:

@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import sys
+import time
 
 import pytest
 import yaml
@@ -19,6 +21,7 @@ from tests.ros_runs import (
     ROS_TOPICS,
     assert_same_run,
     event_kinds,
+    kill_unfinished,
     operators,
     own_master,
     qbo_run,
@@ -153,3 +156,44 @@ def test_attached_the_event_s_obstacle_is_asked_for_and_a_standing_simulator_pla
              for kind in event_kinds(tmp_path / "run")]
     assert asked == event_kinds(sim.folder), (asked, event_kinds(sim.folder))
     watch.assert_all_gone()
+
+
+# an attached run's world (server/ros/bodies.py), made and asked at once, in a process of
+# its own: rospy's node is one a process
+ASK_AT_ONCE = """
+import rospy
+from server.ros.bodies import RealWorld
+from sim.scenario import Box
+rospy.init_node("operator", disable_signals=True)
+RealWorld(lambda: None).add_obstacle(Box(1.0, 0.0, (0.3, 0.6, 0.4)), placed=True)
+"""
+
+
+def _placed(env) -> int:
+    echoed = ros_tool(env, "rostopic", "echo", "-n", "1", SIM_WORLD).split("\n---")[0]
+    return sum(o["placed"] for o in json.loads(yaml.safe_load(echoed)["data"])["obstacles"])
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_an_obstacle_asked_for_as_soon_as_the_world_is_made_is_placed(tmp_path):
+    """In lockstep, experiment 2's first look (0.25 s of robot time) came a fraction of
+    a wall second after the run's world was made, and its request for the obstacle went
+    out on a publisher the standing simulator was not yet connected to: rospy dropped it
+    (a fresh clone's make test on an idle machine; the robot met no obstacle).  The
+    request now waits for the subscriber the master knows of."""
+    master, env = own_master(tmp_path)
+    node = None
+    try:
+        node = subprocess.Popen([*QBO, "sim-node", "experiment2", "--lockstep",
+                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
+                                stdout=subprocess.PIPE, text=True)
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        subprocess.run([sys.executable, "-c", ASK_AT_ONCE], cwd=REPO, env=env, check=True,
+                       timeout=60)
+        give_up = time.monotonic() + 30  # the node places between requests
+        while (placed := _placed(env)) == 0 and time.monotonic() < give_up:
+            time.sleep(0.2)
+        assert placed == 1, "the request was lost"
+    finally:
+        kill_unfinished(node, master)
