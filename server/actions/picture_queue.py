@@ -11,9 +11,10 @@ import pickle
 import sys
 import tempfile
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from sim.host.lifetime import ignore_ctrl_c_and_end_with_parent
+from sim.host.lifetime import children_ignore_ctrl_c, ignore_ctrl_c_and_end_with_parent
 from sim.scenario import Box, Scenario
 
 
@@ -40,9 +41,10 @@ class PictureQueue:
     first picture) and stopped, by `close`, after every picture handed over is written.
 
     The data goes through a file, and only its name through the pool's pipe: a snapshot
-    is 230 kB, and when the drawing process dies (a terminal's Ctrl-C can reach it
-    while it starts, before it ignores SIGINT) with the pipe full, Python 3.11's pool
+    is 230 kB, and when the drawing process dies (killed, out of memory; a Ctrl-C no
+    longer can: it is born ignoring SIGINT) with the pipe full, Python 3.11's pool
     never finishes shutting down (CPython gh-94777, fixed in 3.12): the server hung.
+    A pool whose process died is replaced at the next picture.
     """
 
     def __init__(self):
@@ -54,10 +56,11 @@ class PictureQueue:
         matplotlib (about as long as drawing) overlaps the first run instead of
         following it.  Once; later calls do nothing."""
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_start_drawing,
-                                             initargs=(os.getpid(),))
-            self._pool.submit(int)  # a pool starts its process on the first task
+            with children_ignore_ctrl_c():  # a Ctrl-C must not end it while it imports
+                self._pool = ProcessPoolExecutor(
+                    1, mp_context=multiprocessing.get_context("spawn"),
+                    initializer=_start_drawing, initargs=(os.getpid(),))
+                self._pool.submit(int)  # a pool starts its process on the first task
 
     def draw(self, out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
              track: list, events: list[dict], snapshots: list[tuple[str, object]],
@@ -68,8 +71,14 @@ class PictureQueue:
         with os.fdopen(descriptor, "wb") as data:
             pickle.dump((out_dir, scenario, obstacles, track, events, snapshots, str(status)),
                         data, protocol=pickle.HIGHEST_PROTOCOL)
-        self._pending.append((Path(data_path), out_dir,
-                              self._pool.submit(_draw_in_this_process, data_path)))
+        try:
+            drawing = self._pool.submit(_draw_in_this_process, data_path)
+        except BrokenProcessPool:  # its process died (killed, out of memory): a new one
+            self._pool.shutdown(wait=True)
+            self._pool = None
+            self.start()
+            drawing = self._pool.submit(_draw_in_this_process, data_path)
+        self._pending.append((Path(data_path), out_dir, drawing))
 
     def wait(self) -> None:
         """Block until every queued picture is written; a failure is reported on stderr

@@ -8,9 +8,12 @@ for a signal when its parent dies (Linux's PR_SET_PDEATHSIG).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import signal
+import threading
+from collections.abc import Iterator
 
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
@@ -36,4 +39,25 @@ def ignore_ctrl_c_and_end_with_parent(parent_pid: int) -> None:
     its task queue would otherwise wait forever."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     end_with_parent(parent_pid)
+
+
+@contextlib.contextmanager
+def children_ignore_ctrl_c() -> Iterator[None]:
+    """Start helper processes inside: they are born with SIGINT ignored, so a Ctrl-C
+    that comes while one imports, before its initializer could ignore it, does not end
+    it.  A terminal's Ctrl-C went to a drawing process half started, which died with a
+    KeyboardInterrupt traceback and left its pool broken (make test, Ctrl-C at the start
+    of a run).  An ignored signal stays ignored through exec, and Python then installs
+    no KeyboardInterrupt of its own; a blocked one did not stay blocked in the spawned
+    interpreter (measured: SigBlk clear in its initializer).  This process ignores
+    Ctrl-C only while it forks and execs (milliseconds); outside the main thread, where
+    Python cannot change handlers, nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 

@@ -78,6 +78,24 @@ def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
     return summary
 
 
+@pytest.mark.parametrize("after_s", [0.05, 0.1])
+def test_ctrl_c_while_the_drawing_process_starts_ends_the_server_without_a_traceback(
+        tmp_path, after_s):
+    """The server starts its drawing process as it begins to listen; a Ctrl-C while that
+    process imports (within about 0.2 s here) killed it with a KeyboardInterrupt
+    traceback and broke its pool (4 of 8 such stops, before it was born ignoring
+    SIGINT: sim/host/lifetime.py's children_ignore_ctrl_c)."""
+    log = tmp_path / "serve.log"
+    server = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "experiment1",
+                               "--port", "0", "--out", str(tmp_path / "rec"), "--runs", "1"],
+                              stdout=subprocess.PIPE, stderr=log.open("w"), text=True,
+                              start_new_session=True)
+    assert server.stdout.readline().startswith("qbo serve: listening on"), log.read_text()
+    time.sleep(after_s)
+    assert _stop(server, signal.SIGINT, group=True, log=log) == 130, log.read_text()
+    assert "Traceback" not in log.read_text(), log.read_text()
+
+
 @pytest.mark.parametrize("after", [0, 2, 4, 6, 8])
 def test_ctrl_c_on_qbo_run_at_any_decision_leaves_a_whole_interrupted_record(tmp_path, after):
     """Experiment 1 takes 10 decisions: stopped once `after` of them are in the trace."""
