@@ -115,6 +115,8 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
           f"{'' if ros is None else ', robot over ROS at ' + session.master_uri})", flush=True)
     missions = 0
     pictures = PictureQueue()
+    # a real robot's record has no truth to draw
+    drawn = pictures if options.pictures and (ros is None or ros.simulate) else None
     view = None if options.live is None else start_live_view(options.live,
                                                               options.allow_remote)
     if options.ready_fd is not None:
@@ -134,8 +136,6 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
         else:
             recorder = None if mcap_path is None else mcap_recorder(mcap_path, about)
         body = None if ros is None else mission_body(session, scenario, ros, folder)
-        # a real robot's record has no truth to draw
-        drawn = pictures if options.pictures and (ros is None or ros.simulate) else None
         return GoalExecutor.start(scenario, recognizer, folder, gui=options.gui, pictures=drawn,
                           observer=recorder, body=body)
 
@@ -179,8 +179,7 @@ def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> No
         if current is None and runs is not None and missions >= runs:
             server.close()  # the last mission is over: serve() returns
 
-    if out is not None and options.pictures and (ros is None or ros.simulate):
-        # the runs will have pictures
+    if out is not None and drawn is not None:  # the runs will have pictures
         pictures.start()
     try:
         server.serve(episode)

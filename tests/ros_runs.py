@@ -130,8 +130,7 @@ def qbo_run(args: list[str], out: Path, env: dict[str, str] | None = None,
              timeout_s: float = 240) -> tuple[subprocess.CompletedProcess, ProcessWatch]:
     """`qbo run ARGS --out OUT`, watched; without pictures, which no ROS test reads."""
     process = subprocess.Popen([*QBO, "run", *args, "--out", str(out), "--no-pictures"],
-                               cwd=REPO,
-                               env=env or ros_env(), stdout=subprocess.PIPE,
+                               cwd=REPO, env=env or ros_env(), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     watch = ProcessWatch(process)
     try:

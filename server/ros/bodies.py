@@ -151,10 +151,7 @@ class RealWorld:
         placed).  With nobody subscribed (a real room) it goes out at once."""
         message = String(json.dumps(box_fields(box)))
         subscribers = _subscribers_of(SIM_PLACE_OBSTACLE)
-        give_up = time.monotonic() + self.silence_s
-        while self._place.get_num_connections() < subscribers \
-                and time.monotonic() < give_up:
-            time.sleep(0.005)
+        _wait_until(lambda: self._place.get_num_connections() >= subscribers, self.silence_s)
         self._place.publish(message)
         if self._record is not None:
             self._record(SIM_PLACE_OBSTACLE, message, rospy.Time.now())
@@ -251,9 +248,16 @@ def _subscribers_of(topic: str) -> int:
     return next((len(nodes) for name, nodes in subscribed if name == topic), 0)
 
 
-def _await(condition: Callable[[], bool], within_s: float, failure: str) -> None:
+def _wait_until(condition: Callable[[], bool], within_s: float) -> bool:
+    """Poll `condition` every 5 ms for at most `within_s` wall seconds; whether it held."""
     give_up = time.monotonic() + within_s
     while not condition():
         if time.monotonic() > give_up:
-            raise RobotLost(f"{failure} within {within_s:g} s")
+            return False
         time.sleep(0.005)
+    return True
+
+
+def _await(condition: Callable[[], bool], within_s: float, failure: str) -> None:
+    if not _wait_until(condition, within_s):
+        raise RobotLost(f"{failure} within {within_s:g} s")
