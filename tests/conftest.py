@@ -67,7 +67,8 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Tests that share a module-scoped fixture (a whole run read back by several tests)
-    go to one xdist worker together: else each worker would make it again."""
+    go to one xdist worker together: else each worker would make it again.  And the
+    long tests (slow, ros, dask) run before the quick ones."""
     for item in items:
         definitions = getattr(item, "_fixtureinfo", None)
         if definitions is None:
@@ -76,6 +77,14 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             for fixture in definitions.name2fixturedefs.get(name, ()):
                 if fixture.scope == "module" and not item.get_closest_marker("xdist_group"):
                     item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}.{name}"))
+    # The long tests first.  xdist's loadgroup scheduler hands out the groups first
+    # (the largest first) and then the single tests in collection order, two queued on
+    # each worker; the property test's shards, collected late and 15-40 s each, came
+    # last and queued behind one another on one worker, which ran on alone for 34 s
+    # while the other two were done (a per-test timeline of `make test`).  Run first,
+    # the long ones leave the quick ones to even out the end.
+    items.sort(key=lambda item: not any(item.get_closest_marker(mark)
+                                        for mark in ("slow", "ros", "dask")))
 
 
 @pytest.fixture(scope="session")
