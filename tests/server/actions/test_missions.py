@@ -271,7 +271,7 @@ def test_goal_success_counts_reached_tried_and_planned():
 
 @pytest.mark.slow
 def test_a_short_mission_evaluation_records_per_goal_success(tmp_path):
-    jobs = plan_jobs(["mission"], 1, 2, ["beliefs"], [1.0])
+    jobs = plan_jobs(["mission"], 1, 3, ["beliefs"], [1.0])  # seed 3: four goals, 258 s robot time
     summary = evaluate(jobs, tmp_path, EvalOptions(jobs=1), progress=None)
     row = summary["table"][0]
     assert row["suite"] == "mission" and row["runs"] == 1
