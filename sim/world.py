@@ -44,6 +44,11 @@ class _Client(BulletClient):
 
 
 PHYSICS_STEP_S = 1.0 / 240.0  # PyBullet's default step; stable for wheel contacts
+# PyBullet's default solver iterations, kept: `qbo bench --part solver` (2-core Xeon,
+# 2026-12-18, docs/bench/solver.json) put a 20 s drive in the open within 0.17 mm of 400
+# iterations' path (7.7 mm at 10) and one that runs into an obstacle within 28 mm (201 mm
+# at 10); a step at 10 costs 0.6-0.8 of one at 50: too little saved for what it changes
+SOLVER_ITERATIONS = 50
 # Half the floor's side: farther than a robot wandering at 0.2 m/s goes in a goal's
 # default budget of 600 s robot time (a mission's lost goal must not drive off it).
 FLOOR_HALF_M = 150.0
@@ -90,6 +95,7 @@ class World:
         b = self.bullet
         b.setGravity(0, 0, -9.81)
         b.setTimeStep(PHYSICS_STEP_S)
+        b.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS)
         self.scenario = scenario
         self.light = Light()
         floor_half = [FLOOR_HALF_M, FLOOR_HALF_M, 0.05]

@@ -14,7 +14,7 @@ from dataclasses import asdict
 from datetime import UTC, datetime
 from pathlib import Path
 
-from server.bench.body import bench_body, bench_eye
+from server.bench.body import bench_body, bench_eye, bench_solver
 from server.bench.evaluation import bench_evaluation, bench_scaling, bench_suite
 from server.bench.experiment import bench_experiment, bench_mcap
 from server.bench.listener import bench_listener
@@ -28,6 +28,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "protocol": bench_protocol,
     "listener": bench_listener,
     "body": bench_body,
+    "solver": bench_solver,
     "eye": bench_eye,
     "experiment": bench_experiment,
     "mcap": bench_mcap,

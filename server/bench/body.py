@@ -1,5 +1,5 @@
-"""`--part body` and `--part eye`: the PyBullet body's physics and camera, the recogniser's
-cost per image.
+"""`--part body`, `--part solver` and `--part eye`: the PyBullet body's physics and camera,
+what the physics solver's iterations cost and buy, the recogniser's cost per image.
 """
 
 from __future__ import annotations
@@ -66,6 +66,68 @@ def bench_body() -> list[Row]:
         rows.append(Row("body", f"camera image {width}x{height}", ms, "ms/image",
                         f"<= {goal}" if goal else "", None, ms <= goal if goal else None))
     world.close()
+    return rows
+
+
+# (linear m/s, angular rad/s, seconds): driving and turning in the open; the second drive
+# runs into experiment 1's obstacle at 3.55 s and scrapes along it
+SOLVER_DRIVES = {
+    "free drive": ((0.2, 0, 4), (0, 0.6, 3), (0.25, -0.2, 6), (0, 0, 1), (-0.1, 0, 2),
+                   (0, -1.0, 4)),
+    "drive into the obstacle": ((0.2, 0, 4), (0, 0.6, 3), (0.25, -0.2, 6), (0, 0, 1),
+                                (-0.1, 0, 2)),
+}
+REFERENCE_ITERATIONS = 400  # far past convergence: the solution the others are held to
+
+
+def _solver_drive(scenario, drive, iterations: int) -> tuple[list, float]:
+    """The true poses of a scripted drive with PyBullet's solver at `iterations`, and
+    the wall seconds per physics step."""
+    from sim.disturbances import Disturbances
+    from sim.qbo import SimQbo
+    from sim.world import World
+
+    world = World(scenario)
+    world.bullet.setPhysicsEngineParameter(numSolverIterations=iterations)
+    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    poses, started = [], time.perf_counter()
+    for linear, angular, seconds in drive:
+        robot.set_base_velocity(linear, angular)
+        for _ in range(round(seconds / robot.control_period_s)):
+            robot.tick()
+            poses.append(robot.true_pose())
+    elapsed = time.perf_counter() - started
+    world.close()
+    return poses, elapsed / (len(poses) * robot.steps_per_tick)
+
+
+def bench_solver(iterations: tuple[int, ...] = (10, 20, 50, 100)) -> list[Row]:
+    """PyBullet's solver iterations (sim/world.py keeps its default, 50): the cost of a
+    physics step and how far the robot's path lies from the converged one
+    (REFERENCE_ITERATIONS), in the open and against an obstacle.  The ratio is the
+    step's cost to that at 50."""
+    import math
+    from dataclasses import replace
+
+    from sim.scenario_file import load_scenario
+    from sim.world import SOLVER_ITERATIONS
+
+    scenario = load_scenario("experiment1")
+    worlds = {"free drive": replace(scenario, targets=(), obstacles=(), distractors=()),
+              "drive into the obstacle": scenario}
+    rows = []
+    for name, drive in SOLVER_DRIVES.items():
+        reference, _ = _solver_drive(worlds[name], drive, REFERENCE_ITERATIONS)
+        costs, errors = {}, {}
+        for n in iterations:
+            poses, costs[n] = _solver_drive(worlds[name], drive, n)
+            errors[n] = max(math.dist(a[:2], b[:2]) for a, b in zip(poses, reference,
+                                                                    strict=True))
+        for n in iterations:
+            rows += [Row("solver", f"{name}, {n} iterations: a physics step", costs[n] * 1e6,
+                         "us", "", costs[n] / costs[SOLVER_ITERATIONS]),
+                     Row("solver", f"{name}, {n} iterations: farthest from "
+                                   f"{REFERENCE_ITERATIONS}'s path", errors[n] * 1000, "mm")]
     return rows
 
 
