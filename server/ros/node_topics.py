@@ -57,18 +57,23 @@ class NodeTopics:
             ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
             ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
         self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
-        # in lockstep the small messages are written at once, in this thread (rospy's
-        # queues hand each to a thread of its own: 1.9 ms a sonar request instead of
-        # 0.6); the world waits for the controller anyway.  The image keeps its queue: a
-        # slow viewer must not hold the world
-        at_once = {"queue_size": None} if lockstep else {}
+        # The small messages are written at once, in this thread.  rospy's queues hand
+        # each to a writer thread and yield to it (time.sleep(0) in QueuedConnection.
+        # write_data): in lockstep 1.9 ms a sonar request instead of 0.6; free-running, a
+        # quarter of the node's wall time (cProfile: 2.3 of 9.9 s in experiment 1), and
+        # experiment 1 and 2 ran 14.3x real time instead of 10.3x (medians of six runs
+        # each, alternated, 2-core Xeon, 2026-12-18).  The price: a subscriber that stops
+        # reading (a suspended `rostopic echo`) holds the world once its socket's buffers
+        # are full, some megabytes later.  The image keeps its queue: a slow viewer of
+        # the dearest message must not hold the world
+        at_once = {"queue_size": None}
         self._clock = advertise("/clock", Clock, **at_once)
         self._odom = advertise(topic.odom, Odometry, **at_once)
         self._joints = advertise(topic.joint_states, JointState, **at_once)
         self._sonars = [advertise(name, PointCloud, **at_once) for name in topic.sonars]
         self._camera = advertise(topic.image, Image, queue_size=1)
         self._camera_info = advertise(topic.camera_info, CameraInfo, queue_size=1)
-        self._tf = advertise("/tf", TFMessage, **(at_once or {"queue_size": 100}))
+        self._tf = advertise("/tf", TFMessage, **at_once)
         # the model and its joints' frames, as a robot's bring-up gives them (model.py)
         description = robot_description(interface)
         rospy.set_param("/robot_description", description)
