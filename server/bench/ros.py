@@ -60,8 +60,8 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
     rows = [Row("ros", "experiment 1 --robot sim, real-time factor in the episode (median)",
                 rtf("sim", False), "x real time"),
             Row("ros", "experiment 1 --robot ros, real-time factor in the episode",
-                rtf("ros", False), "x real time", ">= 10", rtf("ros", False) / rtf("sim", False),
-                rtf("ros", False) >= 10),
+                rtf("ros", False), "x real time", ">= 15", rtf("ros", False) / rtf("sim", False),
+                rtf("ros", False) >= 15),  # issue 25's goal
             Row("ros", "experiment 1 --robot sim, real-time factor command to exit",
                 rtf("sim", True), "x real time"),
             Row("ros", "experiment 1 --robot ros, command to exit (master, node included)",
