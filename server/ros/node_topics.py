@@ -61,8 +61,9 @@ class NodeTopics:
         # each to a writer thread and yield to it (time.sleep(0) in QueuedConnection.
         # write_data): in lockstep 1.9 ms a sonar request instead of 0.6; free-running, a
         # quarter of the node's wall time (cProfile: 2.3 of 9.9 s in experiment 1), and
-        # experiment 1 and 2 ran 14.3x real time instead of 10.3x (medians of six runs
-        # each, alternated, 2-core Xeon, 2026-12-18).  The price: a subscriber that stops
+        # `qbo run experiment1|2 --robot ros`, seeds 1-3, ran 14.3x real time instead of
+        # 10.3x (medians of six runs each, alternated with the queued publishers, 2-core
+        # Xeon, 2026-12-18).  The price: a subscriber that stops
         # reading (a suspended `rostopic echo`) holds the world once its socket's buffers
         # are full, some megabytes later.  The image keeps its queue: a slow viewer of
         # the dearest message must not hold the world
