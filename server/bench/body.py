@@ -115,6 +115,7 @@ def bench_solver(iterations: tuple[int, ...] = (10, 20, 50, 100)) -> list[Row]:
     scenario = load_scenario("experiment1")
     worlds = {"free drive": replace(scenario, targets=(), obstacles=(), distractors=()),
               "drive into the obstacle": scenario}
+    iterations = tuple(sorted({*iterations, SOLVER_ITERATIONS}))  # the ratios' reference
     rows = []
     for name, drive in SOLVER_DRIVES.items():
         reference, _ = _solver_drive(worlds[name], drive, REFERENCE_ITERATIONS)

@@ -63,10 +63,10 @@ class NodeTopics:
         # quarter of the node's wall time (cProfile: 2.3 of 9.9 s in experiment 1), and
         # `qbo run experiment1|2 --robot ros`, seeds 1-3, ran 14.3x real time instead of
         # 10.3x (medians of six runs each, alternated with the queued publishers, 2-core
-        # Xeon, 2026-12-18).  The price: a subscriber that stops
-        # reading (a suspended `rostopic echo`) holds the world once its socket's buffers
-        # are full, some megabytes later.  The image keeps its queue: a slow viewer of
-        # the dearest message must not hold the world
+        # Xeon, 2026-12-18).  The price: a subscriber that stops reading (a suspended
+        # `rostopic echo`) holds the world once its socket's buffers are full, some
+        # megabytes later.  The image keeps its queue: a slow viewer of the dearest
+        # message must not hold the world
         at_once = {"queue_size": None}
         self._clock = advertise("/clock", Clock, **at_once)
         self._odom = advertise(topic.odom, Odometry, **at_once)
