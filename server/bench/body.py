@@ -9,13 +9,22 @@ import time
 from server.bench.rows import Row
 
 
-def _physics_steps_per_s(scenario, seconds: float) -> float:
+def _robot_in(scenario, solver_iterations: int | None = None):
+    """(world, robot): the scenario's world and its simulated Q.bo, disturbed as the
+    scenario says; `solver_iterations` other than sim/world.py's, set before the robot."""
     from sim.disturbances import Disturbances
     from sim.qbo import SimQbo
     from sim.world import World
 
     world = World(scenario)
-    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    if solver_iterations is not None:
+        world.bullet.setPhysicsEngineParameter(numSolverIterations=solver_iterations)
+    return world, SimQbo(world, scenario.robot,
+                         Disturbances(scenario.seed, scenario.noise_scale))
+
+
+def _physics_steps_per_s(scenario, seconds: float) -> float:
+    world, robot = _robot_in(scenario)
     robot.set_base_velocity(0.2, 0.3)
     ticks = round(seconds / robot.control_period_s)
     started = time.perf_counter()
@@ -42,10 +51,8 @@ def machine_pace(seconds: float = 20.0) -> float:
 def bench_body() -> list[Row]:
     """Physics steps/s and real-time factor in experiment 1's world; camera ms per image."""
 
-    from sim.disturbances import Disturbances
-    from sim.qbo import SimQbo
     from sim.scenario_file import load_scenario
-    from sim.world import PHYSICS_STEP_S, World
+    from sim.world import PHYSICS_STEP_S
 
     scenario = load_scenario("experiment1")
     rate = _physics_steps_per_s(scenario, 60.0)
@@ -55,8 +62,7 @@ def bench_body() -> list[Row]:
             Row("body", "physics, experiment 1 world", rate, "steps/s", "", rate / ceiling),
             Row("body", "real-time factor, experiment 1", rtf, "x real time", ">= 30",
                 None, rtf >= 30)]
-    world = World(scenario)
-    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    world, robot = _robot_in(scenario)
     view, projection = robot.eye_matrices()
     for width, height, goal in ((160, 120, 5.0), (320, 240, None)):
         started = time.perf_counter()
@@ -83,13 +89,7 @@ REFERENCE_ITERATIONS = 400  # far past convergence: the solution the others are 
 def _solver_drive(scenario, drive, iterations: int) -> tuple[list, float]:
     """The true poses of a scripted drive with PyBullet's solver at `iterations`, and
     the wall seconds per physics step."""
-    from sim.disturbances import Disturbances
-    from sim.qbo import SimQbo
-    from sim.world import World
-
-    world = World(scenario)
-    world.bullet.setPhysicsEngineParameter(numSolverIterations=iterations)
-    robot = SimQbo(world, scenario.robot, Disturbances(scenario.seed, scenario.noise_scale))
+    world, robot = _robot_in(scenario, iterations)
     poses, started = [], time.perf_counter()
     for linear, angular, seconds in drive:
         robot.set_base_velocity(linear, angular)
