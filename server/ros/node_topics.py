@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import time
 from collections.abc import Callable
 
@@ -43,6 +44,37 @@ from sim.robot import SONAR_MAX_M
 from sim.world import World
 
 
+class FrameRequests:
+    """Who asked the camera for a frame: the controllers (/qbo_sim/camera_request, by
+    caller id).  `ask` runs in a subscriber's callback thread, `take` and `viewers` in
+    the physics loop's.  A controller stays subscribed to the image and gets its frames
+    on request only: the capped stream is for the other subscribers (rviz, `rostopic
+    hz`), the viewers."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._waiting: set[str] = set()
+        self._askers: set[str] = set()  # every caller id that ever asked
+
+    def ask(self, caller_id: str) -> None:
+        with self._lock:
+            self._waiting.add(caller_id)
+            self._askers.add(caller_id)
+
+    def take(self, subscribers: set[str]) -> bool:
+        """The waiting askers among the image's `subscribers` are served by the next
+        frame (and forgotten): True if there are any.  One whose subscription has not
+        reached this node yet keeps waiting (a frame sent now would miss it)."""
+        with self._lock:
+            served = self._waiting & subscribers
+            self._waiting -= served
+        return bool(served)
+
+    def viewers(self, subscribers: set[str]) -> set[str]:
+        with self._lock:
+            return subscribers - self._askers
+
+
 class NodeTopics:
     """The node's publishers, the model on the parameter server, and what was sent."""
 
@@ -57,6 +89,7 @@ class NodeTopics:
             ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
             ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
         self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
+        self.frame_requests = FrameRequests()
         # The small messages are written at once, in this thread.  rospy's queues hand
         # each to a writer thread and yield to it (time.sleep(0) in QueuedConnection.
         # write_data): in lockstep 1.9 ms a sonar request instead of 0.6; free-running, a
@@ -106,11 +139,10 @@ class NodeTopics:
         self._clock.publish(Clock(clock=stamp))
 
     def sensors(self, robot: SimQbo, now_s: float, *, tick: int = 0,
-                everything: bool = False, sonars: bool = True,
-                frame_asked: Callable[[], bool]) -> None:
+                everything: bool = False, sonars: bool = True) -> None:
         """What is due at node tick `tick`, at ROS time `now_s` (`everything`: all but
         the camera, for a standing world; `sonars` False: no reading, which would draw
-        noise); `frame_asked()` takes the controller's request for a frame."""
+        noise)."""
         def due(name: str) -> bool:
             return everything or tick % self._every[name] == 0
 
@@ -145,25 +177,28 @@ class NodeTopics:
         if sonars and due("sonar"):
             self.sonar_readings(robot.sonar_ranges(), stamp)
         if not everything and due("camera"):
-            if self._frame_wanted(frame_asked):
+            if self._frame_wanted():
                 self.image(robot.camera_image(), stamp)
-            elif self._viewer_due("info", self._camera_info):  # for the bag, `rostopic echo`
+            elif self._camera_info.get_num_connections() and self._viewer_due("info"):
+                # for the bag, `rostopic echo`
                 self._camera_info.publish(camera_info_message(stamp, topic.camera_frame))
 
-    def _frame_wanted(self, frame_asked: Callable[[], bool]) -> bool:
-        """A frame at this camera tick: asked for by the controller, or due to the
-        other subscribers by the wall-clock cap (in lockstep only by a request)."""
+    def _frame_wanted(self) -> bool:
+        """A frame at this camera tick: asked for by a controller, or due to the viewers
+        by the wall-clock cap (in lockstep only by a lockstep request)."""
         if self.lockstep or self._camera.get_num_connections() == 0:
             return False
-        return self._viewer_due("frame", self._camera, frame_asked())
+        subscribers = _subscribers(self._camera)
+        if self.frame_requests.take(subscribers):
+            self._last_sent_wall["frame"] = time.perf_counter()  # the viewers get it too
+            return True
+        return bool(self.frame_requests.viewers(subscribers)) and self._viewer_due("frame")
 
-    def _viewer_due(self, what: str, publisher, asked: bool = False) -> bool:
-        """`what` (a frame, camera_info alone) is due to `publisher`'s subscribers:
-        asked for, or 1/viewer_fps wall seconds after the last one."""
-        if publisher.get_num_connections() == 0:
-            return False
+    def _viewer_due(self, what: str) -> bool:
+        """`what` (a frame, camera_info alone) is due to its viewers: 1/viewer_fps wall
+        seconds after the last one."""
         now = time.perf_counter()
-        if asked or now - self._last_sent_wall[what] >= 1.0 / self.viewer_fps:
+        if now - self._last_sent_wall[what] >= 1.0 / self.viewer_fps:
             self._last_sent_wall[what] = now
             return True
         return False
@@ -204,3 +239,9 @@ class NodeTopics:
         obstacles = [{"name": world.body_name(body), "box": box_fields(box),
                       "placed": placed} for body, box, placed in world.obstacles]
         self._world.publish(String(json.dumps({"obstacles": obstacles})))
+
+
+def _subscribers(publisher) -> set[str]:
+    """The caller ids of a publisher's subscribers, as the node's getBusInfo (what
+    `rosnode info` shows) reports them; rospy's Publisher has no public call for them."""
+    return {endpoint for _id, endpoint, *_rest in publisher.impl.get_stats_info()}

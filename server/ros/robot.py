@@ -5,8 +5,8 @@ control tick, as a base driver's watchdog wants; /cmd_joints when the head is mo
 readings are the latest message of each topic; a tick waits for ROS time to reach the next
 control period, so it follows /clock where /use_sim_time is set and the wall clock on a
 real robot.  The odometry is made relative to where it stood when the mission began (a
-real /odom starts wherever the driver was started).  The camera is subscribed to while it
-is used (images are large, and a simulated camera renders only for a subscriber), and an
+real /odom starts wherever the driver was started).  The camera is subscribed to from the
+first image on and each image is asked for (a simulated camera renders only those); an
 image is always one taken after it was asked for: the head has stopped where it is
 looking.
 
@@ -65,6 +65,9 @@ SENSOR_QUEUE = 1000
 # driver publishes only echoes (srf10_controller.cpp); 2.5 periods, so that one reading
 # lost on the way is not taken for no echo (0.5 s at the SRF10s' 5 Hz)
 NO_ECHO_AFTER_PERIODS = 2.5
+# wall seconds between requests for a frame (/qbo_sim/camera_request) while none comes:
+# a simulated camera renders one in some 12 ms, and sends it at its next camera tick
+FRAME_REASK_S = 0.25
 
 
 class RosQbo:
@@ -312,25 +315,34 @@ class RosQbo:
                      else reading[0] for reading in readings)
 
     def camera_image(self) -> np.ndarray:
-        """The first image stamped at or after now (wall-time bound: `silence_s`)."""
+        """The first image stamped at or after now (wall-time bound: `silence_s`).  The
+        camera is subscribed to from the first image on, until `close`: a subscription
+        made anew for each image left the simulated camera sending to the one closing
+        (a frame lost, 0.2 s of wall time in half the looks, 4-7 s of robot time at 20x
+        real time).  On a real robot that costs the stream's transport (its 30 frames a
+        second are received, only the one asked for is used)."""
         started = time.perf_counter()
         asked = rospy.get_rostime()
+        give_up = time.monotonic() + self.silence_s
         if self._camera is None:
             self._camera = subscribe(self.interface.image, Image, self._on_image,
                                      queue_size=1, buff_size=IMAGE_BUFF_BYTES)
-        self._frame_request.publish(Empty())
-        give_up = time.monotonic() + self.silence_s
-        with self._lock:
+            # a simulated camera serves a request on a connection it has; a real one streams
+            while self._camera.get_num_connections() == 0 and time.monotonic() < give_up:
+                time.sleep(0.002)
+        ask_at = time.monotonic()
+        with self._lock:  # notified at each message of any sensor
             while self._image is None or self._image.header.stamp < asked:
-                if time.monotonic() > give_up:
+                now = time.monotonic()
+                if now > give_up:
                     raise RobotLost(f"no image on {self.interface.image} within "
                                     f"{self.silence_s:g} s")
-                self._lock.wait(0.05)
+                if now >= ask_at:  # again while none comes: a request can cross a
+                    # subscription that has not reached the camera's node yet
+                    self._frame_request.publish(Empty())
+                    ask_at = now + FRAME_REASK_S
+                self._lock.wait(ask_at - now)
             message = self._image
-        # off again: a simulated camera renders (some 12 ms of wall time a frame) only
-        # for a subscriber, and a look asks for an image every third of a second or so
-        self._camera.unregister()
-        self._camera = None
         self._write(self.interface.image, message, message.header.stamp)
         self.wall_s["camera"] += time.perf_counter() - started
         return image_of(message)

@@ -21,10 +21,13 @@ as it can (or at most `--real-time-factor` times real time): a controller that i
 sees the robot move on, as on a real one.  The camera is rendered only while someone
 subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of wall time,
 so at 15x real time every frame of a 30 fps camera would halve the simulation's speed.  A
-frame the controller asks for (/qbo_sim/camera_request) is rendered at the next camera
-tick; other subscribers (rviz, image_view, `rostopic hz`) get at most `~viewer_fps`
-frames per wall second (a private parameter, default 5), shared by all of them, each
-stamped with the robot time it shows.
+frame a controller asks for (/qbo_sim/camera_request) is rendered at the next camera
+tick; a subscriber that has asked gets frames on request only (a controller stays
+subscribed: with a subscription made anew for each image, the frame went in half the
+looks to the connection being closed, and the next came 0.2 s of wall time later).  The
+other subscribers (rviz, image_view, `rostopic hz`) get at most `~viewer_fps` frames per
+wall second (a private parameter, default 5), shared by all of them, each stamped with
+the robot time it shows.
 
 Lockstep (`--lockstep`): the world moves only at the controller's requests
 (server/ros/node_lockstep.py).
@@ -109,7 +112,6 @@ class Commands:
     new_action: bool = False
     placements: list = field(default_factory=list)  # boxes to add to the world
     unpaused: bool = False
-    frame_asked: bool = False  # the controller wants the next frame
 
 
 class SimQboNode:
@@ -223,9 +225,9 @@ class SimQboNode:
     def _on_unpause(self, _message) -> None:
         self.unpause()
 
-    def _on_frame_asked(self, _message) -> None:
-        with self._lock:
-            self._commands.frame_asked = True
+    def _on_frame_asked(self, message) -> None:
+        # rospy gives each message its connection's header: who asked
+        self.topics.frame_requests.ask(message._connection_header["callerid"])
 
     def unpause(self) -> None:
         with self._lock:
@@ -238,8 +240,7 @@ class SimQboNode:
     def _take_commands(self) -> Commands:
         with self._lock:
             taken, self._commands = self._commands, Commands(
-                velocity=self._commands.velocity, unpaused=self._commands.unpaused,
-                frame_asked=self._commands.frame_asked)  # until a frame is sent
+                velocity=self._commands.velocity, unpaused=self._commands.unpaused)
         return taken
 
     # ---------------------------------------------------------------- time
@@ -333,12 +334,7 @@ class SimQboNode:
     def _publish_sensors(self, tick: int = 0, everything: bool = False,
                          sonars: bool = True) -> None:
         self.topics.sensors(self.robot, self.now_s(), tick=tick, everything=everything,
-                            sonars=sonars, frame_asked=self._take_frame_asked)
-
-    def _take_frame_asked(self) -> bool:
-        with self._lock:
-            asked, self._commands.frame_asked = self._commands.frame_asked, False
-        return asked
+                            sonars=sonars)
 
 
 def main(argv: list[str] | None = None) -> None:

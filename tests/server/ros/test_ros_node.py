@@ -139,6 +139,35 @@ def test_roslaunch_starts_a_simulated_qbo_that_runs_on_its_own(tmp_path):
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_a_controller_gets_frames_on_request_and_a_viewer_the_stream(tmp_path):
+    """The server's camera (RosQbo) stays subscribed and asks for each image: the
+    simulated camera sends it that frame, stamped after the request, and nothing while
+    it asks for none; a viewer that never asks (`rostopic echo`) gets the capped stream."""
+    master, env = own_master(tmp_path)
+    node = None
+    try:
+        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--parent", str(os.getpid())],
+                                cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        client = subprocess.run([sys.executable, "-m", "tests.camera_client", "--images", "5",
+                                 "--idle", "1.5"], cwd=REPO, env=env, capture_output=True,
+                                text=True, timeout=120)
+        assert client.returncode == 0, client.stderr[-3000:]
+        got = json.loads(client.stdout.splitlines()[-1])
+        assert got["stamps"] == sorted(set(got["stamps"])), got  # a new frame each time
+        # one frame a request (a second only if a request went unanswered for 0.25 s)
+        assert 5 <= got["while_asking"] <= 10 and got["while_idle"] == 0, got
+        viewer = ros_tool(env, "rostopic", "echo", "-n", "3", "/stereo/left/image_raw/header")
+        assert viewer.count("frame_id: \"left_camera_frame\"") == 3, viewer
+        node.send_signal(signal.SIGTERM)
+        assert node.wait(30) == 0
+    finally:
+        kill_unfinished(node, master)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 def test_qbo_sim_node_takes_ros_remappings(tmp_path):
     master, env = own_master(tmp_path)
     node = None
