@@ -31,7 +31,9 @@ $(STAMP): pyproject.toml Makefile
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 needed, found " + sys.version'
 	$(PYTHON) -m venv --clear --system-site-packages $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,dask]'
+	# --no-compile: pip byte-compiles every module of every package it installs (13 of the
+	# 27 s this took, 2026-12-18); Python compiles the ones a run imports as it first does
+	$(PY) -m pip install --quiet --no-compile -e '.[dev,dask]'
 	@touch $@
 
 # the whole suite on three xdist workers for two cores (the ROS runs, paced to robot
