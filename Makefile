@@ -16,6 +16,9 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup test check test-loaded docs lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
 
+# pip install --no-compile: pip byte-compiles every module of every package it installs (13
+# of the 27 s the install took, 2026-12-18); Python compiles those a run imports at their
+# first import
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml Makefile
@@ -31,8 +34,6 @@ $(STAMP): pyproject.toml Makefile
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 needed, found " + sys.version'
 	$(PYTHON) -m venv --clear --system-site-packages $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	# --no-compile: pip byte-compiles every module of every package it installs (13 of the
-	# 27 s this took, 2026-12-18); Python compiles the ones a run imports as it first does
 	$(PY) -m pip install --quiet --no-compile -e '.[dev,dask]'
 	@touch $@
 
