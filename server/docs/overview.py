@@ -121,9 +121,11 @@ def _bench() -> Iterator[tuple[str, str, str]]:
             if row["met"] is None or row["goal"] in ("", "reached"):
                 continue  # a measurement without a goal, or one run of many
             verdict = "met" if row["met"] else "MISSED"
+            commit = f" at {record['commit']}" if "commit" in record else ""
             yield (f"benchmark `{row['part']}`: {row['what'].strip()}",
                    f"{row['value']:.4g} {row['unit']} (goal {row['goal']}: {verdict})",
-                   f"`docs/bench/{path.name}`, {record['date'][:10]}")
+                   f"`docs/bench/{path.name}`, {record['date'][:10]}{commit}, "
+                   f"{record['machine']['cpu']}")  # speed goals are the machine's too
 
 
 SECTIONS: tuple[Callable[[], Iterator[tuple[str, str, str]]], ...] = (
