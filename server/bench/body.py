@@ -77,12 +77,8 @@ def bench_body() -> list[Row]:
 
 # (linear m/s, angular rad/s, seconds): driving and turning in the open; the second drive
 # runs into experiment 1's obstacle at 3.55 s and scrapes along it
-SOLVER_DRIVES = {
-    "free drive": ((0.2, 0, 4), (0, 0.6, 3), (0.25, -0.2, 6), (0, 0, 1), (-0.1, 0, 2),
-                   (0, -1.0, 4)),
-    "drive into the obstacle": ((0.2, 0, 4), (0, 0.6, 3), (0.25, -0.2, 6), (0, 0, 1),
-                                (-0.1, 0, 2)),
-}
+_DRIVE = ((0.2, 0, 4), (0, 0.6, 3), (0.25, -0.2, 6), (0, 0, 1), (-0.1, 0, 2))
+SOLVER_DRIVES = {"free drive": (*_DRIVE, (0, -1.0, 4)), "drive into the obstacle": _DRIVE}
 REFERENCE_ITERATIONS = 400  # far past convergence: the solution the others are held to
 
 

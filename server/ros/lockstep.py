@@ -37,7 +37,7 @@ from server.ros.interface import (
     image_of,
     subscribe,
 )
-from server.ros.robot import IMAGE_BUFF_BYTES, Record, RosQbo
+from server.ros.robot import Record, RosQbo
 from sim.robot import Odometry
 
 
@@ -112,10 +112,6 @@ class LockstepQbo(RosQbo):
         self._head_target: tuple[float, float] | None = None  # until the next request
         self._begins_action = False
         self._images = 0  # received, against the node's count in an image's reply
-        # subscribed for the whole run: the node renders only when asked, and an image
-        # sent before the connection stood would be lost
-        self._camera = subscribe(interface.image, Image, self._on_image, queue_size=1,
-                                 buff_size=IMAGE_BUFF_BYTES)
         self.path: list[tuple[float, float, float, float, float]] = []  # t, true xy, odo xy
         self.collisions: list[tuple[float, str]] = []  # (robot time, what): a contact began
         self.contacts: list[tuple[float, str, str]] = []  # (robot time, part, what)
@@ -124,11 +120,7 @@ class LockstepQbo(RosQbo):
                                             callback_args=name, queue_size=100)
                                   for name, kind in ((SIM_GROUND_TRUTH, OdometryMsg),
                                                      (SIM_CONTACTS, String))]
-        give_up = time.monotonic() + silence_s
-        while self._camera.get_num_connections() == 0:
-            if time.monotonic() > give_up:
-                raise RobotLost(f"nobody publishes {interface.image} after {silence_s:g} s")
-            time.sleep(0.005)
+        self._subscribe_camera()  # for the whole run, before the first request
         self._state = self._ask("sense")
 
     def _on_image(self, message: Image) -> None:

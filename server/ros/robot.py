@@ -323,13 +323,8 @@ class RosQbo:
         second are received, only the one asked for is used)."""
         started = time.perf_counter()
         asked = rospy.get_rostime()
-        give_up = time.monotonic() + self.silence_s
-        if self._camera is None:
-            self._camera = subscribe(self.interface.image, Image, self._on_image,
-                                     queue_size=1, buff_size=IMAGE_BUFF_BYTES)
-            # a simulated camera serves a request on a connection it has; a real one streams
-            while self._camera.get_num_connections() == 0 and time.monotonic() < give_up:
-                time.sleep(0.002)
+        give_up = time.monotonic() + self.silence_s  # for the subscription and the image
+        self._subscribe_camera()
         ask_at = time.monotonic()
         with self._lock:  # notified at each message of any sensor
             while self._image is None or self._image.header.stamp < asked:
@@ -346,6 +341,21 @@ class RosQbo:
         self._write(self.interface.image, message, message.header.stamp)
         self.wall_s["camera"] += time.perf_counter() - started
         return image_of(message)
+
+    def _subscribe_camera(self) -> None:
+        """Subscribe to the image (once, until `close`) and wait until its publisher has
+        connected: a simulated camera sends a frame only on request, to the connections
+        it has, and one sent before the connection stood would be lost."""
+        if self._camera is not None:
+            return
+        self._camera = subscribe(self.interface.image, Image, self._on_image, queue_size=1,
+                                 buff_size=IMAGE_BUFF_BYTES)
+        give_up = time.monotonic() + self.silence_s
+        while self._camera.get_num_connections() == 0:
+            if time.monotonic() > give_up:
+                raise RobotLost(f"nobody publishes {self.interface.image} after "
+                                f"{self.silence_s:g} s")
+            time.sleep(0.002)
 
     def timing(self) -> dict:
         """How ROS time went for the record: ticks, late ticks, cmd_vel -> odom latency."""
