@@ -1,3 +1,13 @@
+# `swipl pack install .` (SWI-Prolog's pack_install, pack.pl) runs make, make check and
+# make install in a pack with a Makefile, with PACKSODIR set: the pack is prolog/ alone,
+# Prolog only, so there is nothing to build
+ifdef PACKSODIR
+pack-build:
+	@echo "qbo_prolog: a Prolog-only pack: nothing to build"
+check install:
+	@:
+else
+
 # Every target works as the first command after a clone: it depends on `setup`,
 # which installs from Debian what is missing (SWI-Prolog; ROS 1's Python packages, which
 # import only under Debian's own /usr/bin/python3) and the project into .venv, made from
@@ -67,9 +77,9 @@ test-loaded: setup
 	$(PY) -m tests.busy --burners 2 -- $(PYTEST) --record=runs/test-loaded-record.json
 
 # the documentation site in site/ (open site/index.html): the generated pages first
-# (server/docs/pages.py), then a strict build (a broken link or a page out of the nav fails)
+# (tools/docs/pages.py), then a strict build (a broken link or a page out of the nav fails)
 docs: setup
-	$(PY) -m server.docs
+	$(PY) -m tools.docs
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
 lint: setup
@@ -107,3 +117,5 @@ golden: setup
 
 clean:
 	rm -rf $(VENV) runs bench.json .pytest_cache .ruff_cache
+
+endif

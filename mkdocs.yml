@@ -1,6 +1,6 @@
 # The documentation site: `make docs` (a strict build: a broken link or a page left out
 # of the navigation fails it), then open site/index.html.  Pages under docs/reference/
-# cli.md, scenarios.md and docs/results/tables.md are generated (server/docs/pages.py).
+# cli.md, scenarios.md and docs/results/tables.md are generated (tools/docs/pages.py).
 site_name: qbo-prolog
 site_description: Q.bo reaches a visual target, driven by a SWI-Prolog decision program over TCP
 docs_dir: docs
@@ -46,6 +46,8 @@ nav:
   - Reference:
       - The qbo command line: reference/cli.md
       - Scenarios: reference/scenarios.md
+      - The protocol's specification: reference/protocol.md
+      - The Q.bo's facts: reference/qbo-facts.md
       - The Prolog API: reference/prolog.md
       - Layout of the code: reference/layout.md
       - Tests: reference/tests.md

@@ -1,7 +1,7 @@
 /** <module> A decision program with beliefs from past perceptions
 
 The paper's future work, "utilizing beliefs gained by past perceptions",
-on the paper's own terms: the same protocol v1 (../shared/PROTOCOL.md),
+on the paper's own terms: the same protocol v1 (docs/reference/protocol.md),
 the same atomic actions, the same turn structure as decide.pl (a sensor
 block, maybe a look, one operator).  What differs is what the program
 keeps between turns and reasons over:
@@ -38,7 +38,7 @@ program does not look then, it turns first.  Two kinds of evidence drop a
 believed position: three looks in a row that should have seen it and did
 not, and standing on it (the episode would have ended at the target).
 
-Missions (PROTOCOL.md, Missions; the paper's "multiple goals"):
+Missions (the protocol's Missions; the paper's "multiple goals"):
 mission(Host, Port, Goals) plays the goals in order, one connection
 each, and keeps across them what one goal cannot know by itself:
 
@@ -53,7 +53,7 @@ each, and keeps across them what one goal cannot know by itself:
     whose way passes within 0.4 m of one is turned to pass beside it.
   - how fast its odometry heading drifts as it drives (degrees a metre),
     fitted when home is the goal to where each target's rays meet
-    (drift.pl), so that the track it keeps of where it is can be turned
+    (drift.pl, mission_memory.pl), so that the track it keeps of where it is can be turned
     back by the drift accumulated so far.
 A goal `home` has nothing to look at (looking_Qbo answers false there):
 the program does not look, and heads for home along that corrected
@@ -68,10 +68,8 @@ what they have to say is kept in the state's `notes` until the loop
 prints it.  The geometry of sightings is rays.pl's.
 
 The log is decide.pl's (the Fig. 4 lines) plus one line a turn saying what
-the program believes and why it chose its operator:
-
-    belief: target at (2.03, 0.41) from 3 sightings, last seen 2 turns ago; \
-    heading 11.4: lost sight, toward the triangulated target
+the program believes and why it chose its operator ("belief: target at
+(2.03, 0.41) from 3 sightings, ...; heading 11.4: lost sight, ...").
 
 Run it as decide.pl runs, or on a mission:
 
@@ -89,7 +87,7 @@ Run it as decide.pl runs, or on a mission:
 :- use_module(belief_state).
 :- use_module(perception).
 :- use_module(rays).
-:- use_module(drift, [best_drift/5]).
+:- use_module(mission_memory).
 :- use_module(ways).
 :- use_module(library(lists)).
 :- use_module(library(apply)).
@@ -98,10 +96,8 @@ Run it as decide.pl runs, or on a mission:
 %!  parameter(?Name, ?Value) is nondet.
 %
 %   The numbers of the rules, with their units and why.
-parameter(view_half_width_deg, 95).     % head +-66 + camera +-31 (QBO_FACTS.md), less 2
+parameter(view_half_width_deg, 95).     % head +-66 + camera +-31 (docs/reference/qbo-facts.md), less 2
 parameter(lost_turns_to_look_behind, 5).    % about 1.5 m without the target in view
-parameter(post_range_m, 0.65).          % a post from its last sighting: the reaching
-                                        % step (0.3 m) then ended within 0.5 m of it
 
 
                  /*******************************
@@ -118,7 +114,7 @@ top(Host, Port) :-
 
 %!  mission(+Host, +Port, +Goals) is det.
 %
-%   Play the goals of a mission in order, one connection each (PROTOCOL.md,
+%   Play the goals of a mission in order, one connection each (docs/reference/protocol.md,
 %   Missions), keeping home and the targets' sightings across them.  Goals
 %   is a list of target names and `home`.  A goal the server ended
 %   unreached ends the mission: the next goal's connection is refused, and
@@ -300,107 +296,12 @@ steer_clear_of_posts(X, Y, Heading0, Heading, S0, S) :-
     ;   S = S0
     ).
 
-%!  posts_but(+Goal, +Posts, -Others) is det.
-%
-%   The posts of the targets other than Goal's.
-posts_but(Goal, Posts, Others) :-
-    exclude({Goal}/[post(Name, _, _)]>>(Name == Goal), Posts, Others).
-
 %!  home_aim_text(+Waypoint, -What) is det.
 %
 %   What the log says of home_aim/8's aim.
 home_aim_text(none, "toward home") :- !.
 home_aim_text(I, What) :-
     format(string(What), "not home yet: searching round it, point ~w", [I]).
-
-
-                 /*******************************
-                 *           MISSIONS           *
-                 *******************************/
-
-%!  begin_goal(+Goal, +Beliefs0, -Beliefs) is det.
-%
-%   Forget what belonged to the goal before (its initial state, its
-%   looks), take up the sightings filed under Goal's name, if any.
-begin_goal(Goal, S0, S) :-
-    (   selectchk(Goal-filed(Sightings, LastSeen), S0.filed, Filed)
-    ->  true
-    ;   Filed = S0.filed, Sightings = [], LastSeen = none
-    ),
-    S = S0.put(_{goal: Goal, initial: none, sightings: Sightings, last_seen: LastSeen,
-                 turned_round: none, contradicted: 0, filed: Filed}).
-
-%!  file_sightings(+Goal, +Beliefs0, -Beliefs) is det.
-%
-%   Keep the goal's sightings under its name, for a later goal to it, and
-%   where its post stands, for every later goal to keep clear of.
-file_sightings(Goal, S0, S) :-
-    append(S0.filed, [Goal-filed(S0.sightings, S0.last_seen)], Filed),
-    posts_but(Goal, S0.posts, Others),
-    (   post_estimate(S0, PX, PY)
-    ->  append(Others, [post(Goal, PX, PY)], Posts)
-    ;   Posts = Others
-    ),
-    S = S0.put(_{filed: Filed, posts: Posts}).
-
-%!  post_estimate(+Beliefs, -PX, -PY) is semidet.
-%
-%   Where the current goal's target stands: its fix, else post_range_m
-%   along its last sighting.  Fails when it was never seen (home).
-post_estimate(S, PX, PY) :-
-    believed_target(S, at(PX, PY, _)),
-    !.
-post_estimate(S, PX, PY) :-
-    recent_sightings(S, Rays),
-    last(Rays, ray(_, X, Y, D)),
-    parameter(post_range_m, Range),
-    PX is X + Range * cos(D * pi / 180),
-    PY is Y + Range * sin(D * pi / 180).
-
-
-                 /*******************************
-                 *            DRIFT             *
-                 *******************************/
-
-%!  drift(+Beliefs, -K, -Rays) is det.
-%
-%   The odometry heading's drift in degrees a metre of travel, as
-%   estimated (estimate_drift/2), else 0 from no rays.
-drift(S, K, Rays) :-
-    (   S.drift = drift(K, Rays)
-    ->  true
-    ;   K = 0.0, Rays = 0
-    ).
-
-%!  estimate_drift(+Beliefs0, -Beliefs) is det.
-%
-%   Fit the drift to every other target's sightings of the mission
-%   (best_drift/5, drift.pl), then track the position again from the
-%   start with it.
-estimate_drift(S0, S) :-
-    S0.path == [],
-    !,
-    S = S0.put(drift, drift(0.0, 0)).
-estimate_drift(S0, S) :-
-    reverse(S0.path, Path),
-    reverse(S0.rays, Rays0),
-    Goal = S0.goal,
-    findall(T, ( member(ray_at(T, _, _), Rays0), T \== Goal ), Ts0),
-    sort(Ts0, Targets),
-    findall(T-Seen, ( member(T, Targets),
-                      findall(Sm-D, member(ray_at(T, Sm, D), Rays0), Seen) ),
-            Sightings),
-    best_drift(Path, Sightings, Best, Rays, Corrected),
-    (   Rays > 0
-    ->  Drift = drift(Best, Rays)
-    ;   Drift = drift(0.0, 0)
-    ),
-    Drift = drift(K, _),
-    track(X, Y, Sm, _, _) = S0.track,
-    last(Corrected, _-CX-CY),               % the latest block's, corrected by Best
-    S1 = S0.put(_{drift: Drift, track: track(X, Y, Sm, CX, CY)}),
-    note("belief: odometry drift ~2f deg/m, fitted to ~w sightings of the \c
-          targets ~w~n", [K, Rays, Targets], S1, S).
 
 
                  /*******************************

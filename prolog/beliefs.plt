@@ -168,7 +168,7 @@ test(standing_near_it_keeps_it, Left == [2, 3, 4]) :-
 %   now playing Goal, its first block seen at the origin heading 0.
 on_goal(Goal, S) :-
     belief_state:initial_beliefs(S0),
-    beliefs:begin_goal(Goal, S0.put(home, home(0.0, 0.0)), S1),
+    mission_memory:begin_goal(Goal, S0.put(home, home(0.0, 0.0)), S1),
     S = S1.put(initial, initial(0.0, 0.0, 0.0)).
 
 test(goals_must_be_a_list_of_atoms, error(type_error(list(atom), red))) :-
@@ -181,27 +181,27 @@ test(the_mission_s_first_block_is_home, Home == home(0.5, 0.2)) :-
 
 test(a_later_goal_keeps_home, Home-Initial == home(0.5, 0.2)-initial(90.0, 2.0, 1.0)) :-
     belief_state:initial_beliefs(S0),
-    beliefs:begin_goal(red, S0, S1),
+    mission_memory:begin_goal(red, S0, S1),
     turn_with(not_asked, 1, sensors(0.0, 0.5, 0.2, 0), S1, S2, none, _),
-    beliefs:file_sightings(red, S2, S3),
-    beliefs:begin_goal(blue, S3, S4),
+    mission_memory:file_sightings(red, S2, S3),
+    mission_memory:begin_goal(blue, S3, S4),
     turn_with(not_asked, 9, sensors(90.0, 2.0, 1.0, 0), S4, S, none, _),
     Home = S.home,
     Initial = S.initial.
 
 test(a_target_s_sightings_wait_for_its_next_goal, Back-Meanwhile == [3, 4]-[]) :-
     on_goal(red, S0),
-    beliefs:file_sightings(red, S0.put(sightings, [ray(3, 0.0, 0.0, 10.0),
+    mission_memory:file_sightings(red, S0.put(sightings, [ray(3, 0.0, 0.0, 10.0),
                                                    ray(4, 0.3, 0.0, 12.0)]), S1),
-    beliefs:begin_goal(blue, S1, S2),
+    mission_memory:begin_goal(blue, S1, S2),
     sightings_left(S2, Meanwhile),
-    beliefs:file_sightings(blue, S2, S3),
-    beliefs:begin_goal(red, S3, S4),
+    mission_memory:file_sightings(blue, S2, S3),
+    mission_memory:begin_goal(red, S3, S4),
     sightings_left(S4, Back).
 
 test(a_reached_post_is_where_its_last_sighting_points, Cm == 65-0) :-
     on_goal(red, S0),
-    beliefs:file_sightings(red, S0.put(sightings, [ray(3, 0.0, 0.0, 0.0)]), S),
+    mission_memory:file_sightings(red, S0.put(sightings, [ray(3, 0.0, 0.0, 0.0)]), S),
     memberchk(post(red, PX, PY), S.posts),
     cm(PX, CX), cm(PY, CY), Cm = CX-CY.
 
@@ -236,8 +236,8 @@ test(the_drift_is_fitted_to_the_rays, K == 2.0) :-
               Y is Y0 + 0.3 * sin(2 * S * pi / 180),
               D is atan2(1.0, 3.0 - S) * 180 / pi + 2 * S ),
           Blocks, 0.0-0.0-[]-[], _-_-Path-Rays),
-    beliefs:begin_goal(home, S0.put(_{path: Path, rays: Rays}), S1),
-    beliefs:estimate_drift(S1, S),
+    mission_memory:begin_goal(home, S0.put(_{path: Path, rays: Rays}), S1),
+    mission_memory:estimate_drift(S1, S),
     drift(K, 10) = S.drift.
 
 :- end_tests(missions).

@@ -6,7 +6,7 @@ search_target/7 -> (get_directions/2, around_search/4 (whose
 recognize_target/3 is qbo_look/4 here), decide_action/6 -> go_forward/4).  The paper's
 pseudo calls read_line_to_codes/5 and name/8 became qbo_read_block/2 and
 qbo_look/4 of qbo_wire.pl, the client side of the wire format
-(../shared/PROTOCOL.md) that every decision program here shares; the
+(docs/reference/protocol.md) that every decision program here shares; the
 connection's socket, which the paper passes along, is no argument here.
 
 Run it by hand against a server (`make serve`):
@@ -40,7 +40,7 @@ paper's other predicates as `decide:Name(...)`.
 %   The paper's Toplevel (`Toplevel :- Initialize, Goal.`): forget any
 %   earlier episode, then play the robot's goal against the atomic-action
 %   server at Host:Port.  Succeeds when the server ends the episode by
-%   closing the connection; throws qbo_error(Message) when the connection
+%   closing the connection; throws an error(qbo_..., _) when the connection
 %   cannot be made or the server sends something that is not the protocol.
 top(Host, Port) :-
     initialize,

@@ -1,6 +1,6 @@
 /** <module> The Q.bo wire protocol v1, for any decision program
 
-The client side of ../shared/PROTOCOL.md: connect to the atomic-action
+The client side of the protocol (docs/reference/protocol.md): connect to the atomic-action
 server, read sensor blocks, send operators, ask `looking_Qbo`, close.
 decide.pl (the paper's program), beliefs.pl and the programs under
 examples/ all speak through it, so that a decision program is only its
@@ -23,10 +23,10 @@ The smallest use (examples/last_seen.pl is a whole program):
             turns(In, Out)
         ).
 
-Errors are qbo_error(Error) exceptions whose Error term says what went
-wrong (see ERRORS below), printed as one line; the server closing the
-connection where a looking_Qbo reply should be is qbo_end_of_episode,
-which qbo_episode/3 turns into success.
+Errors are SWI-Prolog's error(Formal, Context) terms whose Formal says
+what went wrong (see ERRORS below), printed as one line by message//1;
+the server closing the connection where a looking_Qbo reply should be
+is qbo_end_of_episode, which qbo_episode/3 turns into success.
 */
 
 :- module(qbo_wire,
@@ -82,8 +82,8 @@ qbo_episode(Host, Port, Goal) :-
 %!  qbo_connect(+Host, +Port, -In, -Out) is det.
 %
 %   tcp_connect/4, retried per connect_attempts/2 while the server refuses
-%   or answers `busy` (PROTOCOL.md: it serves one client at a time); then
-%   qbo_error/1.
+%   or answers `busy` (the protocol: it serves one client at a time);
+%   then error(qbo_cannot_connect(...), _).
 qbo_connect(Host, Port, In, Out) :-
     must_be(atomic, Host),
     must_be(between(0, 65535), Port),
@@ -111,7 +111,8 @@ connect(Host, Port, Tries, Pause, I, O) :-
         Left is Tries - 1,
         connect(Host, Port, Left, Pause, I, O)
     ;   connect_attempts(All, _),
-        throw(qbo_error(cannot_connect(Host, Port, Why, All, Pause)))
+        throw(error(qbo_cannot_connect(Host, Port, Why, All, Pause),
+                    context(qbo_connect/4, _)))
     ).
 
 %!  busy(+In) is semidet.
@@ -146,7 +147,7 @@ qbo_close(I, O) :-
 %!  read_protocol_line(+In, -Line) is det.
 %
 %   Read one line as a string, without its `\n` and without a `\r` before it
-%   (PROTOCOL.md: a reader also accepts CR-LF).  Line is end_of_file at
+%   (docs/reference/protocol.md: a reader also accepts CR-LF).  Line is end_of_file at
 %   the end of the stream.
 read_protocol_line(In, Line) :-
     read_line_to_string(In, Text),
@@ -162,7 +163,7 @@ read_protocol_line(In, Line) :-
 %   Block is sensors(Direction, X, Y, Obstacle) from the four lines of a
 %   sensor block, or end_of_file when the server closed the connection
 %   before the block (the end of the episode).  A block cut short or a
-%   line that is not the expected number is a qbo_error/1.
+%   line that is not the expected number is an error(qbo_protocol(_), _).
 qbo_read_block(In, Block) :-
     read_protocol_line(In, T1),
     (   T1 == end_of_file
@@ -183,20 +184,20 @@ qbo_read_block(In, Block) :-
 %   Value is the finite number on line N of a sensor block.
 sensor_value(N, Label, end_of_file, _) :-
     !,
-    throw(qbo_error(block_cut_short(N, Label))).
+    protocol_error(block_cut_short(N, Label)).
 sensor_value(N, Label, Line, Value) :-
     number_line(sensor_line(N, Label), Line, Value).
 
 %!  number_line(+Where, +Line, -Value) is det.
 %
-%   Value is the finite number in the string Line, or a qbo_error/1 that
-%   says where the line came from (Where: sensor_line(N, Label) or
+%   Value is the finite number in the string Line, or a protocol error
+%   that says where the line came from (Where: sensor_line(N, Label) or
 %   look_direction) and quotes it.
 number_line(Where, Line, Value) :-
     (   text_number(Line, Value),
         finite(Value)
     ->  true
-    ;   throw(qbo_error(not_a_number(Where, Line)))
+    ;   protocol_error(not_a_number(Where, Line))
     ).
 
 %!  finite(+Number) is semidet.
@@ -218,7 +219,7 @@ obstacle_flag(_Line, Obj) :-
     memberchk(Obj, [0, 1]),            % unification: 0.0 is not 0
     !.
 obstacle_flag(Line, _Obj) :-
-    throw(qbo_error(not_an_obstacle_flag(Line))).
+    protocol_error(not_an_obstacle_flag(Line)).
 
 %!  text_number(+Text, -Number) is semidet.
 %
@@ -247,7 +248,7 @@ qbo_look(In, Out, Found, Direction) :-
 %
 %   The two-line reply to `looking_Qbo`: `true` or `false`, then the
 %   target's direction.  The end of the stream before the reply ends the
-%   episode (the server was stopped); anything else is a qbo_error/1.
+%   episode (the server was stopped); anything else is a protocol error.
 look_answer(end_of_file, _, _, _) :-
     !,
     throw(qbo_end_of_episode).
@@ -255,10 +256,10 @@ look_answer(T1, T2, Found, Direction) :-
     atom_string(Found0, T1),
     (   memberchk(Found0, [true, false])
     ->  true
-    ;   throw(qbo_error(look_not_boolean(T1)))
+    ;   protocol_error(look_not_boolean(T1))
     ),
     (   T2 == end_of_file
-    ->  throw(qbo_error(look_cut_short))
+    ->  protocol_error(look_cut_short)
     ;   number_line(look_direction, T2, Direction)
     ),
     Found = Found0.
@@ -288,43 +289,50 @@ qbo_log_block(sensors(D, X, Y, Obj)) :-   % write/1, not format/2: the hot path
                  *            ERRORS            *
                  *******************************/
 
-%   qbo_error(Error), the exception of everything here that goes wrong, is
-%   a term that says what (SWI-Prolog's error(Formal, Context) style),
-%   rendered by message//1 as one line ("qbo: ..."):
+%   Every error here is error(Formal, Context), as SWI-Prolog's own, with
+%   one of two Formal terms, rendered by message//1 as one line ("qbo: ..."):
 %
-%     - cannot_connect(Host, Port, Why, Tries, Pause): Why is busy (the
+%     - qbo_cannot_connect(Host, Port, Why, Tries, Pause): Why is busy (the
 %       server serves another client) or socket(Text);
-%     - block_cut_short(Line, Label): the server closed before line Line;
-%     - not_a_number(Where, Text): Where is sensor_line(N, Label) or
-%       look_direction;
-%     - not_an_obstacle_flag(Text): line 4 of a block is not 0 or 1;
-%     - look_not_boolean(Text), look_cut_short: a bad looking_Qbo reply.
+%     - qbo_protocol(What), what the server sent broke the protocol:
+%       block_cut_short(Line, Label), the server closed before line Line;
+%       not_a_number(Where, Text), Where is sensor_line(N, Label) or
+%       look_direction; not_an_obstacle_flag(Text), line 4 of a block is
+%       not 0 or 1; look_not_boolean(Text) or look_cut_short, a bad
+%       looking_Qbo reply.
+
+%!  protocol_error(+What) is det.
+%
+%   Throw error(qbo_protocol(What), _): the server's lines broke the
+%   protocol.
+protocol_error(What) :-
+    throw(error(qbo_protocol(What), _)).
 
 :- multifile prolog:message//1.
 
-prolog:message(qbo_error(Error)) -->
-    [ 'qbo: ' ], qbo_message(Error).
+prolog:message(error(qbo_cannot_connect(Host, Port, Why, Tries, Pause), _)) -->
+    [ 'qbo: cannot connect to the action server at ~w:~w: '-[Host, Port] ],
+    why_not_connected(Why),
+    [ ' (~w tries, ~w s apart)'-[Tries, Pause] ].
+prolog:message(error(qbo_protocol(What), _)) -->
+    [ 'qbo: ' ], protocol_message(What).
 prolog:message(goal_failed(Goal)) -->
     [ 'qbo: the decision program''s goal failed: ~q'-[Goal] ].
 
-%!  qbo_message(+Error)// is det.
+%!  protocol_message(+What)// is det.
 %
-%   The one line of a qbo_error/1's Error, as message//1 parts.
-qbo_message(cannot_connect(Host, Port, Why, Tries, Pause)) -->
-    [ 'cannot connect to the action server at ~w:~w: '-[Host, Port] ],
-    why_not_connected(Why),
-    [ ' (~w tries, ~w s apart)'-[Tries, Pause] ].
-qbo_message(block_cut_short(N, Label)) -->
+%   The one line of a protocol error, as message//1 parts.
+protocol_message(block_cut_short(N, Label)) -->
     [ 'sensor block cut short: the server closed the connection before line ~w (~w)'-
       [N, Label] ].
-qbo_message(not_a_number(Where, Text)) -->
+protocol_message(not_a_number(Where, Text)) -->
     where(Where),
     [ ' is not a finite number: "~w"'-[Text] ].
-qbo_message(not_an_obstacle_flag(Text)) -->
+protocol_message(not_an_obstacle_flag(Text)) -->
     [ 'sensor block line 4 (Object_exists) is not 0 or 1: "~w"'-[Text] ].
-qbo_message(look_not_boolean(Text)) -->
+protocol_message(look_not_boolean(Text)) -->
     [ 'looking_Qbo answer is neither true nor false: "~w"'-[Text] ].
-qbo_message(look_cut_short) -->
+protocol_message(look_cut_short) -->
     [ 'looking_Qbo answer cut short: the server closed the connection before the \c
        direction line' ].
 
@@ -338,18 +346,20 @@ where(look_direction) --> [ 'looking_Qbo answer line 2 (direction)' ].
 %
 %   What an exception says happened, for a host that reads a status
 %   (server/wire/decision_client.py): cannot_connect, protocol_error (what
-%   the server sent broke PROTOCOL.md) or error (anything else).
-qbo_error_kind(qbo_error(cannot_connect(_, _, _, _, _)), cannot_connect) :- !.
-qbo_error_kind(qbo_error(_), protocol_error) :- !.
+%   the server sent broke docs/reference/protocol.md) or error (anything else).
+qbo_error_kind(error(qbo_cannot_connect(_, _, _, _, _), _), cannot_connect) :- !.
+qbo_error_kind(error(qbo_protocol(_), _), protocol_error) :- !.
 qbo_error_kind(_, error).
 
 %!  qbo_error_message(+Error, -Message) is det.
 %
-%   The one-line text of an exception: a qbo_error/1's line without its
-%   "qbo: ", else what SWI-Prolog prints for it (message_to_string/2).
-qbo_error_message(qbo_error(Error), Message) :-
+%   The one-line text of an exception: a connection's or protocol
+%   error's line without its "qbo: ", else what SWI-Prolog prints for it (message_to_string/2).
+qbo_error_message(E, Message) :-
+    qbo_error_kind(E, Kind),
+    Kind \== error,
     !,
-    message_to_string(qbo_error(Error), Line),
+    message_to_string(E, Line),
     string_concat("qbo: ", Message, Line).
 qbo_error_message(E, Message) :-
     message_to_string(E, Message).

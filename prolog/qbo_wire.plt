@@ -16,9 +16,9 @@ read_block(Text, Block) :-
                        qbo_wire:qbo_read_block(In, Block),
                        close(In)).
 
-%   error_message(:Goal, -Msg): Goal throws a qbo_error/1 whose line is Msg.
+%   error_message(:Goal, -Msg): Goal throws an error whose line is Msg.
 error_message(Goal, Msg) :-
-    catch((Goal, Msg = no_error), qbo_error(E), qbo_wire:qbo_error_message(qbo_error(E), Msg)).
+    catch((Goal, Msg = no_error), E, qbo_wire:qbo_error_message(E, Msg)).
 
 test(sensor_block, B == sensors(-0.56674860676, 0.421715378761, 0.365578144789, 0)) :-
     read_block("-0.56674860676\n0.421715378761\n0.365578144789\n0\n", B).
@@ -33,7 +33,7 @@ test(not_a_number,
      Msg == "sensor block line 1 (Current_Direction) is not a finite number: \"abc\"") :-
     error_message(read_block("abc\n1\n2\n0\n", _), Msg).
 
-test(nan_is_not_a_number, [throws(qbo_error(_))]) :-
+test(nan_is_not_a_number, [throws(error(qbo_protocol(_), _))]) :-
     read_block("1.5NaN\n1\n2\n0\n", _).
 
 test(obstacle_flag_must_be_0_or_1,
@@ -90,25 +90,27 @@ test(an_error_is_a_term_that_says_what, E == not_a_number(sensor_line(2, 'Curren
                                                          "x")) :-
     catch(setup_call_cleanup(open_string("1.0\nx\n2\n0\n", In),
                              qbo_wire:qbo_read_block(In, _), close(In)),
-          qbo_error(E), true).
+          error(qbo_protocol(E), _), true).
 
 test(printed_as_one_line_with_qbo, Line == "qbo: looking_Qbo answer is neither true nor \c
                                             false: \"maybe\"") :-
-    message_to_string(qbo_error(look_not_boolean("maybe")), Line).
+    message_to_string(error(qbo_protocol(look_not_boolean("maybe")), _), Line).
 
 test(a_refused_connection_says_why_and_how_hard_it_tried,
      Msg == "cannot connect to the action server at localhost:1: the action server is \c
              busy with another client (10 tries, 0.5 s apart)") :-
-    qbo_wire:qbo_error_message(qbo_error(cannot_connect(localhost, 1, busy, 10, 0.5)), Msg).
+    qbo_wire:qbo_error_message(error(qbo_cannot_connect(localhost, 1, busy, 10, 0.5), _),
+                               Msg).
 
 test(kinds_for_a_host, Kinds == [cannot_connect, protocol_error, error]) :-
     maplist([E, K]>>(qbo_wire:qbo_error_kind(E, K)),
-            [qbo_error(cannot_connect(h, 1, busy, 1, 0)), qbo_error(look_cut_short),
+            [error(qbo_cannot_connect(h, 1, busy, 1, 0), _),
+             error(qbo_protocol(look_cut_short), _),
              error(type_error(integer, a), _)], Kinds).
 
 test(qbo_run_gives_the_kind_and_the_line, Kind-Msg == protocol_error-"looking_Qbo answer \c
      cut short: the server closed the connection before the direction line") :-
-    qbo_wire:qbo_run(throw(qbo_error(look_cut_short)), Kind, Msg).
+    qbo_wire:qbo_run(throw(error(qbo_protocol(look_cut_short), _)), Kind, Msg).
 
 test(qbo_run_of_a_goal_that_fails, Kind == failed) :-
     qbo_wire:qbo_run(fail, Kind, _).

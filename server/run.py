@@ -1,7 +1,7 @@
 """`qbo serve` and `qbo run`: the action server on a scenario, and one whole run.
 
 `serve` waits for the decision program and runs one episode per connection, resetting
-the world after each; a mission's goals (PROTOCOL.md, Missions) are one connection
+the world after each; a mission's goals (docs/reference/protocol.md, Missions) are one connection
 each in one world, reset when the mission is over.  The record's pictures are drawn
 in a background process, so the next client is answered at once.  `run` starts
 `serve` in its own process on a free port, runs prolog/decide.pl against it (through

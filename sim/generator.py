@@ -3,7 +3,7 @@
 The target is 1.5-3 m away at a bearing within +-45 deg of the robot's start heading;
 one to three obstacles, the first always on the way (between robot and target), the
 others anywhere around; up to two red distractors off the way; in the dynamic suite,
-an obstacle placed on `target_first_seen`.  The mission suite (PROTOCOL.md, Missions):
+an obstacle placed on `target_first_seen`.  The mission suite (the protocol, Missions):
 two or three targets of distinct colours, each 1.5-3 m from the goal before it and
 within +-80 deg of the way the robot arrived there (a look from there can see it),
 then home; an obstacle on the way of every leg, home's included; up to two distractors

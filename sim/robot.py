@@ -2,7 +2,7 @@
 
 `Robot` is what every body senses and does, and all that what decides may read: a
 simulated Q.bo (sim/qbo.py's SimQbo) and the robots over ROS 1 (server/ros: the topics
-of ../shared/QBO_FACTS.md) implement it.  Apart from it, `TrackedRobot` adds what a
+of docs/reference/qbo-facts.md) implement it.  Apart from it, `TrackedRobot` adds what a
 mission's record reads of the body: the ground truth, which only a simulator knows (None
 or empty on a real robot), and where the wall time went.  `MissionWorld` is the world
 the body stands in (sim/world.py's, or one over ROS); `Body` the two as one object.
@@ -18,7 +18,7 @@ import numpy as np
 
 from sim.scenario import Box
 
-# ../shared/QBO_FACTS.md
+# docs/reference/qbo-facts.md
 WHEEL_RADIUS_M = 0.102  # firmware ArduBot QBO(0.102, 0.2736, 1440)
 WHEEL_SEPARATION_M = 0.2736  # same firmware line
 ENCODER_TICKS_PER_REV = 1440  # same

@@ -120,7 +120,7 @@ class Scenario:
 
     @property
     def is_mission(self) -> bool:
-        """More than one goal (PROTOCOL.md, Missions)."""
+        """More than one goal (docs/reference/protocol.md, Missions)."""
         return len(self.goals) > 1
 
 

@@ -4,7 +4,7 @@
     seed = 1
     [robot]        x, y (m), yaw_deg (CCW)              start pose, world frame
     [target]       x, y (m), name = "red"               the striped post to reach
-  or, for a mission of several goals (PROTOCOL.md, Missions):
+  or, for a mission of several goals (docs/reference/protocol.md, Missions):
     [[targets]]    name (its look: red, blue, green), x, y (m)
     goals = ["red", "blue", "home"]                     in order; home: the start pose
     [[obstacles]]  x, y, size = [sx, sy, sz] (m), yaw_deg   static boxes

@@ -1,7 +1,7 @@
 """`pytest --record=FILE`: what a test session did, where and how long, as JSON.
 
 The tests page of the documentation shows the committed records (docs/tests/*.json,
-server/docs/pages.py), so that how long `make test` takes is read from a file, with the
+tools/docs/pages.py), so that how long `make test` takes is read from a file, with the
 commit and the machine it ran on, not typed, and the machine's pace after the session
 (physics steps/s, server/bench/body.py's `machine_pace`: about a second), since a day's
 load on a shared host moves every timing.  CPU time is the whole tree's: the

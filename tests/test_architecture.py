@@ -8,7 +8,7 @@ import ast
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-PACKAGES = ("server", "sim", "classifier")
+PACKAGES = ("server", "sim", "classifier", "tools")  # tools: the project's, not the product
 # which layer may import which: evaluation -> baselines -> actions <- wire; the server's
 # top level (cli, run, bench) over all of them, ros (a body) among them; everything over
 # sim; classifier over sim
@@ -144,8 +144,8 @@ def test_the_tests_mirror_the_packages():
     tests/prolog/ for prolog/; at the top stand only the architecture's own test and the
     tests of the suite's own modules (tests/session_record.py: test_session_record.py)."""
     tests = REPO / "tests"
-    packages = {"prolog", "sim", "classifier", "server",
-                *(f"server/{p.name}" for p in (REPO / "server").iterdir()
+    packages = {"prolog", "sim", "classifier", "server", "tools",
+                *(f"{top}/{p.name}" for top in ("server", "tools") for p in (REPO / top).iterdir()
                   if (p / "__init__.py").is_file() or (p.is_dir() and any(p.glob("*.py"))))}
     wrong = [str(path.relative_to(tests)) for path in sorted(tests.rglob("test_*.py"))
              if path.parent != tests and str(path.parent.relative_to(tests)) not in packages]

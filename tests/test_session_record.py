@@ -16,7 +16,7 @@ def _pytest(*args: str) -> subprocess.CompletedProcess:
 
 def test_a_session_s_record_says_what_it_did_where_and_how_long(tmp_path):
     path = tmp_path / "record.json"
-    done = _pytest("tests/server/docs/test_pages.py::test_the_readme_is_at_most_250_lines",
+    done = _pytest("tests/tools/docs/test_pages.py::test_the_readme_is_at_most_250_lines",
                    f"--record={path}")
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     record = json.loads(path.read_text())

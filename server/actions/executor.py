@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 
 class OperatorName(StrEnum):
-    """The four operators of PROTOCOL.md, as the wire spells them."""
+    """The four operators of docs/reference/protocol.md, as the wire spells them."""
 
     NONE = "none"  # do nothing, sense again
     LOOKING = "looking_Qbo"  # the head sweeps for the target; the base stays
@@ -39,21 +39,21 @@ DIRECTED_OPERATORS = (OperatorName.FORWARD, OperatorName.SEARCH)  # a direction 
 
 
 class EndStatus(StrEnum):
-    """How an episode ended; written to files as its value (PROTOCOL.md's words)."""
+    """How an episode ended; written to files as its value (docs/reference/protocol.md's words)."""
 
     REACHED = "reached"  # the judge found the target within reach: the goal is done
     BUDGET_EXHAUSTED = "budget_exhausted"  # out of decisions or robot time: cut short
     PROTOCOL_ERROR = "protocol_error"  # three bad operator lines in a row
     CLIENT_DISCONNECTED = "client_disconnected"  # the decision program left or went silent
     INTERRUPTED = "interrupted"  # SIGINT or SIGTERM stopped the episode
-    SERVER_ERROR = "server_error"  # the server itself failed (a bug; not in PROTOCOL.md)
+    SERVER_ERROR = "server_error"  # the server itself failed (a bug; not in the protocol)
     PLAN_FAILED = "plan_failed"  # a baseline gave up: its model and the world disagreed
     TARGET_NOT_FOUND = "target_not_found"  # a baseline never saw the target to plan to
 
 
 @dataclass(frozen=True)
 class Operator:
-    """One operator of PROTOCOL.md; `direction_deg` only for forward/search."""
+    """One operator of docs/reference/protocol.md; `direction_deg` only for forward/search."""
 
     name: str
     direction_deg: float | None = None
@@ -146,7 +146,7 @@ class Executor(Protocol):
 
     1. construction (the executor's own): the world and the robot are set up, the
        odometry is zeroed at the start pose.  Once per episode; in a mission
-       (PROTOCOL.md, Missions) once per mission, and each later goal's executor starts
+       (the protocol, Missions) once per mission, and each later goal's executor starts
        where the goal before it ended, the odometry running on.
     2. `sense()`: the first sensor block, when the decider starts (the wire sends it
        on connect).  Once, before any action.

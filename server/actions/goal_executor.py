@@ -6,7 +6,7 @@ has it, for scoring only, else by what the robot senses: actions/sensed_end.py; 
 sensor blocks carry odometry and the obstacle flag).  What happened is written down by
 the goal's record (actions/goal_record.py: trace lines, events, the summary).
 
-A scenario is a mission (PROTOCOL.md, Missions): its goals in order, each one episode.
+A scenario is a mission (the protocol, Missions): its goals in order, each one episode.
 actions/mission.py's `Mission` holds what outlives a goal (the world, the robot and
 its odometry, the echo memory, the events, the record); a `GoalExecutor` is one goal of
 it, and `next_goal()` continues the mission from where the robot stands.  A
@@ -116,7 +116,7 @@ class GoalExecutor:
         return self._after(Outcome("none", ActionEnd.NOTHING), "none")
 
     def looking_qbo(self) -> Sighting:
-        if self.goal == HOME:  # PROTOCOL.md, Missions: there is nothing to see of home
+        if self.goal == HOME:  # the protocol, Missions: there is nothing to see of home
             self._last_look = {"found": False, "direction_deg": 0.0, "range_m": None,
                                "images": 0, "duration_s": 0.0}
             self._sighting = Sighting(False, 0.0)

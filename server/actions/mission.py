@@ -1,6 +1,6 @@
 """A mission on the simulated Q.bo: one world for every goal of a scenario.
 
-PROTOCOL.md, Missions: the goals of a scenario in order, each one episode (one
+docs/reference/protocol.md, Missions: the goals of a scenario in order, each one episode (one
 connection), in a world that is not reset between them.  `Mission` is what outlives
 a goal: the world and the robot (its odometry runs on), the echo memory and the scan
 direction of the atomic actions, the scenario's events (each fires once a mission),
@@ -59,7 +59,7 @@ class Mission:
             self.world, self.robot = body.world, body.robot
         for _ in range(5):  # settle on the floor before the first sensor block
             self.robot.tick()
-        self.robot.reset_odometry()  # PROTOCOL.md: 0.0 at the start pose of a mission
+        self.robot.reset_odometry()  # the protocol: 0.0 at the start pose of a mission
         # the Robot the actions (and the baselines) drive: watched when someone observes
         self.observer = observer
         self.body: Robot = self.robot

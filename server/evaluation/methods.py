@@ -13,7 +13,7 @@ run on a fresh executor and returns what it decided; a new method is one
 - `planner-strict`, `planner-replan`: the traditional planner (baselines/planner.py).
 - `bug2`: the classical reactive navigator (baselines/bug2.py).
 
-A scenario of several goals (a mission, PROTOCOL.md) is run by the decision programs
+A scenario of several goals (a mission, docs/reference/protocol.md) is run by the decision programs
 only, one connection a goal (`Method.missions`); the others navigate to one target.
 """
 

@@ -1,7 +1,7 @@
 """The world and the robot as Foxglove primitives, and the frame transforms of a pose.
 
 Sizes come from where the simulation takes them: the world's from sim/world.py and the
-scenario, the body's from sim/urdf/qbo.urdf (itself from ../shared/QBO_FACTS.md).
+scenario, the body's from sim/urdf/qbo.urdf (itself from docs/reference/qbo-facts.md).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Both ends import it: the simulated Q.bo node (server/ros/sim_node.py) publishes what a real Q.bo
 publishes, and the ROS robot (server/ros/robot.py) reads it as it reads a real one.  The
-defaults are Q.bo's own (../shared/QBO_FACTS.md, from the OpenQbo stack); a robot with other
+defaults are Q.bo's own (docs/reference/qbo-facts.md, from the OpenQbo stack); a robot with other
 names gives a TOML file of `[ros]` keys (`load_interface`).
 
 Beside the robot's topics, a simulator publishes its ground truth and takes the scenario's
@@ -69,16 +69,16 @@ class RosInterface:
     pan_joint: str = "head_pan_joint"
     tilt_joint: str = "head_tilt_joint"
     # frames, rates and habits are the real driver's, as its sources and configs have
-    # them (OpenQbo/qbo_arduqbo unless said; ../shared/QBO_FACTS.md lists them)
+    # them (OpenQbo/qbo_arduqbo unless said; docs/reference/qbo-facts.md lists them)
     odom_frame: str = "odom"
     base_frame: str = "base_footprint"  # base_controller.cpp's odom -> base_footprint
     sonar_left_frame: str = "front_left_addon"  # config/default_with_sensors.yaml
     sonar_right_frame: str = "front_right_addon"
     camera_frame: str = "left_camera_frame"  # qbo_camera launch/qbo_stereo_node.launch
-    odom_hz: float = 15.0  # QBO_FACTS.md: /odom at 15 Hz
+    odom_hz: float = 15.0  # docs/reference/qbo-facts.md: /odom at 15 Hz
     sonar_hz: float = 5.0  # the SRF10s at 5 Hz (default_with_sensors.yaml)
     joint_states_hz: float = 6.0  # `rate: 6.0`, the top-level rate of every shipped config
-    camera_hz: float = 30.0  # QBO_FACTS.md: 320x240 at 30 fps
+    camera_hz: float = 30.0  # docs/reference/qbo-facts.md: 320x240 at 30 fps
     # src/controllers/srf10_controller.cpp publishes a reading only when it is above 0:
     # when nothing echoes, the topic is silent (false: a reading at SONAR_MAX_M instead)
     sonars_silent_without_echo: bool = True

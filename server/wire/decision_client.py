@@ -3,7 +3,7 @@
 A decision program is a Prolog file that defines `top(+Host, +Port)` as the paper's
 decide.pl does (prolog/qbo_wire.pl speaks the protocol for it); it is started as
 `swipl -q -g 'top(Host,Port)' -t halt FILE.pl`.  A mission of several goals
-(PROTOCOL.md, Missions) runs `mission(Host, Port, Goals)` when the program defines
+(docs/reference/protocol.md, Missions) runs `mission(Host, Port, Goals)` when the program defines
 it (beliefs.pl does), else `top(Host, Port)` once per goal.  Two ways to run one:
 
 - `run_swipl`: the `swipl` executable in a child process, any program.  Given the

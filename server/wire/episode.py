@@ -1,4 +1,4 @@
-"""One episode: the conversation of PROTOCOL.md over one connected socket.
+"""One episode: the conversation of docs/reference/protocol.md over one connected socket.
 
     server: sensor block            (on connect)
     client: operator                (a decision)
@@ -35,7 +35,7 @@ from sim.host.stopping import deferred
 
 log = logging.getLogger("qbo.server")
 
-BAD_LINES_IN_A_ROW = 3  # PROTOCOL.md: after 3 bad lines in a row, protocol_error
+BAD_LINES_IN_A_ROW = 3  # docs/reference/protocol.md: after 3 bad lines in a row, protocol_error
 
 
 class ClientGone(Exception):
@@ -125,7 +125,7 @@ class Episode:
                 bad_in_a_row += 1
                 if bad_in_a_row >= BAD_LINES_IN_A_ROW:
                     return EndStatus.PROTOCOL_ERROR
-                operator = Operator(OperatorName.NONE)  # PROTOCOL.md: answered as `none`
+                operator = Operator(OperatorName.NONE)  # the protocol: answered as `none`
             else:
                 bad_in_a_row = 0
             if operator.name == OperatorName.LOOKING:
@@ -161,7 +161,7 @@ class Episode:
 
     def _send(self, conn: socket.socket, payload: bytes) -> None:
         try:
-            conn.sendall(payload)  # one write per reply: see PROTOCOL.md, Transport
+            conn.sendall(payload)  # one write per reply: see docs/reference/protocol.md, Transport
         except OSError as exc:
             raise ClientGone(f"the connection failed while sending: {exc}") from exc
         self.transcript.record_sent(payload)

@@ -3,7 +3,7 @@
 The episode runs in the calling (main) thread, so that Ctrl-C and SIGTERM reach it
 as KeyboardInterrupt and it can record `interrupted`.  A background thread accepts
 connections: the first waits for the main thread, any other while an episode is
-active gets the single line `busy` and is closed (PROTOCOL.md, Transport).
+active gets the single line `busy` and is closed (docs/reference/protocol.md, Transport).
 """
 
 from __future__ import annotations

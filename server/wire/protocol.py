@@ -1,4 +1,4 @@
-"""The wire protocol of ../shared/PROTOCOL.md as pure functions.
+"""The wire protocol of docs/reference/protocol.md as pure functions.
 
 The server reads operator lines from the decision program (prolog/decide.pl) and
 answers with sensor blocks and looking replies.  Parsing is a strict grammar, never
@@ -22,7 +22,7 @@ from server.actions.executor import (
 )
 from sim.geometry import normalize_degrees
 
-MAX_LINE_BYTES = 4096  # PROTOCOL.md: "longer than 4096 bytes" is a bad line
+MAX_LINE_BYTES = 4096  # docs/reference/protocol.md: "longer than 4096 bytes" is a bad line
 
 # A number as SWI-Prolog writes one: 0.0, -18.9268259345, 5, 1.0e-5, 1.0e+16.
 _NUMBER = re.compile(r"[+-]?[0-9]+(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?")

@@ -26,7 +26,7 @@ from server.wire.transcript import Transcript, TranscriptListener
 def serve_episode(conn: socket.socket, executor: Executor, transcript: Transcript, *,
                   max_decisions: int | None = None,
                   idle_timeout_s: float | None = None) -> EpisodeResult:
-    """One episode of PROTOCOL.md on `conn`; `max_decisions` None means no budget."""
+    """One episode of docs/reference/protocol.md on `conn`; `max_decisions` None means no budget."""
     if max_decisions is not None:
         executor = DecisionBudget(executor, max_decisions)
     return Episode(executor, transcript, idle_timeout_s=idle_timeout_s).run(conn)

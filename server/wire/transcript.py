@@ -61,7 +61,7 @@ class Transcript:
 
 def transcript_name(goals: Sequence[str], index: int) -> str:
     """The file of goal `index` (from 0): transcript.txt for a single goal; for a mission
-    of several one per goal, `transcript-2-blue.txt` (PROTOCOL.md, Missions)."""
+    of several one per goal, `transcript-2-blue.txt` (docs/reference/protocol.md, Missions)."""
     if len(goals) == 1:
         return "transcript.txt"
     return f"transcript-{index + 1}-{goals[index]}.txt"

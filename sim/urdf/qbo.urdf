@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The Q.bo Lite Evo in primitive shapes, from ../shared/QBO_FACTS.md.
+<!-- The Q.bo Lite Evo in primitive shapes, from docs/reference/qbo-facts.md.
 
      Frames: base_link sits on the wheel axle, midway between the wheels, x forward,
      z up.  Figures and their sources:

@@ -102,7 +102,7 @@ LINES_PER_EXAMPLE = 50
                                  HealthCheck.data_too_large])
 @given(lines=st.lists(LINES, min_size=LINES_PER_EXAMPLE, max_size=LINES_PER_EXAMPLE))
 def test_fuzzed_operator_lines(fuzz_server, lines):
-    """10,000 generated lines: the server answers each as PROTOCOL.md says, a bad one
+    """10,000 generated lines: the server answers each as docs/reference/protocol.md says, a bad one
     never moves the robot and is logged with the line and the reason."""
     for line in lines:
         _answered_as_the_protocol_says(fuzz_server, line)

@@ -1,4 +1,4 @@
-"""Missions (PROTOCOL.md, Missions): several goals in one world, one connection each.
+"""Missions (docs/reference/protocol.md, Missions): several goals in one world, one connection each.
 
 The loader's mission keys and their rejections; a whole mission by beliefs.pl with its
 record (a row per goal, one transcript per goal, odometry continuous from goal to

@@ -37,7 +37,7 @@ def test_an_evaluation_records_a_crashed_run_and_finishes(tmp_path):
                                                         ("3", "reached")], rows
     assert "exit code 9" in rows[1]["error"]
     assert summary["table"][0]["reached"] == 2 and summary["table"][0]["runs"] == 3
-    # when, where and on what code, for the pages that show it (server/docs/pages.py)
+    # when, where and on what code, for the pages that show it (tools/docs/pages.py)
     assert summary["date"][:4] >= "2026" and summary["machine"]["cores"] == str(os.cpu_count())
     assert summary["commit"] == source_commit() != "unknown"
     for picture in ("success_rate.png", "time_to_goal.png", "trajectories_static.png"):

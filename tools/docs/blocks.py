@@ -11,7 +11,7 @@ committed files the opening comment names:
     <!-- bench parts -->                                           what each part measures
 
 each closed by `<!-- end of KIND -->` (the table kinds by `<!-- end of table -->`).
-server/docs/pages.py fills the pages in BLOCK_PAGES, and its test fails when a committed
+tools/docs/pages.py fills the pages in BLOCK_PAGES, and its test fails when a committed
 page differs from what its files generate.
 """
 

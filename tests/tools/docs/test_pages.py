@@ -1,5 +1,5 @@
 """The documentation: the README short, the site built strictly, the generated pages
-what their sources generate (server/docs/pages.py)."""
+what their sources generate (tools/docs/pages.py)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import os
 import subprocess
 import sys
 
-from server.docs import figures as docs_figures
-from server.docs import pages as docs_pages
-from server.docs.blocks import BLOCK_PAGES, page_path
+from tools.docs import figures as docs_figures
+from tools.docs import pages as docs_pages
+from tools.docs.blocks import BLOCK_PAGES, page_path
 from tests.paths import REPO
 
 
@@ -22,7 +22,7 @@ def test_the_readme_is_at_most_250_lines():
 def test_every_generated_page_is_what_its_sources_generate():
     for name, generate in docs_pages.PAGES.items():
         committed = (REPO / "docs" / name).read_text()
-        assert committed == generate(), f"docs/{name}: run python -m server.docs"
+        assert committed == generate(), f"docs/{name}: run python -m tools.docs"
 
 
 def test_a_table_says_the_command_that_reproduces_it_programs_included():
@@ -56,7 +56,7 @@ def test_every_cli_option_is_in_the_reference():
 
 def test_no_figure_is_typed_into_a_hand_written_page():
     """A measured figure in prose comes from a committed file; what
-    server/docs/figures.py finds in README.md and docs/ is a bound or a listed parameter."""
+    tools/docs/figures.py finds in README.md and docs/ is a bound or a listed parameter."""
     checked = {path.resolve() for path in
                docs_figures.hand_written_pages(docs_pages.WHOLE_PAGES).values()}
     assert {REPO / page_path(page) for page in BLOCK_PAGES} <= checked  # README.md among them

@@ -1,11 +1,11 @@
 """Figures typed into the documentation's prose, found mechanically.
 
 Every measured figure in the README and docs/ comes from a committed file, through a
-generated page (server/docs/pages.py) or a generated block (server/docs/blocks.py).  A
+generated page (tools/docs/pages.py) or a generated block (tools/docs/blocks.py).  A
 number in prose with the unit of a measurement (a rate, a ratio, a share, a count of
 decisions) is therefore either a bound or goal (after ≥, ≤, ±, "at least", ...), a
 parameter of the model or of a test, listed in PARAMETERS with where it is set, or a
-figure someone typed: `typed_figures` finds the last kind, and `python -m server.docs
+figure someone typed: `typed_figures` finds the last kind, and `python -m tools.docs
 --check` and the documentation's tests fail on one.
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from server.docs.blocks import BLOCK, DOCS, REPO
+from tools.docs.blocks import BLOCK, DOCS, REPO
 
 # a number (or a range) with a measurement's unit, a count of a count, a decision's number
 FIGURE = re.compile(r"(?<![\w.])\d[\d,]*(?:\.\d+)?(?:[-–]\d[\d,]*(?:\.\d+)?)?\s?"
@@ -85,7 +85,7 @@ def hand_written_pages(generated: frozenset[str]) -> dict[str, Path]:
 def check(generated: frozenset[str]) -> list[str]:
     """One line for each typed figure in the hand-written pages."""
     return [f"{name}: '{figure}' is typed: generate it from a committed file (a block of "
-            f"server/docs/blocks.py) or, if it is a bound or a parameter, say so "
-            f"(server/docs/figures.py, PARAMETERS)"
+            f"tools/docs/blocks.py) or, if it is a bound or a parameter, say so "
+            f"(tools/docs/figures.py, PARAMETERS)"
             for name, path in hand_written_pages(generated).items()
             for figure in typed_figures(name, path.read_text())]

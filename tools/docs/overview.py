@@ -2,7 +2,7 @@
 
 Each row reads a committed file (a golden transcript, a `qbo eval` summary, a `qbo bench`
 record) and says which; a row whose file is absent, or whose benchmark row is not in it,
-is left out rather than typed.  server/docs/pages.py writes the page and the tests check
+is left out rather than typed.  tools/docs/pages.py writes the page and the tests check
 it is what the files generate.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Iterator
 
-from server.docs.blocks import DOCS, REPO
+from tools.docs.blocks import DOCS, REPO
 
 GOLDEN = REPO / "tests" / "golden"
 

@@ -1,0 +1,1 @@
+"""The project's own tooling, not the product: the documentation's generator (docs/)."""
