@@ -14,8 +14,8 @@
     qbo bench [--out bench.json] [--part NAME ...]
     qbo scenarios                    the scenarios under data/scenarios/, one a line
     qbo --version
-    qbo sim-node SCENARIO [--real-time-factor X | --lockstep] [--ros-interface FILE.toml]
-                 [--seed N] [--parent PID]
+    qbo sim-node SCENARIO [--real-time-factor X | --lockstep] [--paused]
+                 [--ros-interface FILE.toml] [--seed N] [--start-time S] [--parent PID]
                  [ROS REMAPPINGS: cmd_vel:=/qbo/cmd_vel ...]
 
 SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
@@ -34,7 +34,9 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from server.cli_robot import USAGE_ERROR, add_robot_options, robot_flags, ros_options, sim_node
+from server.cli_robot import add_robot_options, add_sim_node_options, sim_node
+from server.ros.client.options import RosOptions
+from sim.errors import QboError, UsageError
 from sim.version import version
 
 if TYPE_CHECKING:
@@ -56,9 +58,7 @@ def _bench(args: argparse.Namespace) -> int:
 
     unknown = [part for part in args.part or [] if part not in PARTS]
     if unknown:
-        print(f"qbo bench: unknown part(s) {', '.join(unknown)}; "
-              f"known: {', '.join(PARTS)}", file=sys.stderr)
-        return USAGE_ERROR
+        raise UsageError(f"unknown part(s) {', '.join(unknown)}; known: {', '.join(PARTS)}")
     stopping = _stop_on_signals()
     try:
         return run_benchmarks(args.out, args.part)
@@ -77,41 +77,21 @@ def _scenario(args: argparse.Namespace):
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from server.ros.errors import RosError, RosSetupError
-    from server.run import LiveOptions, ServeOptions, serve
-    from server.wire.listener import ServerError
+    from dataclasses import replace
 
-    try:
-        ros = ros_options(args)
-    except ValueError as error:
-        print(f"qbo serve: {error}", file=sys.stderr)
-        return USAGE_ERROR
-    if args.live_speed is not None and args.live_speed <= 0:
-        print(f"qbo serve: --live-speed must be positive, got {args.live_speed:g}",
-              file=sys.stderr)
-        return USAGE_ERROR
-    if args.live_speed is not None and ros is not None:
-        print("qbo serve: --live-speed: with --robot ros the robot's own clock sets the pace "
-              "(--real-time-factor for the simulated one)", file=sys.stderr)
-        return USAGE_ERROR
-    pace = None if ros is not None else args.live_speed or 1.0
-    live = LiveOptions(args.host, args.live_port, pace) if args.live else None
+    from server.serve import ServeOptions, serve
+    from server.wire.handshake import Handshake
+
+    # `qbo run` learns the server's address, or why it cannot serve, from the handshake
+    handshake = None if args.ready_fd is None else Handshake(args.ready_fd)
     stopping = _stop_on_signals()  # the episode under way ends `interrupted`
     try:
-        serve(_scenario(args), ServeOptions(
-            args.host, args.port, args.out, runs=args.runs, gui=args.gui,
-            idle_timeout_s=args.idle_timeout, allow_remote=args.allow_remote,
-            mcap=not args.no_mcap, pictures=not args.no_pictures, live=live, ros=ros,
-            program=args.record_program, ready_fd=args.ready_fd))
-    except ServerError as error:
-        print(f"qbo serve: {error}", file=sys.stderr)
-        return USAGE_ERROR
-    except RosSetupError as error:  # no ROS, or no master where one should answer
-        print(f"qbo serve: {error}", file=sys.stderr)
-        return USAGE_ERROR
-    except RosError as error:  # the robot stopped answering, a ROS process died
-        print(f"qbo serve: {error}", file=sys.stderr)
-        return 1
+        options = ServeOptions.from_args(args)
+        serve(_scenario(args), replace(options, handshake=handshake))
+    except QboError as error:
+        if handshake is not None and handshake.fail(error):
+            return error.exit_code  # said to the `qbo run` that started it, which says it
+        raise
     except KeyboardInterrupt:
         print("qbo serve: stopped", file=sys.stderr)
         return stopping.exit_code
@@ -125,21 +105,16 @@ def _run(args: argparse.Namespace) -> int:
     scenario = _scenario(args)  # checked here, so that a bad file is exit 2 at once
     try:
         program = check_program(args.program) if args.program else DECIDE_PL
-    except ValueError as error:
-        print(f"qbo run: --program: {error}", file=sys.stderr)
-        return USAGE_ERROR
-    try:
-        ros_options(args)
-    except ValueError as error:
-        print(f"qbo run: {error}", file=sys.stderr)
-        return USAGE_ERROR
+    except UsageError as error:
+        raise UsageError(f"--program: {error}") from error
+    ros = RosOptions.from_args(args)  # checked here: the server would say it only later
     client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
     stopping = _stop_on_signals()  # run() passes it on to the server, which ends the record
     try:
         return run(args.scenario, scenario, args.out, RunOptions(
             port=args.port, seed=args.seed, client=client, gui=args.gui, program=program,
             mcap=not args.no_mcap, pictures=not args.no_pictures,
-            robot_options=tuple(robot_flags(args))))
+            ros=ros))
     except KeyboardInterrupt:
         return stopping.exit_code
 
@@ -156,20 +131,15 @@ def _eval(args: argparse.Namespace) -> int:
     from server.evaluation.methods import get_method, method_names
 
     suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
-    try:
-        # without --method: every registered method (that runs missions, for the mission
-        # suite), or only the --program files
-        every = [m for m in method_names() if "mission" not in suites or get_method(m).missions]
-        methods = args.method or ([] if args.program else every)
-        jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
-                              programs=args.program, mcap=args.mcap)
-        check_engine(args.executor, args.address)
-    except ValueError as error:
-        print(f"qbo eval: {error}", file=sys.stderr)
-        return USAGE_ERROR
+    # without --method: every registered method (that runs missions, for the mission
+    # suite), or only the --program files
+    every = [m for m in method_names() if "mission" not in suites or get_method(m).missions]
+    methods = args.method or ([] if args.program else every)
+    jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
+                          programs=args.program, mcap=args.mcap)
+    check_engine(args.executor, args.address)
     if args.jobs < 1 or args.timeout <= 0:
-        print("qbo eval: --jobs must be at least 1 and --timeout positive", file=sys.stderr)
-        return USAGE_ERROR
+        raise UsageError("--jobs must be at least 1 and --timeout positive")
     where = f"the Dask cluster at {args.address}" if args.address else \
         f"{args.jobs} {args.executor} workers"
     print(f"qbo eval: {len(jobs_list)} runs on {where}; record in {args.out}",
@@ -315,18 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "runs (/clock all along, /use_sim_time set), it obeys /cmd_vel and "
                     "/cmd_joints and keeps the last command, and offers stop_base.  ROS "
                     "remappings (cmd_vel:=/qbo/cmd_vel) follow the options.")
-    node.add_argument("scenario", help=SCENARIO_HELP)
-    node.add_argument("--real-time-factor", type=float, default=1.0, metavar="X",
-                      help="robot seconds per wall second at most (default 1: real time)")
-    node.add_argument("--lockstep", action="store_true",
-                      help="stand still until a controller asks for each tick (`qbo run "
-                           "--robot ros --no-ros-sim --lockstep`): reproducible runs")
-    node.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
-                      help="other topic names, frames or rates ([ros] table)")
-    node.add_argument("--seed", type=int, default=None,
-                      help="the disturbances' seed (default: the scenario's)")
-    node.add_argument("--parent", type=int, default=None, metavar="PID",
-                      help="end when this process ends, even killed outright (for scripts)")
+    add_sim_node_options(node)
     node.set_defaults(handler=sim_node)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
@@ -348,19 +307,14 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     remaps = [arg for arg in argv if ":=" in arg]  # ROS remappings, for sim-node only
     args = build_parser().parse_args([arg for arg in argv if ":=" not in arg])  # usage: 2
-    if remaps and args.command != "sim-node":
-        print(f"qbo {args.command}: {remaps[0]}: ROS remappings are for qbo sim-node",
-              file=sys.stderr)
-        return USAGE_ERROR
     try:
-        from sim.scenario import ScenarioError
-
-        try:
-            return args.handler(args, remaps) if args.command == "sim-node" \
-                else args.handler(args)
-        except ScenarioError as error:
-            print(f"qbo {args.command}: {error}", file=sys.stderr)
-            return USAGE_ERROR
+        if remaps and args.command != "sim-node":
+            raise UsageError(f"{remaps[0]}: ROS remappings are for qbo sim-node")
+        return args.handler(args, remaps) if args.command == "sim-node" \
+            else args.handler(args)
+    except QboError as error:  # every error the project names, here alone: one line
+        print(f"qbo {args.command}: {error}", file=sys.stderr)
+        return error.exit_code
     except KeyboardInterrupt:  # a command with a record to keep has caught it itself
         print(f"qbo {args.command}: stopped", file=sys.stderr)
         return stopping.exit_code

@@ -1,18 +1,14 @@
-"""`qbo serve` and `qbo run`: the action server on a scenario, and one whole run.
+"""`qbo run`: one whole run, the action server and a decision program against it.
 
-`serve` waits for the decision program and runs one episode per connection, resetting
-the world after each; a mission's goals (docs/reference/protocol.md, Missions) are one connection
-each in one world, reset when the mission is over.  The record's pictures are drawn
-in a background process, so the next client is answered at once.  `run` starts
-`serve` in its own process on a free port, runs prolog/decide.pl against it (through
-pyswip, or the swipl executable) with its log on stdout and in log.txt, and reports
-how the episode (or mission) ended once the server has written the whole record.
+It starts `qbo serve` (server/serve.py) in its own process on a free port, learns its
+address from the handshake (wire/handshake.py), runs the program against it (through
+pyswip, or the swipl executable) with its log on stdout and in log.txt, and reports how
+the episode (or mission) ended once the server has written the whole record.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import signal
 import subprocess
@@ -21,202 +17,15 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-from server.actions.executor import EndStatus, EpisodeResult
 from server.actions.summary import MissionSummary, Summary, read_summary
+from server.ros.client.options import RosOptions
+from server.serve import LISTENING, ServeOptions
 from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
-from server.wire.listener import ActionServer, ServerError, is_loopback
-from server.wire.serving import serve_episode
-from server.wire.transcript import Transcript, transcript_name
-from sim.host.stopping import deferred
+from server.wire.handshake import await_handshake
+from sim.errors import SetupError
 from sim.host.tee import tee_stdout
 from sim.scenario import Scenario
-
-if TYPE_CHECKING:  # the simulation (and ROS) load only where they run
-    from server.actions.goal_executor import GoalExecutor
-    from server.ros.missions import RosOptions
-
-LISTENING = "qbo serve: listening on"
-SETUP_ERROR = 2  # qbo serve's exit for a usage, scenario, robot or ROS set-up error
-LIVE = "qbo serve: live view on"
-
-
-@dataclass(frozen=True)
-class ServeOptions:
-    """How `qbo serve` serves: where it listens, what it records, what it drives."""
-
-    host: str = "127.0.0.1"
-    port: int = 0  # 0: a free port, said on stdout (LISTENING)
-    out: Path | None = None  # each run's record, when given
-    runs: int | None = None  # runs (missions) to serve before it exits; None: until stopped
-    gui: bool = False  # PyBullet's window
-    idle_timeout_s: float = 300.0  # a silent client is dropped after this
-    allow_remote: bool = False  # listen on an address that is not loopback
-    mcap: bool = True  # run.mcap in each record
-    pictures: bool = True  # trajectory.png and figure.png in each record
-    live: LiveOptions | None = None  # a Foxglove WebSocket server streams every run
-    ros: RosOptions | None = None  # the robot over ROS 1 (server/ros)
-    program: Path | None = None  # the decision program that will connect, when known
-    ready_fd: int | None = None  # the handshake's file descriptor (announce_ready)
-
-
-def announce_ready(fd: int, address: tuple[str, int], live: tuple[str, int] | None) -> None:
-    """The handshake of a program that starts `qbo serve` (`--ready-fd FD`, as s6's
-    notification-fd): once it listens, one JSON line on `fd`, then `fd` closed:
-    {"address": [host, port], "live": [host, port] or null}.  A server that exits first
-    closes it with nothing written.  stdout stays for people."""
-    line = json.dumps({"address": list(address), "live": None if live is None else list(live)})
-    with os.fdopen(fd, "w") as ready:
-        ready.write(line + "\n")
-
-
-def serve(scenario: Scenario, options: ServeOptions) -> None:
-    """One mission per connection, until `options.runs` are over or a stop.  With
-    `options.ros`, the robot is driven over ROS 1 (server/ros): a simulated Q.bo node
-    that stays up from the start, its world reset for each mission, or the real robot of
-    ROS_MASTER_URI.  `options.program` goes into the records' metadata (`qbo run` says
-    which program it starts)."""
-    from classifier.recognizer import load_or_train
-
-    recognizer = load_or_train("svm")
-    with contextlib.ExitStack() as stack:
-        ros = options.ros
-        session = None if ros is None else stack.enter_context(ros_session(ros))
-        _serve(scenario, recognizer, options, session)
-
-
-def ros_session(ros: RosOptions):
-    """This process's node on a master: its own (with --ros-sim), else ROS_MASTER_URI's."""
-    from server.ros.errors import RosSetupError
-    from server.ros.session import RosSession, ros_available
-
-    missing = ros_available()
-    if missing is not None:
-        raise RosSetupError(missing)
-    return RosSession(own_master=ros.simulate)
-
-
-def _serve(scenario: Scenario, recognizer, options: ServeOptions, session) -> None:
-    from server.actions.goal_executor import GoalExecutor
-    from server.actions.picture_queue import PictureQueue
-    from server.foxglove.recorder import RunDescription, mcap_recorder
-    from server.ros.errors import RobotLost  # imports no ROS
-
-    out, runs, ros = options.out, options.runs, options.ros
-    if ros is not None:
-        from server.ros.missions import mission_body
-        if ros.simulate:  # up before the first client: /clock runs, its topics are there
-            session.standing_sim(scenario, ros.interface_file, ros.real_time_factor,
-                                 lockstep=ros.lockstep)
-    server = ActionServer(options.host, options.port, allow_remote=options.allow_remote)
-    print(f"{LISTENING} {server.address[0]}:{server.address[1]} "
-          f"(scenario {scenario.name}, seed {scenario.seed}"
-          f"{'' if ros is None else ', robot over ROS at ' + session.master_uri})", flush=True)
-    missions = 0
-    pictures = PictureQueue()
-    # a real robot's record has no truth to draw
-    drawn = pictures if options.pictures and (ros is None or ros.simulate) else None
-    view = None if options.live is None else start_live_view(options.live,
-                                                              options.allow_remote)
-    if options.ready_fd is not None:
-        announce_ready(options.ready_fd, server.address, None if view is None else view.address)
-    current: GoalExecutor | None = None  # the goal just served, while its mission goes on
-
-    def new_mission() -> GoalExecutor:
-        """The first goal's executor of a new mission, in a fresh world."""
-        nonlocal missions
-        missions += 1
-        folder = None if out is None else (out if runs == 1 else
-                                           out / f"run{missions}")
-        mcap_path = None if folder is None or not options.mcap else folder / "run.mcap"
-        about = RunDescription(scenario, options.program, robot="sim" if ros is None else "ros")
-        if view is not None:
-            recorder = view.recorder(mcap_path, about)
-        else:
-            recorder = None if mcap_path is None else mcap_recorder(mcap_path, about)
-        body = None if ros is None else mission_body(session, scenario, ros, folder)
-        return GoalExecutor.start(scenario, recognizer, folder, gui=options.gui, pictures=drawn,
-                          observer=recorder, body=body)
-
-    def episode(conn) -> None:
-        nonlocal current
-        executor = transcript = None
-        try:
-            with deferred():  # a world half built would leave half files: a stop waits
-                executor = current.next_goal() if current is not None else new_mission()
-                folder = executor.mission.out_dir
-                recorder = executor.observer
-                name = transcript_name(scenario.goals, executor.goal_index)
-                transcript = Transcript(None if folder is None else folder / name,
-                                        executor.robot_time_s,
-                                        listener=None if recorder is None else recorder.wire)
-            result = serve_episode(conn, executor, transcript,
-                                   max_decisions=scenario.limits.max_decisions,
-                                   idle_timeout_s=options.idle_timeout_s)
-        except RobotLost as lost:  # recorded as server_error; the next client, a fresh robot
-            print(f"qbo serve: run {missions}: {lost}; the next client gets a fresh "
-                  f"{'node' if ros.simulate else 'connection to the robot'}", file=sys.stderr,
-                  flush=True)
-            current = None
-            if ros.simulate:
-                session.drop_sim()
-            if runs is not None and missions >= runs:
-                server.close()
-            return
-        except KeyboardInterrupt:
-            if executor is not None and executor.final_summary is None:
-                with deferred():  # stopped before the conversation began: still a record
-                    transcript.record("end", EndStatus.INTERRUPTED)
-                    transcript.close()
-                    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0, 0, 0.0))
-            raise
-        where = f", record in {folder}" if folder is not None else ""
-        goal = f" goal {executor.goal_index + 1} ({executor.goal})" if scenario.is_mission else ""
-        print(f"qbo serve: run {missions}{goal}: {result.status} after {result.decisions} "
-              f"decisions{where}", flush=True)
-        current = None if executor.mission_over else executor
-        if current is None and runs is not None and missions >= runs:
-            server.close()  # the last mission is over: serve() returns
-
-    if out is not None and drawn is not None:  # the runs will have pictures
-        pictures.start()
-    try:
-        server.serve(episode)
-    finally:  # the records are whole before the server exits, interrupted or not
-        if current is not None and not current.mission.over:  # stopped between two goals
-            current.mission.end(EndStatus.INTERRUPTED)
-        pictures.close()
-        if view is not None:
-            view.close()
-
-
-@dataclass(frozen=True)
-class LiveOptions:
-    """`qbo serve --live`: where the Foxglove WebSocket server listens, and the pace
-    (robot seconds per wall second) the runs are held to; None: not held, the
-    robot's own clock sets it (a ROS robot, real or simulated)."""
-
-    host: str = "127.0.0.1"
-    port: int = 8765  # Foxglove's default
-    pace: float | None = 1.0
-
-
-def start_live_view(live: LiveOptions, allow_remote: bool):
-    from server.foxglove.live import LiveView
-
-    if not is_loopback(live.host) and not allow_remote:
-        raise ServerError(f"refusing to serve the live view on {live.host}:{live.port}: it is "
-                          "not a loopback address (pass --allow-remote to mean it)")
-    try:
-        view = LiveView(live.host, live.port, pace=live.pace)
-    except RuntimeError as exc:  # the SDK's error for a port it cannot bind
-        raise ServerError(f"cannot serve the live view on {live.host}:{live.port}: {exc}") \
-            from exc
-    pace = "as the robot's clock runs" if live.pace is None else f"robot time x {live.pace:g}"
-    print(f"{LIVE} ws://{view.address[0]}:{view.address[1]} (Foxglove: open a connection, "
-          f"Foxglove WebSocket; {pace})", flush=True)
-    return view
 
 
 @dataclass(frozen=True)
@@ -230,28 +39,25 @@ class RunOptions:
     program: Path = DECIDE_PL
     mcap: bool = True
     pictures: bool = True
-    robot_options: tuple[str, ...] = ()  # `qbo serve`'s robot flags (--robot ros ...)
+    ros: RosOptions | None = None  # the robot over ROS 1; None: PyBullet in the server
+
+    def serve_argv(self, scenario_arg: str, out: Path) -> list[str]:
+        """The `qbo serve` command that makes this run's server."""
+        serve = ServeOptions(port=self.port, out=out, runs=1, gui=self.gui, mcap=self.mcap,
+                             pictures=self.pictures, ros=self.ros, program=self.program)
+        seed = [] if self.seed is None else ["--seed", str(self.seed)]
+        return [sys.executable, "-m", "server.cli", "serve", scenario_arg, *serve.argv(), *seed]
 
 
 def run(scenario_arg: str, scenario: Scenario, out: Path,
         options: RunOptions = RunOptions()) -> int:
     """`qbo serve SCENARIO_ARG` in a process of its own and the decision program against
     it; the record in `out`; the exit code `qbo run` returns."""
-    port, seed, client, program = options.port, options.seed, options.client, options.program
+    client, program = options.client, options.program
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
-    command = [sys.executable, "-m", "server.cli", "serve", scenario_arg, "--port", str(port),
-               "--out", str(out), "--runs", "1", "--record-program", str(program)]
-    if seed is not None:
-        command += ["--seed", str(seed)]
-    if options.gui:
-        command.append("--gui")
-    if not options.mcap:
-        command.append("--no-mcap")
-    if not options.pictures:
-        command.append("--no-pictures")
-    command += options.robot_options
+    command = options.serve_argv(scenario_arg, out)
     ready_read, ready_write = os.pipe()
     command += ["--ready-fd", str(ready_write)]
     server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True,
@@ -262,11 +68,15 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     said.start()
     interrupted = False
     try:
-        address = _await_ready(ready_read)
-        if address is None:  # it said why on stderr (a scenario, robot or ROS error)
+        said_so = await_handshake(ready_read)
+        if said_so is None or "error" in said_so:  # it could not serve (a scenario, ROS)
             code = server.wait()
             said.join(10)
-            return code
+            if said_so is None:  # it died first: its own stderr said what it could
+                return code
+            print(f"qbo run: {said_so['error']}", file=sys.stderr)
+            return said_so["exit"]
+        address = (said_so["address"][0], int(said_so["address"][1]))
         with tee_stdout(out / "log.txt"), signals_passed_on(server):
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
             (run_swipl if client == "swipl" else run_pyswip)(*address, program=program,
@@ -275,8 +85,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     except DecisionProgramError as error:
         with contextlib.suppress(subprocess.TimeoutExpired):
             server.wait(5)
-        if server.returncode == SETUP_ERROR:  # it stopped first and said why (no ROS ...)
-            return SETUP_ERROR
+        if server.returncode == SetupError.exit_code:  # it stopped first and said why
+            return SetupError.exit_code
         if not _mission_ended_early(summary_path):  # else: its next goal found no server
             print(f"qbo run: the decision program failed: {error}", file=sys.stderr)
         server.terminate()
@@ -287,8 +97,9 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
         interrupted = True
         server.send_signal(signal.SIGINT)
         _await_exit(server, 60)
-    if not summary_path.exists() and server.returncode == SETUP_ERROR and not interrupted:
-        return SETUP_ERROR  # the server stopped first and said why on stderr
+    if not summary_path.exists() and server.returncode == SetupError.exit_code \
+            and not interrupted:
+        return SetupError.exit_code  # the server stopped first and said why on stderr
     if not summary_path.exists():
         print(f"qbo run: stopped before the run began: no record in {out}" if interrupted
               else f"qbo run: the server left no summary in {out} (exit {server.returncode})",
@@ -376,17 +187,6 @@ def _mission_ended_early(summary_path: Path) -> bool:
     summary = read_summary(summary_path.parent)
     return isinstance(summary, MissionSummary) and summary.status != "under_way" \
         and len(summary.per_goal) < len(summary.goals)
-
-
-def _await_ready(ready_fd: int) -> tuple[str, int] | None:
-    """The server's address from its handshake (announce_ready); None when it exited
-    without listening."""
-    with os.fdopen(ready_fd, "r") as ready:
-        line = ready.readline()
-    if not line:
-        return None
-    host, port = json.loads(line)["address"]
-    return host, int(port)
 
 
 def _to_stderr(stream) -> None:

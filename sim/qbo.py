@@ -25,10 +25,7 @@ from sim.robot import (
     CAMERA_HFOV_DEG,
     CAMERA_WIDTH,
     ENCODER_TICKS_PER_REV,
-    HEAD_PAN_LIMIT_DEG,
     HEAD_SPEED_RADPS,
-    HEAD_TILT_MAX_DEG,
-    HEAD_TILT_MIN_DEG,
     MAX_ACCEL_MPS2,
     SHELL_AXIS_AHEAD_M,
     SONAR_HALF_CONE_DEG,
@@ -37,8 +34,10 @@ from sim.robot import (
     WHEEL_RADIUS_M,
     WHEEL_SEPARATION_M,
     Odometry,
+    clamp_head,
 )
 from sim.scenario import Pose
+from sim.truth import TruthLog
 from sim.world import FLOOR_GROUP, PHYSICS_STEP_S, WHEEL_GROUP, World, p
 
 URDF = Path(__file__).parent / "urdf" / "qbo.urdf"
@@ -74,7 +73,7 @@ class SimQbo:
     def __init__(self, world: World, start: Pose, disturbances: Disturbances, *,
                  tick_s: float = CONTROL_PERIOD_S):
         """`tick_s`: the robot time one tick() lets pass, a whole number of physics
-        steps (the ROS node, server/ros/sim_node.py, ticks finer than the control period to
+        steps (the ROS node, server/ros/node/sim_node.py, ticks finer than the control period to
         publish at the real robot's rates)."""
         steps = round(tick_s / PHYSICS_STEP_S)
         if steps < 1 or abs(steps * PHYSICS_STEP_S - tick_s) > 1e-9:
@@ -114,17 +113,10 @@ class SimQbo:
         self._ticks = self._encoder_ticks()
         self._odometry = Odometry(0.0, 0.0, 0.0)
         self._heading_rad = 0.0
-        self._contacts: set[int] = set()
-        self.collisions: list[tuple[float, int]] = []  # (time, body) when a contact began
-        # (time, part of the body, solid body) when that part's contact with it began
-        self.contacts: list[tuple[float, str, int]] = []
-        self._touching_parts: set[tuple[str, int]] = set()
         self._link_parts = {-1: "base", **{j: b.getJointInfo(self.body, j)[12].decode()
                                            for j in range(b.getNumJoints(self.body))}}
-        self.path_length_m = 0.0
-        self._last_xy = self.true_pose()[:2]
+        self.truth = TruthLog(start_xy=self.true_pose()[:2])  # things touched: body ids
         self.wall_s = {"physics": 0.0, "camera": 0.0}  # where the wall time went
-        self.path: list[tuple[float, float, float, float, float]] = []  # t, true xy, odo xy
         fov = vertical_fov_deg(CAMERA_HFOV_DEG, CAMERA_WIDTH, CAMERA_HEIGHT)
         self._projection = b.computeProjectionMatrixFOV(fov, CAMERA_WIDTH / CAMERA_HEIGHT,
                                                         CAMERA_NEAR_M, CAMERA_FAR_M)
@@ -145,8 +137,7 @@ class SimQbo:
         self._command = (linear_mps, angular_radps)
 
     def set_head(self, pan_deg: float, tilt_deg: float) -> None:
-        pan = min(max(pan_deg, -HEAD_PAN_LIMIT_DEG), HEAD_PAN_LIMIT_DEG)
-        tilt = min(max(tilt_deg, HEAD_TILT_MIN_DEG), HEAD_TILT_MAX_DEG)
+        pan, tilt = clamp_head(pan_deg, tilt_deg)
         self._head_target = (pan, tilt)
         for joint, angle in ((self.pan_joint, pan), (self.tilt_joint, tilt)):
             self.bullet.setJointMotorControl2(self.body, joint, p.POSITION_CONTROL,
@@ -281,17 +272,10 @@ class SimQbo:
 
     def _track_truth(self) -> None:
         x, y, _ = self.true_pose()
-        self.path_length_m += math.dist((x, y), self._last_xy)
-        self._last_xy = (x, y)
-        self.path.append((self.time_s(), x, y, self._odometry.x_m, self._odometry.y_m))
-        parts = {(self._part(point), body) for body in self.world.solid_bodies()
-                 for point in self.bullet.getContactPoints(self.body, body)}
-        touching = {body for _, body in parts}
-        for body in touching - self._contacts:
-            self.collisions.append((self.time_s(), body))
-        for part, body in sorted(parts - self._touching_parts):
-            self.contacts.append((self.time_s(), part, body))
-        self._contacts, self._touching_parts = touching, parts
+        now = self.time_s()
+        self.truth.pose(now, x, y, (self._odometry.x_m, self._odometry.y_m))
+        self.truth.touching(now, {(self._part(point), body) for body in self.world.solid_bodies()
+                                  for point in self.bullet.getContactPoints(self.body, body)})
 
     def _part(self, point) -> str:
         """Which part of the body a contact point is on: `shell` or `tyres` (the base

@@ -1,11 +1,12 @@
 """The robot contract, in one place, and the Q.bo's figures.
 
 `Robot` is what every body senses and does, and all that what decides may read: a
-simulated Q.bo (sim/qbo.py's SimQbo) and the robots over ROS 1 (server/ros: the topics
-of docs/reference/qbo-facts.md) implement it.  Apart from it, `TrackedRobot` adds what a
-mission's record reads of the body: the ground truth, which only a simulator knows (None
-or empty on a real robot), and where the wall time went.  `MissionWorld` is the world
-the body stands in (sim/world.py's, or one over ROS); `Body` the two as one object.
+simulated Q.bo (sim/qbo.py's SimQbo) and the robots over ROS 1 (server/ros/client: the
+topics of docs/reference/qbo-facts.md) implement it.  `TrackedRobot` adds what a mission's
+record reads of the body: its ground truth (sim/truth.py's TruthLog, which only a simulator
+knows: None on a real robot) and where the wall time went.  `MissionWorld` is the world the
+body stands in (sim/world.py's, or one over ROS); `Body` the two as one object.
+sim/checker.py holds a body to this contract.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from typing import Protocol
 import numpy as np
 
 from sim.scenario import Box
+from sim.truth import TruthLog
 
-# docs/reference/qbo-facts.md
+# docs/reference/qbo-facts.md, with the source of each figure
 WHEEL_RADIUS_M = 0.102  # firmware ArduBot QBO(0.102, 0.2736, 1440)
 WHEEL_SEPARATION_M = 0.2736  # same firmware line
 ENCODER_TICKS_PER_REV = 1440  # same
@@ -34,6 +36,9 @@ SONAR_MIN_M, SONAR_MAX_M = 0.03, 2.1  # SRF10, firmware range register 48
 SONAR_MOUNTS = ((0.1556, 0.0336, 15.0), (0.1556, -0.0336, -15.0))
 MAX_ACCEL_MPS2 = 1.0  # motor firmware limit (motores.h)
 SONAR_HALF_CONE_DEG = 15.0  # the SRF10 beam as the simulation models it (sim/qbo.py's fan)
+# control ticks a body stands on the floor before a mission's odometry starts (the shell
+# and caster settle a few millimetres from where the URDF puts them)
+SETTLE_TICKS = 5
 
 # The body's outline seen from above, metres from the axle's middle (x forward, y left),
 # from sim/urdf/qbo.urdf (community URDF figures): the shell, r = BODY_RADIUS_M about an
@@ -53,6 +58,12 @@ class Odometry:
     x_m: float
     y_m: float
     heading_deg: float
+
+
+def clamp_head(pan_deg: float, tilt_deg: float) -> tuple[float, float]:
+    """A head target within the joints' ranges, as the Dynamixel driver limits it."""
+    return (min(max(pan_deg, -HEAD_PAN_LIMIT_DEG), HEAD_PAN_LIMIT_DEG),
+            min(max(tilt_deg, HEAD_TILT_MIN_DEG), HEAD_TILT_MAX_DEG))
 
 
 class Robot(Protocol):
@@ -86,10 +97,7 @@ class Robot(Protocol):
 class TrackedRobot(Robot, Protocol):
     """A Robot with the record keeping of a mission (actions/mission.py)."""
 
-    path_length_m: float | None  # the true path driven so far (m); None: not known
-    path: list  # (t s, true x m, y m, odometry x m, y m) per control tick; [] if not known
-    collisions: list  # (t s, body) when a collision began; [] on a real robot
-    contacts: list  # (t s, part of the body, body) when a contact began
+    truth: TruthLog | None  # the true path, collisions and contacts; None: not known
     wall_s: dict[str, float]  # wall seconds spent, per part (physics, camera, ROS waits)
 
     def true_pose(self) -> tuple[float, float, float] | None:
@@ -131,3 +139,11 @@ class Body:
 
     world: MissionWorld
     robot: TrackedRobot
+
+
+def settle(robot: TrackedRobot) -> None:
+    """Let a new body stand on the floor (SETTLE_TICKS control ticks), its odometry then
+    zeroed where it stands: every body's start, before a mission's first sensor block."""
+    for _ in range(SETTLE_TICKS):
+        robot.tick()
+    robot.reset_odometry()

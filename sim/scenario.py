@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from sim import errors
 from sim.looks import HOME
 
 REPO = Path(__file__).resolve().parents[1]
@@ -21,7 +22,7 @@ EVENT_KINDS = ("target_first_seen",)
 SHAPES = ("box", "cylinder")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(errors.ScenarioError):
     """`file: key: reason`."""
 
     def __init__(self, source: str, key: str, reason: str):

@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import math
 
-from sim.disturbances import Disturbances
-from sim.qbo import SimQbo
+from sim.bodies import in_process
+from sim.robot import SETTLE_TICKS
 from sim.scenario import Box, Pose, Scenario, Target
-from sim.world import World
 
 # Walls on all four sides, their faces 0.37 m from the centre: no step of the body (its
 # nose 0.16 m ahead of the axle, 0.3 m and a 0.1 m margin) fits in any direction, even
@@ -26,11 +25,10 @@ def make_robot(noise_scale=0.0, obstacles=(), target=(2.0, 0.0), yaw_deg=0.0, se
     scenario = Scenario(name="test", seed=seed, robot=Pose(0.0, 0.0, yaw_deg),
                         targets=(Target("red", *target),),
                         obstacles=tuple(obstacles), noise_scale=noise_scale)
-    world = World(scenario)
-    robot = SimQbo(world, scenario.robot, Disturbances(seed, noise_scale))
-    for _ in range(5):  # settle on the floor
-        robot.tick()
-    return world, robot
+    body = in_process(scenario)
+    for _ in range(SETTLE_TICKS):  # on the floor
+        body.robot.tick()
+    return body.world, body.robot
 
 
 def drive(robot, linear, angular, seconds):

@@ -21,28 +21,20 @@ def main() -> None:
     args = parser.parse_args()
     import rospy
 
+    from server.ros.client.robot import RosQbo
     from server.ros.interface import RosInterface
-    from server.ros.robot import RosQbo
 
     rospy.init_node("camera_client", anonymous=True, disable_signals=True)
     robot = RosQbo(RosInterface())
-    received = [0]
-    on_image = robot._on_image
-
-    def counted(message) -> None:
-        received[0] += 1
-        on_image(message)
-
-    robot._on_image = counted  # before the first image subscribes with it
     stamps = []
     for _ in range(args.images):
         robot.camera_image()
-        stamps.append(robot._image.header.stamp.to_sec())
+        stamps.append(robot.link.image.header.stamp.to_sec())
         time.sleep(1 / 3)
-    while_asking = received[0]
+    while_asking = robot.link.images_received  # every frame that reached the robot
     time.sleep(args.idle)
     print(json.dumps({"stamps": stamps, "while_asking": while_asking,
-                      "while_idle": received[0] - while_asking}), flush=True)
+                      "while_idle": robot.link.images_received - while_asking}), flush=True)
     robot.close()
     rospy.signal_shutdown("done")
 

@@ -1,7 +1,7 @@
 """What the ROS tests share (tests/test_ros_*.py): the processes of a ROS run, watched.
 
 A master, the simulated Q.bo node, the server and decide.pl, each in its own process on
-127.0.0.1 (server/ros, server/ros/sim_node.py).  Nothing is mocked.  Every test that
+127.0.0.1 (server/ros, server/ros/node/sim_node.py).  Nothing is mocked.  Every test that
 starts processes also checks that none is left behind, and what they listen on:
 loopback only.
 """
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import psutil
 
-from server.ros.session import free_port
+from server.ros.client.session import free_port
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -36,7 +36,7 @@ ROS_TOPICS = {"/cmd_vel", "/odom", "/cmd_joints", "/joint_states",
               "/tf", "/tf_static", "/stereo/left/camera_info"}  # what rviz replays too
 
 
-ROS_PROCESS_MARKS = ("server.ros.master", "server.ros.sim_node")
+ROS_PROCESS_MARKS = ("server.ros.client.master", "server.ros.node")
 
 
 # Free-running runs over ROS are capped at twice real time.  Free, the node's physics
@@ -225,7 +225,7 @@ def connect_and_wait_for_node(address, watch: ProcessWatch) -> socket.socket:
     client = socket.create_connection(address, timeout=30)
     client.recv(64)  # the first sensor block: the mission's node is up
     give_up = time.monotonic() + 30
-    while not any("server.ros.sim_node" in c for c in watch.ros_processes().values()):
+    while not any("server.ros.node" in c for c in watch.ros_processes().values()):
         assert time.monotonic() < give_up, f"no node was seen: {watch.seen}"
         time.sleep(0.05)
     return client
@@ -236,7 +236,7 @@ def own_master(tmp_path: Path) -> tuple[subprocess.Popen, dict[str, str]]:
     port = free_port()
     env = ros_env(ROS_MASTER_URI=f"http://127.0.0.1:{port}/", ROS_IP="127.0.0.1",
                ROS_HOME=str(tmp_path / "ros-home"), ROS_PACKAGE_PATH=str(REPO))
-    master = subprocess.Popen([sys.executable, "-m", "server.ros.master", "--parent",
+    master = subprocess.Popen([sys.executable, "-m", "server.ros.client.master", "--parent",
                                str(os.getpid()), "--port", str(port)], cwd=REPO, env=env,
                               stdout=subprocess.DEVNULL)
     await_master(port)

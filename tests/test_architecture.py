@@ -132,6 +132,19 @@ def test_only_server_ros_imports_ros():
     assert not wrong, "\n".join(wrong)
 
 
+def test_the_ros_node_imports_nothing_of_the_client():
+    """server/ros/ is split by process: the simulated node (node/) and the server's side
+    (client/) share only the modules beside them (the interface, model, lockstep messages
+    and errors); at most four of them."""
+    graph = _graph()
+    wrong = [f"{module} imports {other}" for module, imported in sorted(graph.items())
+             if module.startswith("server.ros.node") for other in sorted(imported)
+             if other.startswith("server.ros.client")]
+    shared = sorted(p.name for p in (REPO / "server" / "ros").glob("*.py")
+                    if p.name != "__init__.py")
+    assert not wrong and len(shared) <= 4, "\n".join(wrong) + f"\nshared: {shared}"
+
+
 def test_no_python_file_is_longer_than_a_sitting():
     files = [p for package in (*PACKAGES, "tests") for p in (REPO / package).rglob("*.py")]
     long = [f"{p.relative_to(REPO)}: {n} lines" for p in sorted(files)

@@ -103,7 +103,7 @@ def serve_live(scenario: str, out, *extra: str, speed: float = 20.0, runs: int =
     """`qbo serve SCENARIO --runs N --live` on free ports (without pictures: the live
     tests read the view and run.mcap), its stdout read up to the two addresses:
     (process, (host, port) of the action server, live view's port)."""
-    from server.run import LISTENING, LIVE
+    from server.serve import LISTENING, LIVE
 
     server = subprocess.Popen(
         [sys.executable, "-m", "server.cli", "serve", scenario, "--port", "0",

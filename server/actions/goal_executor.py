@@ -38,9 +38,10 @@ from server.actions.picture_queue import PictureQueue
 from server.actions.sensed_end import sensed_reached
 from server.actions.summary import GoalSummary
 from server.actions.watch import RunObserver
+from sim.bodies import IN_PROCESS, BodySpec
 from sim.geometry import world_from_odometry
 from sim.looks import HOME
-from sim.robot import Body, Robot
+from sim.robot import Robot
 from sim.scenario import Box, Scenario
 
 
@@ -78,14 +79,13 @@ class GoalExecutor:
 
     @classmethod
     def start(cls, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
-              gui: bool = False, pictures: PictureQueue | None = None,
-              observer: RunObserver | None = None, body: Body | None = None
-              ) -> GoalExecutor:
+              body: BodySpec = IN_PROCESS, pictures: PictureQueue | None = None,
+              observer: RunObserver | None = None) -> GoalExecutor:
         """A new mission of `scenario` (its world built, its record begun in `out_dir`):
-        the executor of its first goal.  `body`: the world and robot when they are not
-        this process's PyBullet (sim/robot.py's Body: a Q.bo over ROS)."""
-        return cls(Mission(scenario, recognizer, out_dir, gui=gui, pictures=pictures,
-                           observer=observer, body=body), 0)
+        the executor of its first goal.  `body`: which body (sim/bodies.py), PyBullet in
+        this process unless it says otherwise."""
+        return cls(Mission(scenario, recognizer, out_dir, body=body, pictures=pictures,
+                           observer=observer), 0)
 
     @property
     def mission_over(self) -> bool:

@@ -43,7 +43,8 @@ class GoalRecord:
         self.goal_position = mission.scenario.goal_position(self.goal)
         self._started_wall = time.perf_counter()
         self.started_s = 0.0 if goal_index == 0 else self.robot.time_s()
-        self._started_path_m = 0.0 if goal_index == 0 else self.robot.path_length_m
+        self._started_path_m = 0.0 if goal_index == 0 or not mission.has_truth \
+            else self.robot.truth.path_length_m
         # physics, camera, recognition, recording so far: the split counts from here too
         self._spent_before = {} if goal_index == 0 else self._spent_so_far()
         self._events_before = len(mission.events)
@@ -119,12 +120,12 @@ class GoalRecord:
             robot_time_s=round(self.robot_time_s(), 3),
             wall_time_s=round(wall, 3),
             wall_time_split_s={k: round(v, 3) for k, v in spent.items()},
-            path_length_m=None if self.robot.path_length_m is None
-            else round(self.robot.path_length_m - self._started_path_m, 4),
+            path_length_m=None if not mission.has_truth
+            else round(self.robot.truth.path_length_m - self._started_path_m, 4),
             start_distance_m=rounded(self.start_distance_m, 4),
             final_distance_m=rounded(self.distance_to_target(), 4),
             odometry_heading_error_deg=rounded(odometry_heading_error_deg(mission), 2),
-            collisions=len(self.robot.collisions) if mission.has_truth else None,
+            collisions=len(self.robot.truth.collisions) if mission.has_truth else None,
             contacts=contact_counts(mission),
             noise_scale=scenario.noise_scale,
             sensed_reached=sensed_end,
@@ -143,7 +144,10 @@ class GoalRecord:
         """The contacts that began since the last decision: when, which part of the body,
         with what (a contact is a defect of the actions: issue 11)."""
         mission = self.mission
-        new = self.robot.contacts[mission.contacts_traced:]
-        mission.contacts_traced = len(self.robot.contacts)
+        if not mission.has_truth:
+            return []
+        contacts = self.robot.truth.contacts
+        new = contacts[mission.contacts_traced:]
+        mission.contacts_traced = len(contacts)
         return [{"t_s": round(t, 2), "part": part, "with": mission.world.body_name(body)}
                 for t, part, body in new]

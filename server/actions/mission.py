@@ -19,13 +19,11 @@ from server.actions.echoes import EchoMemory
 from server.actions.picture_queue import PictureQueue
 from server.actions.summary import GoalSummary, MissionSummary, Summary
 from server.actions.watch import RunObserver, WatchedRobot
-from sim.disturbances import Disturbances
+from sim.bodies import IN_PROCESS, BodySpec, make_body
 from sim.geometry import normalize_degrees
 from sim.host.files import write_atomically
-from sim.qbo import SimQbo
-from sim.robot import Body, MissionWorld, Robot, TrackedRobot
+from sim.robot import MissionWorld, Robot, TrackedRobot, settle
 from sim.scenario import Scenario
-from sim.world import World
 
 
 class Mission:
@@ -39,10 +37,10 @@ class Mission:
     """
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
-                 gui: bool = False, pictures: PictureQueue | None = None,
-                 observer: RunObserver | None = None, body: Body | None = None):
-        """`body`: the world and the robot when they are not this process's PyBullet
-        (sim/robot.py's Body: server/ros's simulated Q.bo node, or a real robot)."""
+                 body: BodySpec = IN_PROCESS, pictures: PictureQueue | None = None,
+                 observer: RunObserver | None = None):
+        """`body`: which body sim/bodies.py's factory makes (PyBullet in this process,
+        or a Q.bo over ROS: a simulated node, or a real robot)."""
         self.scenario = scenario
         # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
         # snapshots taken for them)
@@ -51,15 +49,9 @@ class Mission:
         self.out_dir = out_dir
         self.world: MissionWorld
         self.robot: TrackedRobot
-        if body is None:
-            self.world = World(scenario, gui=gui)
-            self.robot = SimQbo(self.world, scenario.robot,
-                                Disturbances(scenario.seed, scenario.noise_scale))
-        else:
-            self.world, self.robot = body.world, body.robot
-        for _ in range(5):  # settle on the floor before the first sensor block
-            self.robot.tick()
-        self.robot.reset_odometry()  # the protocol: 0.0 at the start pose of a mission
+        made = make_body(body, scenario, out_dir)
+        self.world, self.robot = made.world, made.robot
+        settle(self.robot)  # the protocol: odometry 0.0 at the start pose of a mission
         # the Robot the actions (and the baselines) drive: watched when someone observes
         self.observer = observer
         self.body: Robot = self.robot
@@ -79,7 +71,7 @@ class Mission:
         self.goal_summaries: list[GoalSummary] = []  # one per goal ended
         self.final_summary: Summary | None = None  # set when the mission is over
         self.snapshots: list[tuple[str, object]] = []
-        self.contacts_traced = 0  # robot.contacts already written to the trace
+        self.contacts_traced = 0  # robot.truth.contacts already written to the trace
         self.trace = None
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
@@ -89,7 +81,7 @@ class Mission:
     @property
     def has_truth(self) -> bool:
         """The body knows where it truly is (a simulation); a real robot does not."""
-        return self.robot.true_pose() is not None
+        return self.robot.truth is not None
 
     @property
     def over(self) -> bool:
@@ -121,10 +113,10 @@ class Mission:
                 write_atomically(self.out_dir / "summary.json",
                                  json.dumps(self.final_summary.to_json(), indent=2) + "\n")
                 if self.pictures is not None:
+                    path = list(self.robot.truth.path) if self.has_truth else []
                     self.pictures.draw(self.out_dir, self.scenario,
                                        [(box, placed) for _, box, placed in self.world.obstacles],
-                                       list(self.robot.path), self.events, self.snapshots,
-                                       status)
+                                       path, self.events, self.snapshots, status)
         finally:
             self.world.close()
 
@@ -144,9 +136,9 @@ class Mission:
             goals_reached=len(reached),
             decisions=sum(row.decisions for row in rows),
             robot_time_s=round(self.robot.time_s(), 3), wall_time_s=round(wall, 3),
-            path_length_m=rounded(self.robot.path_length_m, 4),
+            path_length_m=round(self.robot.truth.path_length_m, 4) if self.has_truth else None,
             odometry_heading_error_deg=rounded(odometry_heading_error_deg(self), 2),
-            collisions=len(self.robot.collisions) if self.has_truth else None,
+            collisions=len(self.robot.truth.collisions) if self.has_truth else None,
             contacts=contact_counts(self),
             noise_scale=self.scenario.noise_scale,
             per_goal=[row.row() for row in rows],
@@ -185,8 +177,9 @@ def contact_counts(mission: Mission) -> dict | None:
         return None
     parts: dict[str, int] = {}
     things: dict[str, int] = {}
-    for _, part, body in mission.robot.contacts:
+    contacts = mission.robot.truth.contacts
+    for _, part, body in contacts:
         parts[part] = parts.get(part, 0) + 1
         name = mission.world.body_name(body)
         things[name] = things.get(name, 0) + 1
-    return {"total": len(mission.robot.contacts), "by_part": parts, "by_object": things}
+    return {"total": len(contacts), "by_part": parts, "by_object": things}

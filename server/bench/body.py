@@ -10,17 +10,15 @@ from server.bench.rows import Row
 
 
 def _robot_in(scenario, solver_iterations: int | None = None):
-    """(world, robot): the scenario's world and its simulated Q.bo, disturbed as the
-    scenario says; `solver_iterations` other than sim/world.py's, set before the robot."""
-    from sim.disturbances import Disturbances
-    from sim.qbo import SimQbo
-    from sim.world import World
+    """(world, robot): the scenario's world and its simulated Q.bo (sim/bodies.py's
+    factory), disturbed as the scenario says; `solver_iterations` other than
+    sim/world.py's."""
+    from sim.bodies import IN_PROCESS, make_body
 
-    world = World(scenario)
+    body = make_body(IN_PROCESS, scenario)
     if solver_iterations is not None:
-        world.bullet.setPhysicsEngineParameter(numSolverIterations=solver_iterations)
-    return world, SimQbo(world, scenario.robot,
-                         Disturbances(scenario.seed, scenario.noise_scale))
+        body.world.bullet.setPhysicsEngineParameter(numSolverIterations=solver_iterations)
+    return body.world, body.robot
 
 
 def _physics_steps_per_s(scenario, seconds: float) -> float:

@@ -177,7 +177,7 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
     import sys
     import tempfile
 
-    from server.ros.session import Process, free_port, master_answers
+    from server.ros.client.session import Process, free_port, master_answers
 
     rows, reached = [], 0
     with tempfile.TemporaryDirectory() as tmp:
@@ -193,7 +193,7 @@ def bench_ros_attached(seeds: tuple[int, ...] = (1, 2, 3, 4, 5),
                 started: list[Process] = []  # stopped by their pids, newest first
                 try:
                     started.append(Process(
-                        "rosmaster", [sys.executable, "-m", "server.ros.master", "--parent",
+                        "rosmaster", [sys.executable, "-m", "server.ros.client.master", "--parent",
                                       str(os.getpid()), "--port", str(port)], env,
                         stdout=subprocess.DEVNULL))
                     give_up = time.monotonic() + 30
@@ -234,7 +234,7 @@ def _run_watched(out: Path) -> float | None:
     import re
     import sys
 
-    from server.ros.session import Process, master_answers
+    from server.ros.client.session import Process, master_answers
 
     run = Process("qbo run", [sys.executable, "-m", "server.cli", "run", "experiment1", "--out",
                               str(out), "--no-mcap", "--robot", "ros"], dict(os.environ),
@@ -243,7 +243,7 @@ def _run_watched(out: Path) -> float | None:
     try:
         while viewer is None and run.alive():
             ports = [line[line.index("--port") + 1] for line in command_lines(run.pid)
-                     if "server.ros.master" in line]
+                     if "server.ros.client.master" in line]
             uri = f"http://127.0.0.1:{ports[0]}/" if ports else None
             if uri and master_answers(uri, 0.5):
                 env = {**os.environ, "ROS_MASTER_URI": uri, "ROS_IP": "127.0.0.1",

@@ -34,6 +34,7 @@ from server.evaluation.workers import (
     process_alive,
     run_supervised,
 )
+from sim.errors import UsageError
 
 ENGINES = ("local", "dask")
 CLUSTER_STOP_S = 10.0  # seconds a stopped worker process is given before SIGKILL
@@ -61,9 +62,9 @@ def run_tasks(engine: str, tasks: Iterable, work: Callable, *, jobs: int, timeou
 def check_engine(engine: str, address: str | None = None) -> None:
     """ValueError naming what is wrong with an engine and an address."""
     if engine not in ENGINES:
-        raise ValueError(f"unknown engine {engine!r}, expected one of {', '.join(ENGINES)}")
+        raise UsageError(f"unknown engine {engine!r}, expected one of {', '.join(ENGINES)}")
     if address is not None and engine != "dask":
-        raise ValueError("--address is a Dask scheduler's: it needs --executor dask")
+        raise UsageError("--address is a Dask scheduler's: it needs --executor dask")
 
 
 @functools.cache

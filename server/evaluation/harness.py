@@ -43,6 +43,7 @@ from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
+from sim.errors import UsageError
 from sim.generator import SUITES
 from sim.host.files import write_atomically
 from sim.host.machine import describe_machine, source_commit
@@ -78,25 +79,25 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
     for path in programs or []:
         method = program_method(path)  # raises for a bad file or a name already taken
         if method.name in named:
-            raise ValueError(f"two --program files are both named {method.name!r}: "
+            raise UsageError(f"two --program files are both named {method.name!r}: "
                              f"{named[method.name]} and {path}")
         named[method.name] = str(Path(path).resolve())
     for suite in suites:
         if suite not in SUITES:
-            raise ValueError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
+            raise UsageError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
     for method in methods:
         if method not in method_names():
-            raise ValueError(f"unknown method {method!r}, expected one of "
+            raise UsageError(f"unknown method {method!r}, expected one of "
                              f"{', '.join(method_names())}")
         if "mission" in suites and not get_method(method).missions:
-            raise ValueError(f"method {method!r} does not run the mission suite (missions "
+            raise UsageError(f"method {method!r} does not run the mission suite (missions "
                              "of several goals): the decision programs do, e.g. paper, "
                              "beliefs or --program FILE.pl")
     if n < 1:
-        raise ValueError(f"--n must be at least 1, not {n}")
+        raise UsageError(f"--n must be at least 1, not {n}")
     for noise in noises:
         if not (math.isfinite(noise) and noise >= 0):
-            raise ValueError(f"--noise must be a finite scale >= 0, not {noise}")
+            raise UsageError(f"--noise must be a finite scale >= 0, not {noise}")
     pairs = [(method, "") for method in methods] + list(named.items())
     return [Job(suite, seed + i, method, noise, program, mcap) for noise in noises
             for suite in suites for i in range(n) for method, program in pairs]

@@ -41,6 +41,7 @@ from server.wire.decision_client import (
 )
 from server.wire.serving import EpisodeThread, MissionGoals
 from server.wire.transcript import transcript_name
+from sim.errors import UsageError
 from sim.scenario import Scenario
 
 PATH_EVERY = 10  # keep every 10th control tick of the true path (0.5 s) for the plots
@@ -89,7 +90,7 @@ def method_names() -> tuple[str, ...]:
 
 def get_method(name: str) -> Method:
     if name not in _REGISTRY:
-        raise ValueError(f"unknown method {name!r}, expected one of {', '.join(_REGISTRY)}")
+        raise UsageError(f"unknown method {name!r}, expected one of {', '.join(_REGISTRY)}")
     return _REGISTRY[name]
 
 
@@ -104,7 +105,7 @@ def program_method(path: Path | str) -> Method:
     program = check_program(path)
     name = program_name(program)
     if name in _REGISTRY:
-        raise ValueError(f"the program {str(path)!r} would be named {name!r}, which is "
+        raise UsageError(f"the program {str(path)!r} would be named {name!r}, which is "
                          f"already a method ({_REGISTRY[name].description}): rename the file")
     return Method(name, _program_over_tcp(program), f"{program} over TCP", missions=True,
                   program=program)
@@ -128,7 +129,7 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
     for a decision program also transcript.txt and log.txt; with `mcap` run.mcap)."""
     method = program_method(program) if program else get_method(name)
     if scenario.is_mission and not method.missions:
-        raise ValueError(f"method {method.name!r} does not run missions of several goals "
+        raise UsageError(f"method {method.name!r} does not run missions of several goals "
                          f"({scenario.name}: {', '.join(scenario.goals)}); the decision "
                          "programs do")
     observer = None
@@ -140,7 +141,7 @@ def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
             scenario, method.program, method=method.name))
     executor = GoalExecutor.start(scenario, recognizer, out_dir, observer=observer)
     decided = method.run(executor, scenario.limits.max_decisions, out_dir)
-    path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.path[::PATH_EVERY]]
+    path = [(round(x, 3), round(y, 3)) for _, x, y, _, _ in executor.robot.truth.path[::PATH_EVERY]]
     return RunResult(executor.mission.final_summary, decided.operators, path, decided.error)
 
 
@@ -163,7 +164,7 @@ def run_program(program: Path, executor: GoalExecutor, max_decisions: int,
     log = None if out_dir is None else (out_dir / "log.txt").open("w")
     try:
         observer = executor.observer
-        with EpisodeThread(MissionGoals(executor, len(goals)),
+        with EpisodeThread(MissionGoals(lambda: executor, 1, goals=len(goals)),
                            transcript_paths=[None if out_dir is None else out_dir / name
                                              for name in names],
                            transcript_listeners=[None if observer is None else observer.wire]

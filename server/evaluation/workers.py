@@ -31,6 +31,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from multiprocessing.connection import Connection, wait
 
+from sim.errors import UsageError
+
 PARENT_CHECK_S = 0.5  # how often a worker looks whether its parent is still there
 
 
@@ -122,7 +124,7 @@ def run_supervised(tasks: Iterable, work: Callable, *, jobs: int, timeout_s: flo
                    on_end: Callable[[object, TaskEnd], None]) -> None:
     """Run `work` on every task in `jobs` processes; `on_end(task, end)` once per task."""
     if jobs < 1:
-        raise ValueError(f"jobs must be at least 1, not {jobs}")
+        raise UsageError(f"jobs must be at least 1, not {jobs}")
     context = _spawn_context()
     pending = deque(tasks)
     workers = [_Worker(context, work) for _ in range(min(jobs, len(pending)))]

@@ -39,6 +39,7 @@ from server.foxglove.recorder import (
 )
 from server.foxglove.scene import timestamp
 from server.foxglove.topics import Channels
+from sim.errors import UsageError
 
 SCENE_TOPICS = ("/world", "/robot")
 DEFAULT_PORT = 8765  # Foxglove's default for a WebSocket connection
@@ -56,7 +57,7 @@ class LiveView(ServerListener):
 
     def __init__(self, host: str, port: int, *, pace: float | None = 1.0):
         if pace is not None and not pace > 0:
-            raise ValueError(f"--live-speed must be positive, got {pace}")
+            raise UsageError(f"--live-speed must be positive, got {pace}")
         self.pace = pace
         self.channels = Channels(foxglove.Context())
         self.runs = 0

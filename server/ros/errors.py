@@ -1,7 +1,9 @@
 """What goes wrong with a robot over ROS, importable without ROS installed."""
 
+from sim.errors import RobotError, SetupError
 
-class RosError(RuntimeError):
+
+class RosError(RobotError):
     """ROS is missing, a master cannot be had, or a ROS process died."""
 
 
@@ -9,6 +11,8 @@ class RobotLost(RosError):
     """The robot stopped answering: a topic went silent, or ROS time stood still."""
 
 
-class RosSetupError(RosError):
+class RosSetupError(RosError, SetupError):
     """ROS is not installed, or no master answers where one is expected: set-up to
-    fix, not a run to try again (the command line's exit 2)."""
+    fix, not a run to try again."""
+
+    exit_code = SetupError.exit_code

@@ -1,9 +1,9 @@
 """The Q.bo's ROS 1 interface as data: topic names, frames and rates, and the messages.
 
-Both ends import it: the simulated Q.bo node (server/ros/sim_node.py) publishes what a real Q.bo
-publishes, and the ROS robot (server/ros/robot.py) reads it as it reads a real one.  The
-defaults are Q.bo's own (docs/reference/qbo-facts.md, from the OpenQbo stack); a robot with other
-names gives a TOML file of `[ros]` keys (`load_interface`).
+Both ends import it: the simulated Q.bo node (server/ros/node/) publishes what a real Q.bo
+publishes, and the server's robot (server/ros/client/) reads it as it reads a real one.
+The defaults are Q.bo's own (docs/reference/qbo-facts.md, from the OpenQbo stack); a robot
+with other names gives a TOML file of `[ros]` keys (`load_interface`).
 
 Beside the robot's topics, a simulator publishes its ground truth and takes the scenario's
 obstacles on `SIM_*` topics, as Gazebo's plugins do; a real robot has none of them.
@@ -22,25 +22,26 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
 from tf2_msgs.msg import TFMessage
 
+from sim.errors import UsageError
 from sim.robot import CAMERA_HEIGHT, CAMERA_WIDTH, SONAR_MAX_M
 from sim.scenario import Box
 
-# The simulator's own topics (server/ros/sim_node.py), for scoring and the scenario's events.
+# The simulator's own topics (server/ros/node/sim_node.py), for scoring and the scenario's events.
 SIM_GROUND_TRUTH = "/qbo_sim/ground_truth"  # nav_msgs/Odometry: the axle's true pose, "world"
 SIM_CONTACTS = "/qbo_sim/contacts"  # std_msgs/String, JSON: a contact that began
 SIM_WORLD = "/qbo_sim/world"  # std_msgs/String, JSON, latched: the obstacles standing
 SIM_PLACE_OBSTACLE = "/qbo_sim/place_obstacle"  # std_msgs/String, JSON: a box to add
 SIM_UNPAUSE = "/qbo_sim/unpause"  # std_msgs/Empty: the paused world starts
-# std_srvs/Empty, as Gazebo's: the scenario's world anew, paused (server/ros/sim_node.py)
+# std_srvs/Empty, as Gazebo's: the scenario's world anew, paused (server/ros/node/sim_node.py)
 SIM_RESET_WORLD = "/qbo_sim/reset_world"
 # std_srvs/Trigger: what the node published since its world was new, JSON in `message`
 # ({"odom": the /odom messages its ticks published, "last_stamp_s": the last one's
 # stamp}): the server checks that it heard each of them
 SIM_PUBLISHED = "/qbo_sim/published"
 # std_msgs/Empty: the controller wants the next frame (rendered at the next camera tick,
-# whatever the cap on frames for other subscribers; server/ros/sim_node.py)
+# whatever the cap on frames for other subscribers; server/ros/node/sim_node.py)
 SIM_CAMERA_REQUEST = "/qbo_sim/camera_request"
-# Lockstep (`--lockstep`, server/ros/sim_node.py): the controller's requests and the node's
+# Lockstep (`--lockstep`, server/ros/node/sim_node.py): the controller's requests and the node's
 # replies, std_msgs/String JSON, one reply per request; the world stands between them
 SIM_LOCKSTEP_REQUEST = "/qbo_sim/lockstep/request"
 SIM_LOCKSTEP_REPLY = "/qbo_sim/lockstep/reply"
@@ -48,9 +49,10 @@ SIM_LOCKSTEP_REPLY = "/qbo_sim/lockstep/reply"
 # bag for whoever reads it; the simulator draws the next action's motor gains on it.
 ACTION_TOPIC = "/qbo/action"
 WORLD_FRAME = "world"
+NODE_READY = "qbo_sim: ready"  # the simulated node's line on stdout once it publishes
 
 
-class InterfaceError(ValueError):
+class InterfaceError(UsageError):
     """A ROS interface file that cannot be used, or a message that does not fit it."""
 
 

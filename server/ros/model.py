@@ -10,7 +10,7 @@ angles (the driver's /joint_states carries the head), so a state publisher could
 them nowhere.  `check_urdf` (Debian's liburdfdom-tools) accepts it (tested).
 
 `joint_transforms` is robot_state_publisher's job for this model, done by the simulated
-node itself (server/ros/sim_node.py): the fixed joints once on /tf_static, the head's two on
+node itself (server/ros/node/sim_node.py): the fixed joints once on /tf_static, the head's two on
 /tf with each /joint_states.  Debian's robot_state_publisher does the same, but roscpp
 binds its XML-RPC server to 0.0.0.0 whatever ROS_IP says (measured: one port on
 127.0.0.1, one on 0.0.0.0), and nothing started here may listen beyond loopback.  On a

@@ -30,6 +30,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sim import errors
+from sim.errors import UsageError
+
 if TYPE_CHECKING:
     from server.wire.serving import EpisodeThread
 
@@ -45,7 +48,7 @@ GRACE_S = 5.0  # wall seconds a program may run on after the server ended its ep
 EXIT_KINDS = {1: "error", 3: "cannot_connect", 4: "protocol_error"}
 
 
-class DecisionProgramError(RuntimeError):
+class DecisionProgramError(errors.DecisionProgramError):
     """The decision program stopped with an error; the message says why, in one line,
     and `kind` what happened, for code to read (the message is for people):
     cannot_connect and protocol_error (qbo_wire.pl's qbo_error_kind/2), failed (its goal
@@ -61,16 +64,16 @@ def check_program(path: Path | str) -> Path:
     """`path` as an existing Prolog file, else ValueError naming it."""
     program = Path(path)
     if program.suffix != ".pl":
-        raise ValueError(f"a decision program is a Prolog .pl file, not {str(path)!r}")
+        raise UsageError(f"a decision program is a Prolog .pl file, not {str(path)!r}")
     if not program.is_file():
-        raise ValueError(f"no decision program at {str(path)!r}")
+        raise UsageError(f"no decision program at {str(path)!r}")
     return program.resolve()
 
 
 def top_goal(host: str, port: int) -> str:
     """The Prolog goal `top(Host, Port)` with the host quoted as an atom."""
     if not _HOST.fullmatch(host):
-        raise ValueError(f"not a host name or address: {host!r}")
+        raise UsageError(f"not a host name or address: {host!r}")
     return f"top('{host}', {int(port)})"
 
 
@@ -78,7 +81,7 @@ def goal_list(goals: Sequence[str]) -> str:
     """The goals as a Prolog list of atoms, `[red, blue, home]`."""
     for goal in goals:
         if not _GOAL.fullmatch(goal):
-            raise ValueError(f"not a goal name: {goal!r}")
+            raise UsageError(f"not a goal name: {goal!r}")
     return "[" + ", ".join(goals) + "]"
 
 

@@ -31,6 +31,7 @@ from server.wire.protocol import (
     quote,
 )
 from server.wire.transcript import Transcript
+from sim.errors import ProtocolError
 from sim.host.stopping import deferred
 
 log = logging.getLogger("qbo.server")
@@ -38,7 +39,7 @@ log = logging.getLogger("qbo.server")
 BAD_LINES_IN_A_ROW = 3  # docs/reference/protocol.md: after 3 bad lines in a row, protocol_error
 
 
-class ClientGone(Exception):
+class ClientGone(ProtocolError):
     """The client closed the connection, went idle too long, or reset it."""
 
 

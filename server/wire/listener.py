@@ -15,11 +15,13 @@ import socket
 import threading
 from collections.abc import Callable
 
+from sim.errors import SetupError
+
 DEFAULT_HOST = "127.0.0.1"  # `localhost` is IPv4 on these machines
 DEFAULT_PORT = 50001  # the paper's `?- top(localhost, 50001).`
 
 
-class ServerError(Exception):
+class ServerError(SetupError):
     """The server cannot start (e.g. the port is taken); the message names host and port."""
 
 

@@ -20,6 +20,7 @@ from server.actions.executor import (
     Sighting,
     format_number,
 )
+from sim.errors import ProtocolError
 from sim.geometry import normalize_degrees
 
 MAX_LINE_BYTES = 4096  # docs/reference/protocol.md: "longer than 4096 bytes" is a bad line
@@ -32,7 +33,7 @@ _BLANKS = " \t"
 _NOT_PRINTABLE = re.compile(rb"[^\t\x20-\x7e]")
 
 
-class BadLine(ValueError):
+class BadLine(ProtocolError):
     """An operator line that breaks the grammar; `reason` says how."""
 
     def __init__(self, line: bytes, reason: str):

@@ -1,10 +1,11 @@
 """Where the listener meets an episode: the one place that wires them together.
 
 `serve_episode` runs one episode on a connected socket, within a decision budget;
-`qbo serve` calls it for each client in its main thread.  `EpisodeThread` serves a
-fixed list of executors, or the goals of a mission (`MissionGoals`), on a free
-127.0.0.1 port in a background thread, for a caller that then starts the decision
-program itself (the evaluation's `paper` method, the protocol benchmark, the tests).
+`qbo serve` calls it for each client in its main thread.  `MissionGoals` is the one loop
+from missions to their goals' executors.  `EpisodeThread` serves a fixed list of
+executors, or a mission's goals, on a free 127.0.0.1 port in a background thread, for a
+caller that then starts the decision program itself (the evaluation's `paper` method, the
+protocol benchmark, the tests).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import socket
 import threading
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Protocol
 
@@ -44,28 +45,40 @@ class MissionExecutor(Executor, Protocol):
 
 
 class MissionGoals:
-    """The executors of a mission's goals, in order, as EpisodeThread takes them: the
-    next goal's exists only once the one before it has finished."""
+    """The executors of missions' goals, one a connection, in order: the next goal's
+    exists only once the one before it has finished, and a new mission (from `start`)
+    begins when one is over, up to `missions` of them (None: without end).  The one
+    mission -> goal loop: `qbo serve` and EpisodeThread both take their executors here."""
 
-    def __init__(self, first: MissionExecutor, goals: int):
-        self._first: MissionExecutor | None = first
-        self._current: MissionExecutor | None = None
+    def __init__(self, start: Callable[[], MissionExecutor], missions: int | None = 1, *,
+                 goals: int | None = None):
+        """`goals`: how many episodes a single mission makes, when known (its len)."""
+        self._start = start
+        self._missions = missions
+        self.begun = 0  # missions begun
+        self.current: MissionExecutor | None = None  # the goal served last
         self._goals = goals
 
     def __len__(self) -> int:
-        return self._goals
+        return self._goals if self._goals is not None else 0
 
     def popleft(self) -> MissionExecutor | None:
-        """The next goal's executor, None when the mission is over."""
-        if self._first is not None:
-            self._current, self._first = self._first, None
-        elif self._current is not None:
-            self._current = self._current.next_goal()
-        return self._current
+        """The next goal's executor (a new mission's first when the last one is over);
+        None once the missions are over."""
+        if self.current is not None and not self.current.mission_over:
+            self.current = self.current.next_goal()
+        elif self._missions is None or self.begun < self._missions:
+            self.begun += 1
+            self.current = self._start()
+        else:
+            self.current = None
+        return self.current
 
     @property
     def over(self) -> bool:
-        return self._current is not None and self._current.mission_over
+        """The last mission is over (the last goal served ended it)."""
+        return self._missions is not None and self.begun >= self._missions \
+            and self.current is not None and self.current.mission_over
 
 
 class EpisodeThread:

@@ -1,7 +1,7 @@
 """A child process that ends with its parent, even when the parent is killed outright.
 
 The ROS processes a run starts (the master, the simulated Q.bo) are stopped by their pid
-when the run ends, on SIGINT and SIGTERM (server/ros/session.py); when the run itself is
+when the run ends, on SIGINT and SIGTERM (server/ros/client/session.py); when the run itself is
 killed with SIGKILL nothing of it runs to stop them, so each asks the kernel at its start
 for a signal when its parent dies (Linux's PR_SET_PDEATHSIG).
 """

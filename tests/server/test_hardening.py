@@ -42,10 +42,8 @@ from server.wire.protocol import (
     parse_operator,
 )
 from server.wire.replay import ReplayExecutor
-from sim.disturbances import Disturbances
-from sim.qbo import SimQbo
+from sim.bodies import in_process
 from sim.scenario import Box, Pose, Scenario, Target
-from sim.world import World
 from tests.bodies import BOXED_IN_WALLS
 from tests.mcap_files import read_mcap
 from tests.scripted import server_thread
@@ -328,9 +326,8 @@ def _world(spec):
     scenario = Scenario(name="property", seed=spec["seed"], robot=Pose(),
                         targets=(Target("red", 1.6, 0.0),),
                         obstacles=tuple(boxes), noise_scale=spec["noise"])
-    world = World(scenario)
-    robot = SimQbo(world, scenario.robot, Disturbances(spec["seed"], spec["noise"]))
-    return world, robot
+    body = in_process(scenario)
+    return body.world, body.robot
 
 
 class _Never:
@@ -373,7 +370,7 @@ def _action_ends_within_its_bound(spec):
         format_sensor_block(SensorBlock(odometry.heading_deg, odometry.x_m, odometry.y_m,
                                         False))
         if spec["kind"] == "boxed_in" and spec["action"] == "search":
-            assert not robot.contacts, (spec, outcome, robot.contacts)
+            assert not robot.truth.contacts, (spec, outcome, robot.truth.contacts)
             if spec["noise"] <= 1.0:
                 # it may have backed off up to 0.15 m to turn, then driven back: within 5 cm
                 assert outcome.ended_by == "boxed_in" and outcome.found_obstacle, \

@@ -112,7 +112,7 @@ BESIDE_THE_PATH = Box(0.27, 0.17, (0.06, 0.06, 0.4))
 def test_without_a_memory_forward_scrapes_what_the_sonars_cannot_see():
     world, robot = make_robot(0.0, obstacles=[BESIDE_THE_PATH])
     outcome = forward_qbo(robot, 0.0)
-    contacts = list(robot.contacts)
+    contacts = list(robot.truth.contacts)
     _, _, yaw = robot.true_pose()
     world.close()
     assert outcome.ended_by == ActionEnd.DISTANCE and contacts, (outcome, contacts)
@@ -124,7 +124,7 @@ def test_with_the_last_scan_remembered_forward_stops_before_the_body_touches():
     memory = EchoMemory()
     memory.remember_scan(scan(robot))
     outcome = forward_qbo(robot, 0.0, memory)
-    contacts = list(robot.contacts)
+    contacts = list(robot.truth.contacts)
     x, _, _ = robot.true_pose()
     world.close()
     assert outcome.ended_by == ActionEnd.OBSTACLE, outcome

@@ -69,7 +69,7 @@ def test_forward_stops_at_an_obstacle():
     assert outcome.ended_by == "obstacle", outcome
     assert outcome.moved_m < FORWARD_STEP_M
     assert min(robot.sonar_ranges()) < OBSTACLE_THRESHOLD_M + 0.03
-    assert robot.collisions == []
+    assert robot.truth.collisions == []
     world.close()
 
 

@@ -10,6 +10,7 @@ import sys
 
 import pytest
 
+from server.ros.client.session import free_port
 from server.ros.interface import (
     InterfaceError,
     image_message,
@@ -22,7 +23,6 @@ from server.ros.interface import (
     sonar_message,
     sonar_range_of,
 )
-from server.ros.session import free_port
 from sim.robot import SONAR_MAX_M
 from tests.ros_runs import QBO, REPO, kill_unfinished, own_master, ros_env
 

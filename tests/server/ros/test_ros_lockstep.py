@@ -57,8 +57,8 @@ def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_run
                           if line.strip().startswith("- topic:")} >= ROS_TOPICS, info.stdout
     # a master and a node were started, listened on loopback only, and are gone
     commands = list(watch.ros_processes().values())
-    assert any("server.ros.master" in c for c in commands), watch.seen
-    assert any("server.ros.sim_node" in c for c in commands), watch.seen
+    assert any("server.ros.client.master" in c for c in commands), watch.seen
+    assert any("server.ros.node" in c for c in commands), watch.seen
     assert watch.listening, "nothing was seen listening"
     watch.assert_loopback_only()
     watch.assert_all_gone()
@@ -158,11 +158,11 @@ def test_attached_the_event_s_obstacle_is_asked_for_and_a_standing_simulator_pla
     watch.assert_all_gone()
 
 
-# an attached run's world (server/ros/bodies.py), made and asked at once, in a process of
+# an attached run's world (server/ros/client/bodies.py), made and asked at once, in a process of
 # its own: rospy's node is one a process
 ASK_AT_ONCE = """
 import rospy
-from server.ros.bodies import RealWorld
+from server.ros.client.bodies import RealWorld
 from sim.scenario import Box
 rospy.init_node("operator", disable_signals=True)
 RealWorld(lambda: None).add_obstacle(Box(1.0, 0.0, (0.3, 0.6, 0.4)), placed=True)

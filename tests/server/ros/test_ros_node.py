@@ -75,7 +75,7 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
     server, watch, address = serve_watched(tmp_path, "--no-pictures")
     with interrupted_at_the_end(server, watch, tmp_path):
         client = connect_and_wait_for_node(address, watch)
-        master = watch.wait_for("server.ros.master")
+        master = watch.wait_for("server.ros.client.master")
         env = ros_env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
         frames = ["base_footprint", "base_link", "front_left_addon", "front_right_addon",
                   "left_camera_frame", "head_pan_link", "head_tilt_link"]

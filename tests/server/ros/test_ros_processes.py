@@ -85,7 +85,7 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
         threading.Thread(target=server.stdout.read, daemon=True).start()
         host, port = line.split()[4].rsplit(":", 1)
         first = connect_and_wait_for_node((host, int(port)), watch)
-        node = next(pid for pid, c in watch.ros_processes().items() if "server.ros.sim_node" in c)
+        node = next(pid for pid, c in watch.ros_processes().items() if "server.ros.node" in c)
         os.kill(node, signal.SIGKILL)
         first.sendall(b"search_Qbo(0.0)\n")  # the robot's time stands still: lost
         first.settimeout(60)
@@ -100,7 +100,7 @@ def test_a_node_that_dies_ends_its_episode_and_the_next_client_gets_a_fresh_one(
             time.sleep(0.2)
         give_up = time.monotonic() + 30
         while len(nodes := [pid for pid, c in watch.ros_processes().items()
-                            if "server.ros.sim_node" in c]) < 2:
+                            if "server.ros.node" in c]) < 2:
             assert time.monotonic() < give_up, watch.seen
             time.sleep(0.05)
         assert alive(nodes[-1]) and not alive(nodes[0]), watch.seen  # a fresh node
@@ -134,7 +134,7 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
         assert line.startswith("qbo serve: listening on"), line
         threading.Thread(target=server.stdout.read, daemon=True).start()
         host, port = line.split()[4].rsplit(":", 1)
-        master = watch.wait_for("server.ros.master")
+        master = watch.wait_for("server.ros.client.master")
         env = ros_env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
         clock = subprocess.run(["rostopic", "echo", "-n", "1", "/clock"], env=env,
                                capture_output=True, text=True, timeout=60)
@@ -151,7 +151,7 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
         watch.stop()
     assert "secs:" in clock.stdout, clock.stderr  # published while no program drives it
     assert "/qbo_sim" in cmd_vel.stdout.split("Subscribers:")[1], cmd_vel.stdout
-    assert len([c for c in watch.ros_processes().values() if "server.ros.sim_node" in c]) == 1, \
+    assert len([c for c in watch.ros_processes().values() if "server.ros.node" in c]) == 1, \
         watch.seen
     assert_same_run(tmp_path / "run2", tmp_path / "run1")
     watch.assert_all_gone()

@@ -8,10 +8,10 @@ import os
 import subprocess
 import sys
 
+from tests.paths import REPO
 from tools.docs import figures as docs_figures
 from tools.docs import pages as docs_pages
 from tools.docs.blocks import BLOCK_PAGES, page_path
-from tests.paths import REPO
 
 
 def test_the_readme_is_at_most_250_lines():

@@ -1,47 +1,16 @@
 """The simulated Q.bo as a ROS 1 node: sim/qbo.py's body behind the real robot's topics.
 
-    python -m server.ros.sim_node --parent PID [--interface FILE] [--start-time S]
-                           [--real-time-factor X]  < scenario.toml
-    qbo sim-node SCENARIO [--real-time-factor X] [REMAPPINGS]   # on its own, time running
-    roslaunch qbo_prolog qbo_sim.launch scenario:=experiment1    # the same, by roslaunch
+It obeys /cmd_vel (keeping the last, as the real base does) and /cmd_joints, and publishes
+what a Q.bo publishes at its rates, stamped in robot time (node/topics.py), with /clock for
+every node that follows /use_sim_time.  A world starts paused (as Gazebo's `-u`) until
+/qbo_sim/unpause, then steps in ticks of 1/60 s, as fast as it can or at most
+`--real-time-factor` times real time; in `--lockstep` it moves only at the controller's
+requests (node/lockstep.py).  Its services: `stop_base` (the real base's),
+/qbo_sim/reset_world (the scenario's world anew, paused, ROS time going on) and
+/qbo_sim/published (how many /odom its ticks published).  For scoring only it publishes the
+truth on /qbo_sim/* (server/ros/interface.py) and takes a scenario event's obstacles.
 
-server/ros/session.py starts it for a `--robot ros` run, with the scenario on standard
-input.  On its own it runs until stopped: /clock all along, `/use_sim_time` set on the
-master, the last /cmd_vel kept (as the real base does) and its `stop_base` service.
-
-It obeys /cmd_vel and /cmd_joints and publishes what a Q.bo publishes, at its rates
-(server/ros/interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz when they hear
-an echo, the left eye 30 Hz; /tf, /tf_static, camera_info, /robot_description),
-stamped in robot time, and /clock, which every node started with /use_sim_time follows.
-
-Time: the world starts paused (as Gazebo's `-u`), publishing its sensors every few wall
-milliseconds at a standing clock so that a controller can connect, and runs from the first
-message on /qbo_sim/unpause.  Then it steps physics in ticks of 1/60 s robot time, as fast
-as it can (or at most `--real-time-factor` times real time): a controller that is slow
-sees the robot move on, as on a real one.  The camera is rendered only while someone
-subscribes to it (as lazy ROS camera drivers do): a render costs some 12 ms of wall time,
-so at 15x real time every frame of a 30 fps camera would halve the simulation's speed.  A
-frame a controller asks for (/qbo_sim/camera_request) is rendered at the next camera
-tick; a subscriber that has asked gets frames on request only (a controller stays
-subscribed: with a subscription made anew for each image, the frame went in half the
-looks to the connection being closed, and the next came 0.2 s of wall time later).  The
-other subscribers (rviz, image_view, `rostopic hz`) get at most `~viewer_fps` frames per
-wall second (a private parameter, default 5), shared by all of them, each stamped with
-the robot time it shows.
-
-Lockstep (`--lockstep`): the world moves only at the controller's requests
-(server/ros/node_lockstep.py).
-
-Its services: `stop_base` (the real base's), `/qbo_sim/reset_world` (std_srvs/Empty, as
-Gazebo's: the scenario's world anew, paused, ROS time going on; `qbo serve --robot ros`
-calls it before each mission but the first) and `/qbo_sim/published` (std_srvs/Trigger:
-how many /odom messages its ticks published, for the server to check it heard them all).
-
-Also, for scoring only (a real robot has none of these): the true pose on
-/qbo_sim/ground_truth, the contacts that begin on /qbo_sim/contacts, the obstacles on the
-latched /qbo_sim/world, and the scenario's events' obstacles taken on
-/qbo_sim/place_obstacle.  A message on /qbo/action draws the next action's motor gains and
-floor friction, as `--robot sim` draws them per action.
+docs/tutorials/ros.md says how to run it and what a viewer gets of its camera.
 """
 
 from __future__ import annotations
@@ -57,7 +26,6 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import rosgraph
 import rospy
@@ -69,6 +37,7 @@ from std_srvs.srv import EmptyResponse, Trigger, TriggerResponse
 
 from server.ros.interface import (
     ACTION_TOPIC,
+    NODE_READY,
     SIM_CAMERA_REQUEST,
     SIM_LOCKSTEP_REPLY,
     SIM_LOCKSTEP_REQUEST,
@@ -83,16 +52,17 @@ from server.ros.interface import (
     load_interface,
     subscribe,
 )
-from server.ros.node_lockstep import LockstepReplies
-from server.ros.node_topics import NodeTopics
-from sim.disturbances import Disturbances
+from server.ros.node.lockstep import LockstepReplies
+from server.ros.node.topics import NodeTopics
+from server.ros.node_protocol import NodeOptions, encode
+from sim.bodies import in_process
 from sim.host.lifetime import end_with_parent
-from sim.qbo import CONTROL_PERIOD_S, SimQbo
+from sim.qbo import CONTROL_PERIOD_S
+from sim.robot import SETTLE_TICKS
 from sim.scenario_file import load_scenario, parse_scenario
-from sim.world import World
 
 NODE_TICK_S = 1.0 / 60.0  # robot time a tick: 4 physics steps; 15, 5 and 30 Hz divide it
-SETTLE_S = 5 * CONTROL_PERIOD_S  # on the floor before the odometry starts, as --robot sim
+SETTLE_S = SETTLE_TICKS * CONTROL_PERIOD_S  # on the floor before the odometry starts
 PAUSED_PERIOD_S = 0.02  # wall seconds between the sensors' messages while paused
 # frames per wall second for subscribers other than the controller: each costs the node
 # some 12 ms to render and more to send (230 kB), and the viewer as much to take in on a
@@ -100,7 +70,6 @@ PAUSED_PERIOD_S = 0.02  # wall seconds between the sensors' messages while pause
 # speed without (`qbo bench --part ros-viewer`), so 5
 VIEWER_FPS = 5.0
 RESET_WITHIN_S = 30.0  # wall seconds a reset_world call waits for the new world
-READY = "qbo_sim: ready"  # the line on stdout once the node publishes
 
 
 @dataclass
@@ -160,9 +129,8 @@ class SimQboNode:
         """The scenario's world and body as at the start, paused; ROS time goes on from
         where it stood (a clock never runs back)."""
         scenario = self.scenario
-        self.world = World(scenario)
-        self.robot = SimQbo(self.world, scenario.robot,
-                            Disturbances(scenario.seed, scenario.noise_scale), tick_s=self.tick_s)
+        body = in_process(scenario, tick_s=self.tick_s)
+        self.world, self.robot = body.world, body.robot
         if not self.lockstep:  # in lockstep the controller settles it, as --robot sim does
             for _ in range(round(SETTLE_S / NODE_TICK_S)):
                 self.robot.tick()
@@ -314,7 +282,7 @@ class SimQboNode:
                 self._publish_clock()
                 self._publish_sensors(everything=True, sonars=False)
                 continue
-            self.replies.publish(String(json.dumps(self._lockstep.serve(request))))
+            self.replies.publish(String(encode(self._lockstep.serve(request))))
 
     # ---------------------------------------------------------------- publishing
 
@@ -340,33 +308,25 @@ class SimQboNode:
 def main(argv: list[str] | None = None) -> None:
     """Runs the node until SIGTERM or SIGINT, then ends the process (os._exit).  ROS
     remappings (`cmd_vel:=/qbo/cmd_vel`, `__name:=...`, as roslaunch passes) go to
-    rospy; the rest are this parser's."""
+    rospy; the rest are NodeOptions' flags."""
     argv = sys.argv[1:] if argv is None else argv
-    remaps = [arg for arg in argv if ":=" in arg]
-    parser = argparse.ArgumentParser(prog="python -m server.ros.sim_node", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--parent", type=int, default=None,
-                        help="the pid of the process that started it: it ends with it")
-    parser.add_argument("--scenario", default=None, metavar="NAME|FILE.toml",
-                        help="the world (default: a scenario's TOML on standard input)")
-    parser.add_argument("--interface", type=Path, default=None, metavar="FILE.toml")
-    parser.add_argument("--seed", type=int, default=None,
-                        help="the disturbances' seed instead of the scenario's")
-    parser.add_argument("--start-time", type=float, default=1.0, metavar="S",
-                        help="ROS time (s) at the start; 0 means 'no clock yet' to rospy")
-    parser.add_argument("--real-time-factor", type=float, default=None, metavar="X")
-    parser.add_argument("--running", action="store_true",
-                        help="start unpaused: a stand-in for a real robot, whose time runs")
-    parser.add_argument("--lockstep", action="store_true",
-                        help="the world moves only at the controller's requests (reproducible)")
-    args = parser.parse_args([arg for arg in argv if ":=" not in arg])
-    if args.parent is not None:  # the world is in memory: nothing to save
-        end_with_parent(args.parent, signal.SIGKILL)
-    interface = RosInterface() if args.interface is None else load_interface(args.interface)
-    scenario = parse_scenario(sys.stdin.read(), "<standard input>") if args.scenario is None \
-        else load_scenario(args.scenario)
-    if args.seed is not None:
-        scenario = dataclasses.replace(scenario, seed=args.seed)
+    parser = argparse.ArgumentParser(prog="python -m server.ros.node",
+                                     description=__doc__.split("\n\n")[0])
+    NodeOptions.add_arguments(parser)
+    options = NodeOptions.from_args(parser.parse_args([a for a in argv if ":=" not in a]))
+    run_node(options, [arg for arg in argv if ":=" in arg])
+
+
+def run_node(options: NodeOptions, remaps: list[str]) -> None:
+    """The node of `options` until SIGTERM or SIGINT; then the process ends."""
+    if options.parent is not None:  # the world is in memory: nothing to save
+        end_with_parent(options.parent, signal.SIGKILL)
+    interface = RosInterface() if options.interface_file is None \
+        else load_interface(options.interface_file)
+    scenario = parse_scenario(sys.stdin.read(), "<standard input>") \
+        if options.scenario is None else load_scenario(options.scenario)
+    if options.seed is not None:
+        scenario = dataclasses.replace(scenario, seed=options.seed)
     # every node started after this follows /clock (those already up read it at their start)
     rosgraph.Master("/qbo_sim").setParam("/use_sim_time", True)
     rospy.init_node("qbo_sim", argv=["qbo_sim", *remaps], anonymous=False,
@@ -374,11 +334,11 @@ def main(argv: list[str] | None = None) -> None:
     stop = threading.Event()  # SIGTERM (a stop by pid) and SIGINT end the loop
     for stopping in (signal.SIGTERM, signal.SIGINT):
         signal.signal(stopping, lambda *_: stop.set())
-    node = SimQboNode(scenario, interface, args.start_time, args.real_time_factor,
-                      lockstep=args.lockstep)
-    if args.running:
+    node = SimQboNode(scenario, interface, options.start_time_s, options.real_time_factor,
+                      lockstep=options.lockstep)
+    if not options.paused:
         node.unpause()
-    print(READY, flush=True)
+    print(NODE_READY, flush=True)
     node.spin(stop)
     node.world.close()
     # rospy's shutdown unregisters from the master, then joins its connection threads

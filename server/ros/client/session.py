@@ -1,10 +1,10 @@
 """The ROS processes of a run, started for it and stopped by their pid.
 
 `RosSession` is this process's place on a ROS master: with `own_master` it starts one
-(server/ros/master.py) on a free 127.0.0.1 port with /use_sim_time set, else it attaches
+(server/ros/client/master.py) on a free 127.0.0.1 port with /use_sim_time set, else it attaches
 to the master of ROS_MASTER_URI (a real robot's).  Either way it makes this process's one
 node (`rospy.init_node`, which would retry for ever without a master, so the master is
-asked first).  `SimNode` is the simulated Q.bo (server/ros/sim_node.py) in a process of its own.
+asked first).  `SimNode` is the simulated Q.bo (server/ros/node/) in a process of its own.
 
 Every process started here runs in a session of its own (a terminal's Ctrl-C reaches the
 run only, which stops them in order), ends with its parent if the parent is killed
@@ -141,7 +141,7 @@ class RosSession:
     def _start_master(self) -> None:
         import rosgraph
 
-        command = [sys.executable, "-m", "server.ros.master", "--parent", str(os.getpid()),
+        command = [sys.executable, "-m", "server.ros.client.master", "--parent", str(os.getpid()),
                    "--port", self.master_uri.rsplit(":", 1)[1].strip("/")]
         master = Process("rosmaster", command, self.env, stdout=subprocess.DEVNULL)
         self.processes.append(master)
@@ -222,19 +222,17 @@ class RosSession:
 
 
 class SimNode:
-    """server/ros/sim_node.py in a process of its own; ready once it publishes."""
+    """server/ros/node/sim_node.py in a process of its own; ready once it publishes."""
 
     def __init__(self, scenario: Scenario, env: dict[str, str], interface_file: Path | None,
                  *, start_time_s: float, real_time_factor: float | None,
                  lockstep: bool = False):
-        command = [sys.executable, "-m", "server.ros.sim_node", "--parent", str(os.getpid()),
-                   "--start-time", repr(start_time_s)]
-        if interface_file is not None:
-            command += ["--interface", str(interface_file)]
-        if real_time_factor is not None:
-            command += ["--real-time-factor", repr(real_time_factor)]
-        if lockstep:
-            command.append("--lockstep")
+        from server.ros.node_protocol import NodeOptions
+
+        options = NodeOptions(interface_file=interface_file, start_time_s=start_time_s,
+                              real_time_factor=real_time_factor, paused=True,
+                              lockstep=lockstep, parent=os.getpid())
+        command = [sys.executable, "-m", "server.ros.node", *options.argv()]
         self.process = Process("qbo_sim", command, env, stdin=subprocess.PIPE,
                                stdout=subprocess.PIPE, text=True)
         self.process.popen.stdin.write(dump_scenario(scenario))
@@ -242,13 +240,13 @@ class SimNode:
         self._await_ready()
 
     def _await_ready(self) -> None:
-        from server.ros.sim_node import READY
+        from server.ros.interface import NODE_READY
 
         ready = threading.Event()
 
         def read() -> None:
             for line in self.process.popen.stdout:
-                if line.startswith(READY):
+                if line.startswith(NODE_READY):
                     ready.set()
             with contextlib.suppress(OSError):
                 self.process.popen.stdout.close()
@@ -265,7 +263,7 @@ class SimNode:
                                f"{MASTER_START_S:g} s")
 
     def reset_world(self) -> None:
-        """The node's world anew (server/ros/sim_node.py's reset_world service), paused."""
+        """The node's world anew (server/ros/node/sim_node.py's reset_world service), paused."""
         import rospy
         from std_srvs.srv import Empty
 

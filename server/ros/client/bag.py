@@ -1,7 +1,7 @@
 """A run's rosbag: what the server received from the robot and sent to it.
 
 rosbag's own writer (Debian's python3-rosbag), fed by the RosQbo's callbacks and commands
-(server/ros/robot.py) from several threads, hence the lock.  It writes `run.bag.active`
+(server/ros/client/robot.py) from several threads, hence the lock.  It writes `run.bag.active`
 and renames it `run.bag` when closed, as `rosbag record` does: a run killed outright
 leaves the .active file, which `rosbag reindex` repairs.  `rosbag info run.bag` reads it.
 """

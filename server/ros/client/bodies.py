@@ -1,12 +1,10 @@
-"""A mission's body over ROS (sim/robot.py's Body): a world and a robot.
+"""A mission's body over ROS (sim/robot.py's Body): its ground truth and its world.
 
-On a simulated Q.bo node (server/ros/sim_node.py), which publishes its ground truth, contacts and
-obstacles on topics of its own (server/ros/interface.py's SIM_*): `SimTruthQbo` is a RosQbo
-with that truth beside it, in the shape Mission reads from a simulated body (true_pose,
-path, path_length_m, contacts, collisions), and `SimNodeWorld` the world as it reads it
-(its obstacles, an event's obstacle placed, body names).  On a real robot: `RealQbo` and
-`RealWorld`, which know no truth (None), so the episode ends by what the robot senses.
-The truth is never used to decide: the atomic actions see the RosQbo only.
+On a simulated Q.bo node, which publishes its ground truth, contacts and obstacles on topics
+of its own (server/ros/interface.py's SIM_*): `NodeTruth` keeps them in a TruthLog for a
+RosQbo, and `SimNodeWorld` is the world as a mission reads it (its obstacles, an event's
+obstacle placed, body names).  On a real robot: `RealWorld`, which knows nothing, and no
+truth (the episode ends by what the robot senses).  The truth is never used to decide.
 """
 
 from __future__ import annotations
@@ -21,103 +19,84 @@ import rospy
 from nav_msgs.msg import Odometry as OdometryMsg
 from std_msgs.msg import Empty, String
 
+from server.ros.client.link import SENSOR_QUEUE, Record
 from server.ros.errors import RobotLost
 from server.ros.interface import (
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
     SIM_PLACE_OBSTACLE,
-    SIM_PUBLISHED,
     SIM_UNPAUSE,
     SIM_WORLD,
-    RosInterface,
     advertise,
     box_fields,
     box_from,
     pose_of,
     subscribe,
 )
-from server.ros.robot import SENSOR_QUEUE, Record, RosQbo
 from sim.scenario import Box
+from sim.truth import Collision, Contact, TruthLog
 
 
-class SimTruthQbo(RosQbo):
-    """A RosQbo on a simulated Q.bo node, with the node's ground truth for the record.
+class NodeTruth:
+    """A simulated node's ground truth, heard on its topics (made before the robot, so
+    that none is missed while the robot connects): the path from the robot's start on,
+    its length from the first pose heard, the contacts as the node reports them."""
 
-    Construction waits for the node's sensors and truth, then unpauses its world."""
-
-    def __init__(self, interface: RosInterface, *, record: Record | None = None,
-                 silence_s: float = 10.0):
-        self._truth_lock = threading.Lock()
-        self._truth: tuple[float, float, float] | None = None  # x m, y m, yaw deg
-        self.path: list[tuple[float, float, float, float, float]] = []  # t, true xy, odo xy
-        self.path_length_m = 0.0
-        self.collisions: list[tuple[float, str]] = []  # (robot time, what): a contact began
-        self.contacts: list[tuple[float, str, str]] = []  # (robot time, part, what)
-        self._record_truth = record
-        self._started = False  # the odometry origin and the clock's start are known
+    def __init__(self, *, record: Record | None = None):
+        """`record`: the bag's writer, told each truth message."""
+        self.log = TruthLog()
+        self._lock = threading.Lock()
+        self._pose: tuple[float, float, float] | None = None  # x m, y m, yaw deg
+        self._robot = None  # the RosQbo, once its odometry and clock are known
+        self._record = record
         self._unpause = advertise(SIM_UNPAUSE, Empty, queue_size=1)
-        self._truth_subscribers = [
+        self._subscribers = [
             subscribe(SIM_GROUND_TRUTH, OdometryMsg, self._on_truth, queue_size=SENSOR_QUEUE),
             subscribe(SIM_CONTACTS, String, self._on_contacts, queue_size=100)]
-        super().__init__(interface, record=record, silence_s=silence_s)
-        self._started = True
-        _await(lambda: self._truth is not None and self._actions.get_num_connections() > 0
-               and self._unpause.get_num_connections() > 0, silence_s,
+
+    def start(self, robot) -> None:
+        """The robot's clock and odometry are known: then the node's paused world starts,
+        once its truth is heard and it hears the robot's actions (else the first
+        action's gains would be drawn in a world not yet running)."""
+        self._robot = robot
+        _await(lambda: self.true_pose() is not None
+               and robot.link.actions.get_num_connections() > 0
+               and self._unpause.get_num_connections() > 0, robot.silence_s,
                f"the simulator publishes nothing on {SIM_GROUND_TRUTH}")
         self._unpause.publish(Empty())
 
     def _on_truth(self, message: OdometryMsg) -> None:
         x, y, yaw = pose_of(message)
-        odo = self.odometry() if self._started else None
-        with self._truth_lock:
-            if self._truth is not None:
-                self.path_length_m += math.dist((x, y), self._truth[:2])
-            self._truth = (x, y, math.degrees(yaw))
-            if odo is not None:
-                self.path.append((self.time_s(), x, y, odo.x_m, odo.y_m))
-        if self._record_truth is not None:
-            self._record_truth(SIM_GROUND_TRUTH, message, message.header.stamp)
+        robot = self._robot
+        odo = None if robot is None else robot.odometry()
+        with self._lock:
+            if odo is None:
+                self.log.moved(x, y)
+            else:
+                self.log.pose(robot.time_s(), x, y, (odo.x_m, odo.y_m))
+            self._pose = (x, y, math.degrees(yaw))
+        if self._record is not None:
+            self._record(SIM_GROUND_TRUTH, message, message.header.stamp)
 
     def _on_contacts(self, message: String) -> None:
-        record = json.loads(message.data)
-        with self._truth_lock:
+        said = json.loads(message.data)
+        t0 = 0.0 if self._robot is None else self._robot.t0
+        with self._lock:
             # the node stamps them in ROS time; the record counts robot time from the start
-            self.collisions += [(c["ros_time_s"] - self._t0, c["with"])
-                                for c in record["collisions"]]
-            self.contacts += [(c["ros_time_s"] - self._t0, c["part"], c["with"])
-                              for c in record["contacts"]]
-        if self._record_truth is not None:
-            self._record_truth(SIM_CONTACTS, message, rospy.Time.now())
+            self.log.began([Collision(c["ros_time_s"] - t0, c["with"]) for c in said["collisions"]],
+                           [Contact(c["ros_time_s"] - t0, c["part"], c["with"])
+                            for c in said["contacts"]])
+        if self._record is not None:
+            self._record(SIM_CONTACTS, message, rospy.Time.now())
 
-    def timing(self) -> dict:
-        return {**super().timing(), "odom": odom_delivery(self)}
-
-    def true_pose(self) -> tuple[float, float, float]:
-        """World (x, y, yaw_deg) from the simulator: for scoring, never for deciding."""
-        with self._truth_lock:
-            return self._truth
+    def true_pose(self) -> tuple[float, float, float] | None:
+        with self._lock:
+            return self._pose
 
     def close(self) -> None:
-        super().close()
-        for subscriber in self._truth_subscribers:
+        for subscriber in self._subscribers:
             subscriber.unregister()
         self._unpause.unregister()
-
-
-class RealQbo(RosQbo):
-    """A RosQbo on a real robot: no ground truth, so no path, contacts or collisions."""
-
-    path_length_m = None
-
-    def __init__(self, interface: RosInterface, *, record: Record | None = None,
-                 silence_s: float = 10.0):
-        super().__init__(interface, record=record, silence_s=silence_s)
-        self.path: list = []
-        self.collisions: list = []
-        self.contacts: list = []
-
-    def true_pose(self) -> None:
-        return None
 
 
 class RealWorld:
@@ -217,27 +196,6 @@ class SimNodeWorld:
         self._world.unregister()
         self._place.unregister()
         self._on_close()
-
-
-def odom_delivery(robot: RosQbo, within_s: float = 5.0) -> dict:
-    """How many /odom messages a simulated node's ticks published and how many of them
-    this process heard (and so wrote to the bag): asked of the node (/qbo_sim/published),
-    then the ones still on the way awaited (at most `within_s` wall seconds)."""
-    from std_srvs.srv import Trigger
-
-    try:
-        rospy.wait_for_service(SIM_PUBLISHED, timeout=within_s)
-        said = json.loads(rospy.ServiceProxy(SIM_PUBLISHED, Trigger)().message)
-    except (rospy.ROSException, rospy.ServiceException) as exc:
-        return {"published": None, "heard": len(robot.odom_stamps), "error": str(exc)}
-
-    def heard() -> int:  # a free-running node publishes on: up to the count's last
-        return sum(stamp <= said["last_stamp_s"] for stamp in list(robot.odom_stamps))
-
-    give_up = time.monotonic() + within_s
-    while heard() < said["odom"] and time.monotonic() < give_up:
-        time.sleep(0.01)
-    return {"published": said["odom"], "heard": heard()}
 
 
 def _subscribers_of(topic: str) -> int:

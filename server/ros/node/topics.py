@@ -1,6 +1,6 @@
 """What the simulated Q.bo node publishes, and when: its topics at the real robot's rates.
 
-server/ros/sim_node.py owns the world and the body and calls these from its physics loop
+server/ros/node/sim_node.py owns the world and the body and calls these from its physics loop
 (one thread: PyBullet is not thread-safe, and neither are the counters here).  Each
 message is stamped with the ROS time the node gives; the rates come from the robot's
 interface (server/ros/interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz,
@@ -222,16 +222,17 @@ class NodeTopics:
     def contacts(self, robot: SimQbo, world: World,
                  ros_time: Callable[[float], float]) -> None:
         """The collisions and contacts begun since the last call, stamped in ROS time."""
-        if len(robot.contacts) == self._contacts_sent \
-                and len(robot.collisions) == self._collisions_sent:
+        truth = robot.truth
+        if len(truth.contacts) == self._contacts_sent \
+                and len(truth.collisions) == self._collisions_sent:
             return
         record = {
             "collisions": [{"ros_time_s": ros_time(t), "with": world.body_name(body)}
-                           for t, body in robot.collisions[self._collisions_sent:]],
+                           for t, body in truth.collisions[self._collisions_sent:]],
             "contacts": [{"ros_time_s": ros_time(t), "part": part,
                           "with": world.body_name(body)}
-                         for t, part, body in robot.contacts[self._contacts_sent:]]}
-        self._contacts_sent, self._collisions_sent = len(robot.contacts), len(robot.collisions)
+                         for t, part, body in truth.contacts[self._contacts_sent:]]}
+        self._contacts_sent, self._collisions_sent = len(truth.contacts), len(truth.collisions)
         self._contacts.publish(String(json.dumps(record)))
 
     def world(self, world: World) -> None:

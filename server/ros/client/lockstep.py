@@ -1,0 +1,207 @@
+"""Lockstep over ROS: the controller's side of `qbo sim-node --lockstep`.
+
+A free-running robot moves on while its controller thinks, so a run over ROS depends on
+how busy the machine is.  In lockstep (as CARLA's synchronous mode) the node's world
+stands until the controller asks (server/ros/node_protocol.py's LockstepRequest): one
+control tick, one sonar reading, one image, the odometry's reset, each with the commands
+that hold from then on.  Each reply carries what the body reads then, as exact numbers.
+The node still publishes all of it on the robot's topics, and this side still sends its
+commands on them (the bag and rviz see the run as any other), and the node draws its noise
+at the same calls as `--robot sim`, so both make the same decisions.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import rospy
+from nav_msgs.msg import Odometry as OdometryMsg
+from std_msgs.msg import String
+
+from server.ros.client.link import Record, RosLink, odom_delivery
+from server.ros.client.readings import latency_summary
+from server.ros.errors import RobotLost, RosError
+from server.ros.interface import (
+    SIM_CONTACTS,
+    SIM_GROUND_TRUTH,
+    SIM_LOCKSTEP_REPLY,
+    SIM_LOCKSTEP_REQUEST,
+    RosInterface,
+    advertise,
+    image_of,
+    subscribe,
+)
+from server.ros.node_protocol import (
+    LockstepReply,
+    LockstepRequest,
+    decode_reply,
+    encode,
+)
+from sim.qbo import CONTROL_PERIOD_S
+from sim.robot import Odometry
+from sim.truth import TruthLog
+
+
+class LockstepChannel:
+    """Requests to a lockstep node, each answered by one reply, one at a time."""
+
+    def __init__(self, silence_s: float):
+        """Waits (at most `silence_s` wall seconds) until the node hears the requests
+        and this process its replies: a request sent before would be lost."""
+        self.silence_s = silence_s
+        self._lock = threading.Condition()
+        self._replies: dict[int, LockstepReply] = {}
+        self._seq = 0
+        self._requests = advertise(SIM_LOCKSTEP_REQUEST, String, queue_size=None)
+        self._subscriber = subscribe(SIM_LOCKSTEP_REPLY, String, self._on_reply, queue_size=100)
+        give_up = time.monotonic() + silence_s
+        while self._requests.get_num_connections() == 0 \
+                or self._subscriber.get_num_connections() == 0:
+            if time.monotonic() > give_up:
+                raise RobotLost(f"no lockstep node on this ROS master after {silence_s:g} s "
+                                f"(nothing on {SIM_LOCKSTEP_REPLY}): start it with --lockstep")
+            time.sleep(0.005)
+
+    def _on_reply(self, message: String) -> None:
+        reply = decode_reply(message.data)
+        with self._lock:
+            self._replies[reply.seq] = reply
+            self._lock.notify_all()
+
+    def ask(self, do: str, velocity: tuple[float, float], head: tuple[float, float] | None,
+            begin_action: bool) -> LockstepReply:
+        """Send one request and return the node's reply to it."""
+        with self._lock:
+            self._seq += 1
+            seq = self._seq
+        self._requests.publish(String(encode(LockstepRequest(seq, do, velocity, head,
+                                                             begin_action))))
+        give_up = time.monotonic() + self.silence_s
+        with self._lock:
+            while seq not in self._replies:
+                if rospy.is_shutdown():
+                    raise RobotLost("ROS shut down")
+                if time.monotonic() > give_up:
+                    raise RobotLost(f"the lockstep node did not answer {do!r} "
+                                    f"within {self.silence_s:g} s (it stopped?)")
+                self._lock.wait(0.1)
+            reply = self._replies.pop(seq)
+        if reply.error is not None:
+            raise RosError(f"the lockstep node refused a request: {reply.error}")
+        return reply
+
+    def close(self) -> None:
+        self._subscriber.unregister()
+        self._requests.unregister()
+
+
+class LockstepQbo:
+    """The Robot contract on a lockstep node: its readings are the replies' exact numbers.
+
+    Lifecycle: construction makes its link (which waits for the robot's topics), the
+    lockstep channel and the camera's connection, then asks for the present state
+    (once); each Robot call that moves or senses is one request; `close()` stops the base
+    and leaves the topics and the channel (once).
+
+    With `truth` (a simulated node started for the run) it keeps the record a simulated
+    body keeps (sim/truth.py's TruthLog); without, it knows none, as a real robot's body."""
+
+    def __init__(self, interface: RosInterface, *, record: Record | None = None,
+                 silence_s: float = 10.0, truth: bool = True):
+        self.interface = interface
+        self.control_period_s = CONTROL_PERIOD_S
+        self.silence_s = silence_s
+        self.link = RosLink(interface, record=record, silence_s=silence_s)
+        self.wall_s = {"waiting_for_robot_time": 0.0, "camera": 0.0}
+        self.ticks = 0
+        self._channel = LockstepChannel(silence_s)
+        self._velocity = (0.0, 0.0)
+        self._head_target: tuple[float, float] | None = None  # until the next request
+        self._begins_action = False
+        if record is not None and truth:  # the node's truth on its topics, for the bag
+            self.link.record_topics([(SIM_GROUND_TRUTH, OdometryMsg), (SIM_CONTACTS, String)])
+        self.truth = TruthLog() if truth else None
+        self.link.subscribe_camera()  # for the whole run, before the first request
+        self._state = self._ask("sense")
+        if self.truth is not None:  # the path's length counts from where it stands now
+            self.truth.moved(*self._state.truth[:2])
+
+    def _ask(self, do: str) -> LockstepReply:
+        reply = self._channel.ask(do, self._velocity, self._head_target, self._begins_action)
+        self._head_target, self._begins_action = None, False
+        self._state = reply
+        if self.truth is not None:
+            self.truth.began(reply.collisions, reply.contacts)
+        return reply
+
+    # ---------------------------------------------------------------- commands
+
+    def set_base_velocity(self, linear_mps: float, angular_radps: float) -> None:
+        if (linear_mps, angular_radps) != self.link.command:  # on /cmd_vel, for the bag
+            self.link.send_velocity((linear_mps, angular_radps))
+        self._velocity = (linear_mps, angular_radps)
+
+    def set_head(self, pan_deg: float, tilt_deg: float) -> None:
+        self.link.send_head(pan_deg, tilt_deg)  # on /cmd_joints, for the bag
+        self._head_target = (pan_deg, tilt_deg)  # the node limits it, as --robot sim does
+
+    def begin_action(self, operator: str = "") -> None:
+        self.link.say_action(operator)  # on /qbo/action, for the bag
+        self._begins_action = True
+
+    def head_position(self) -> tuple[float, float]:
+        return self._state.head
+
+    # ---------------------------------------------------------------- time
+
+    def time_s(self) -> float:
+        return self._state.time_s
+
+    def tick(self) -> None:
+        """One control tick of the node's world, then the base command on /cmd_vel as a
+        free-running robot sends it every tick."""
+        started = time.perf_counter()
+        state = self._ask("tick")
+        self.ticks += 1
+        self.link.send_velocity()
+        if self.truth is not None:
+            x, y, _ = state.truth
+            self.truth.pose(state.time_s, x, y, state.odometry[:2])
+        self.wall_s["waiting_for_robot_time"] += time.perf_counter() - started
+
+    # ---------------------------------------------------------------- readings
+
+    def odometry(self) -> Odometry:
+        return Odometry(*self._state.odometry)
+
+    def reset_odometry(self) -> None:
+        self._ask("reset_odometry")
+
+    def sonar_ranges(self) -> tuple[float, float]:
+        return self._ask("sonar").sonar
+
+    def camera_image(self) -> np.ndarray:
+        started = time.perf_counter()
+        sent = self._ask("image").images
+        message = self.link.await_image(lambda: self.link.images_received >= sent)
+        self.wall_s["camera"] += time.perf_counter() - started
+        return image_of(message)
+
+    # ---------------------------------------------------------------- truth (scoring only)
+
+    def true_pose(self) -> tuple[float, float, float] | None:
+        return None if self.truth is None else self._state.truth
+
+    def timing(self) -> dict:
+        """The ticks asked for (none is late: the world waits), the cmd_vel -> odom
+        latency of the topics, and how many of the node's /odom this process heard."""
+        return {"ticks": self.ticks, "late_ticks": 0,
+                "odom_period_s": round(1.0 / self.interface.odom_hz, 4),
+                "cmd_vel_to_odom_s": latency_summary(self.link.command_latencies_s),
+                "odom": odom_delivery(self.link)}
+
+    def close(self) -> None:
+        self.link.close()
+        self._channel.close()

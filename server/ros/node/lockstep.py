@@ -1,0 +1,84 @@
+"""The node's side of lockstep (`qbo sim-node --lockstep`): a request in, a reply out.
+
+As CARLA's synchronous mode, the world stands until the controller asks for one control
+tick (1/20 s), a sonar reading, an image or the odometry's reset, each with the commands
+that hold from then on (server/ros/node_protocol.py's LockstepRequest).  The node does it,
+publishes what it sensed on the robot's topics and replies with the readings as exact
+numbers (a LockstepReply).  The body ticks at the control period and draws its noise at the
+same calls as `--robot sim`'s, so a run over ROS makes the same decisions as one in the
+server's own process.  The controller's side is server/ros/client/lockstep.py.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from server.ros.node.topics import NodeTopics
+from server.ros.node_protocol import (
+    LockstepMessageError,
+    LockstepReply,
+    decode_request,
+)
+from sim.qbo import SimQbo
+from sim.truth import Collision, Contact
+from sim.world import World
+
+
+class LockstepNode(Protocol):
+    """What of the node (server/ros/node/sim_node.py's SimQboNode) a request uses."""
+
+    robot: SimQbo
+    world: World
+    topics: NodeTopics
+
+    def stamp(self):
+        """The ROS time now, as a message's stamp."""
+
+    def tick_published(self, tick: int) -> None:
+        """After a tick: its clock, its sensors but the sonars, its contacts."""
+
+
+class LockstepReplies:
+    """Serves one world's requests; a new world (reset_world) gets a new one."""
+
+    def __init__(self, node: LockstepNode):
+        self._node = node
+        self._replied = (0, 0)  # collisions, contacts already in a reply
+        self._ticks = 0
+
+    def serve(self, text: str) -> LockstepReply:
+        """The reply to one request's JSON (one with `error` for a bad request)."""
+        try:
+            request = decode_request(text)
+        except LockstepMessageError as error:
+            return LockstepReply(seq=error.seq, error=str(error))
+        node = self._node
+        robot = node.robot
+        robot.set_base_velocity(*request.velocity)
+        if request.head is not None:
+            robot.set_head(*request.head)
+        if request.begin_action:
+            robot.begin_action()
+        sonar = images = None
+        if request.do == "tick":
+            robot.tick()
+            self._ticks += 1
+            node.tick_published(self._ticks)
+        elif request.do == "sonar":
+            sonar = robot.sonar_ranges()
+            node.topics.sonar_readings(sonar, node.stamp())
+        elif request.do == "image":
+            node.topics.image(robot.camera_image(), node.stamp())
+            images = node.topics.images_sent
+        elif request.do == "reset_odometry":
+            robot.reset_odometry()
+        odo, truth = robot.odometry(), robot.truth
+        collisions, contacts = self._replied
+        self._replied = (len(truth.collisions), len(truth.contacts))
+        name = node.world.body_name
+        return LockstepReply(
+            request.seq, robot.time_s(), (odo.x_m, odo.y_m, odo.heading_deg),
+            robot.head_position(), robot.true_pose(), truth.path_length_m,
+            [Collision(t, name(thing)) for t, thing in truth.collisions[collisions:]],
+            [Contact(t, part, name(thing)) for t, part, thing in truth.contacts[contacts:]],
+            sonar, images)
