@@ -61,7 +61,7 @@ WORLDS ?= 100
 PYTEST := $(PY) -m pytest -q -n 3 --dist loadgroup --worlds=$(WORLDS)
 
 # each run's outcome, wall and CPU time, commit and machine go to runs/test-record.json
-# (tests/session_record.py); docs/tests/ keeps the ones the documentation shows
+# (tests/support/session_record.py); docs/tests/ keeps the ones the documentation shows
 test: setup
 	$(VENV)/bin/ruff check .
 	$(PYTEST) --record=runs/test-record.json
@@ -74,7 +74,7 @@ check: setup
 # the whole suite with two CPU-burning processes beside it (stopped by their pids)
 test-loaded: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m tests.busy --burners 2 -- $(PYTEST) --record=runs/test-loaded-record.json
+	$(PY) -m tests.support.busy --burners 2 -- $(PYTEST) --record=runs/test-loaded-record.json
 
 # the documentation site in site/ (open site/index.html): the generated pages first
 # (tools/docs/pages.py), then a strict build (a broken link or a page out of the nav fails)
@@ -113,7 +113,7 @@ bench: setup
 
 # Rewrite tests/golden/ from fresh runs (review the diff before committing it).
 golden: setup
-	$(PY) -m tests.regenerate_golden
+	$(PY) -m tests.support.regenerate_golden
 
 clean:
 	rm -rf $(VENV) runs bench.json .pytest_cache .ruff_cache

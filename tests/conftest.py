@@ -11,10 +11,10 @@ from __future__ import annotations
 import pytest
 
 from classifier.recognizer import Recognizer, load_or_train
-from tests.records import shared_run
-from tests.session_record import SESSION_RECORD, SessionRecord
+from tests.support.records import shared_run
+from tests.support.session_record import SESSION_RECORD, SessionRecord
 
-# the property test of tests/server/test_hardening.py: its random worlds come in shards this size
+# the property test of tests/server/actions/test_actions_end.py: its worlds come in shards this size
 WORLDS_PER_SHARD = 25
 
 
@@ -90,7 +90,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 @pytest.fixture(scope="session")
 def shared_runs(tmp_path_factory, worker_id):
     """`shared_runs(scenario, program="decide", seed=1)`: that run's Record, made once in
-    this session whichever worker asks first (tests/records.py)."""
+    this session whichever worker asks first (tests/support/records.py)."""
     base = tmp_path_factory.getbasetemp()
     shared = base if worker_id == "master" else base.parent  # this session's, either way
     return lambda scenario, program="decide", seed=1: shared_run(shared, scenario, seed,

@@ -110,8 +110,8 @@ def test_server_top_level_stays_small():
 
 
 def test_no_test_module_imports_another():
-    """Shared helpers live in modules that are not tests (tests/bodies.py, scripted.py,
-    workloads.py ...) or in conftest.py's fixtures: importing a test module runs its
+    """Shared helpers live in modules that are not tests (tests/support/: bodies.py,
+    scripted.py, workloads.py ...) or in conftest.py's fixtures: importing a test module runs its
     collection-time code twice and ties one concern's tests to another's."""
     tests = REPO / "tests"
     wrong = []
@@ -154,14 +154,14 @@ def test_no_python_file_is_longer_than_a_sitting():
 
 def test_the_tests_mirror_the_packages():
     """A module's tests are found where the module is: tests/server/ros/ for server/ros/,
-    tests/prolog/ for prolog/; at the top stand only the architecture's own test and the
-    tests of the suite's own modules (tests/session_record.py: test_session_record.py)."""
+    tests/prolog/ for prolog/; the suite's own helpers and their tests in tests/support/;
+    at the top only the architecture's own test and conftest.py."""
     tests = REPO / "tests"
-    packages = {"prolog", "sim", "classifier", "server", "tools",
+    packages = {"prolog", "sim", "classifier", "server", "tools", "support",
                 *(f"{top}/{p.name}" for top in ("server", "tools") for p in (REPO / top).iterdir()
                   if (p / "__init__.py").is_file() or (p.is_dir() and any(p.glob("*.py"))))}
     wrong = [str(path.relative_to(tests)) for path in sorted(tests.rglob("test_*.py"))
              if path.parent != tests and str(path.parent.relative_to(tests)) not in packages]
-    top = [p.name for p in tests.glob("test_*.py") if p.name != "test_architecture.py"
-           and not (tests / p.name.removeprefix("test_")).is_file()]
-    assert not wrong and not top, f"tests outside a package's folder: {wrong + top}"
+    top = sorted(p.name for p in tests.glob("*.py")
+                 if p.name not in ("test_architecture.py", "conftest.py", "__init__.py"))
+    assert not wrong and not top, f"tests or helpers out of place: {wrong + top}"

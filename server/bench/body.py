@@ -37,7 +37,7 @@ def machine_pace(seconds: float = 20.0) -> float:
     """Physics steps/s of the robot alone on experiment 1's floor (the `body` part's
     ceiling), over `seconds` of robot time: how fast this machine runs the simulation
     today, kept beside a timing that another day or machine is compared with (the test
-    records: tests/session_record.py)."""
+    records: tests/support/session_record.py)."""
     from dataclasses import replace
 
     from sim.scenario_file import load_scenario

@@ -1,6 +1,6 @@
 """Golden transcripts: a fixed seed's run is deterministic, and decide.pl replays it.
 
-Regenerate with `make golden` (tests/regenerate_golden.py) after a deliberate change.
+Regenerate with `make golden` (tests/support/regenerate_golden.py) after a deliberate change.
 
 OpenCV chooses its vector kernels by the CPU at run time (AVX-512 on the Intel Xeon that
 made the goldens, AVX2 on an AMD EPYC, SSE4.2 on a CPU without AVX), and the recogniser's
@@ -17,14 +17,14 @@ import pytest
 from server.actions.executor import SensorBlock, Sighting
 from server.wire.decision_client import run_pyswip, run_swipl
 from server.wire.replay import ReplayExecutor
-from tests.records import PROGRAMS
-from tests.regenerate_golden import (
+from tests.support.records import PROGRAMS
+from tests.support.regenerate_golden import (
     RUNS,
     deterministic_lines,
     fresh_transcript,
     golden_path,
 )
-from tests.scripted import server_thread
+from tests.support.scripted import server_thread
 
 
 def _golden(scenario, seed, program="decide"):

@@ -20,7 +20,7 @@ from server.wire.decision_client import (
     top_goal,
 )
 from server.wire.replay import ReplayExecutor
-from tests.scripted import free_port, raw_server, server_thread
+from tests.support.scripted import free_port, raw_server, server_thread
 
 NOT_A_NUMBER = 'sensor block line 1 (Current_Direction) is not a finite number: "north"'
 

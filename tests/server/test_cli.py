@@ -9,7 +9,7 @@ import sys
 
 from server.cli import build_parser
 from sim.scenario_file import SCENARIO_DIR
-from tests.paths import REPO
+from tests.support.paths import REPO
 
 QBO = [sys.executable, "-m", "server.cli"]
 

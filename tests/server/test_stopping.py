@@ -18,9 +18,9 @@ import psutil
 import pytest
 
 from server.wire.decision_client import DECIDE_PL
-from tests.mcap_files import read_mcap, recover_messages
-from tests.paths import REPO
-from tests.viewers import LiveClient, serve_live
+from tests.support.mcap_files import read_mcap, recover_messages
+from tests.support.paths import REPO
+from tests.support.viewers import LiveClient, serve_live
 
 # whole runs, stopped; one at a time (each is a server, a program, pictures: a burst of
 # processes that, several at once beside a free-running ROS robot, starved it)

@@ -8,7 +8,7 @@ import pytest
 
 from sim.robot import HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG, HEAD_TILT_MIN_DEG
 from sim.scenario import Box
-from tests.bodies import drive, make_robot, odometry_error
+from tests.support.bodies import drive, make_robot, odometry_error
 
 
 def test_ideal_robot_moves_as_commanded():

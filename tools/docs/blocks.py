@@ -129,7 +129,7 @@ def recogniser_report(files: list[str]) -> str:
 # ---------------------------------------------------------------- tests and benchmarks
 
 def test_records(_files: list[str]) -> str:
-    """The committed test-session records (tests/session_record.py) as one table."""
+    """The committed test-session records (tests/support/session_record.py) as one table."""
     lines = ["| record | outcome | wall | CPU (all processes) | CPU / cores | the machine's "
              "pace | commit, date, machine | command |", "|---|---|---|---|---|---|---|---|"]
     for path in sorted(TEST_RECORDS.glob("*.json")):

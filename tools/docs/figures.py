@@ -43,7 +43,7 @@ PARAMETERS: dict[str, dict[str, str]] = {
     "tutorials/missions.md": {"1 %": "sim/disturbances.py: odometry_radius_sd"},
     "reference/tests.md": {
         "and 8 decisions": "tests/server/test_stopping.py: the decisions Ctrl-C comes after",
-        "at 2×": "tests/ros_runs.py: PACE, the ROS tests' --real-time-factor",
+        "at 2×": "tests/support/ros_runs.py: PACE, the ROS tests' --real-time-factor",
     },
     "results/missions.md": {"(200 decisions": "sim/scenario.py: max_decisions, a goal's default"},
     "tutorials/evaluate.md": {"95 %": "server/evaluation/stats.py: wilson_interval's z"},

@@ -21,7 +21,7 @@ from server.actions.echoes import (
 from server.actions.executor import ActionEnd
 from sim.robot import SONAR_MAX_M, Odometry
 from sim.scenario import Box
-from tests.bodies import make_robot
+from tests.support.bodies import make_robot
 
 
 def _distance_to_box(points: np.ndarray, box: Box) -> np.ndarray:

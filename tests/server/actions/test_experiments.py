@@ -6,7 +6,7 @@ import pytest
 
 from server.actions.atomic import FORWARD_STEP_M, OBSTACLE_THRESHOLD_M, forward_qbo, search_qbo
 from sim.scenario import Box
-from tests.bodies import BOXED_IN_WALLS, make_robot
+from tests.support.bodies import BOXED_IN_WALLS, make_robot
 
 
 def _in_order(kinds, expected):

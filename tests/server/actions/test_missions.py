@@ -20,8 +20,8 @@ from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from sim.generator import random_scenario
 from sim.scenario import ScenarioError
 from sim.scenario_file import dump_scenario, load_scenario, parse_scenario
-from tests.mcap_files import read_mcap
-from tests.paths import REPO
+from tests.support.mcap_files import read_mcap
+from tests.support.paths import REPO
 
 MISSION = """
 name = "m"

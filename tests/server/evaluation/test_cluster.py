@@ -21,7 +21,7 @@ from distributed import LocalCluster
 from server.evaluation.cluster import DASK_CONFIG, run_on_dask
 from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from server.evaluation.workers import WorkerFailure
-from tests.workloads import fake_episode, flaky_work
+from tests.support.workloads import fake_episode, flaky_work
 
 # a real cluster each (its scheduler, workers and nanny processes): one at a time
 pytestmark = [pytest.mark.dask, pytest.mark.slow, pytest.mark.xdist_group("dask")]

@@ -12,7 +12,7 @@ from server.evaluation.harness import EvalOptions, evaluate, format_table, plan_
 from server.evaluation.stats import wilson_interval
 from server.evaluation.workers import WorkerFailure, run_supervised
 from sim.host.machine import source_commit
-from tests.workloads import fake_episode, flaky_work
+from tests.support.workloads import fake_episode, flaky_work
 
 
 @pytest.mark.slow

@@ -19,8 +19,8 @@ from server.foxglove.live import LiveView
 from server.foxglove.topics import TOPIC_NAMES
 from server.wire.decision_client import DECIDE_PL, run_pyswip
 from sim.scenario_file import load_scenario, parse_scenario
-from tests.mcap_files import raw_messages, read_mcap
-from tests.viewers import LiveClient, serve_live
+from tests.support.mcap_files import raw_messages, read_mcap
+from tests.support.viewers import LiveClient, serve_live
 
 pytestmark = pytest.mark.slow  # whole episodes, read back
 

@@ -24,7 +24,7 @@ from server.ros.interface import (
     sonar_range_of,
 )
 from sim.robot import SONAR_MAX_M
-from tests.ros_runs import QBO, REPO, kill_unfinished, own_master, ros_env
+from tests.support.ros_runs import QBO, REPO, kill_unfinished, own_master, ros_env
 
 
 def test_interface_file_overrides_names_and_rates(tmp_path):

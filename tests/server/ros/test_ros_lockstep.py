@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from server.ros.interface import SIM_WORLD
-from tests.ros_runs import (
+from tests.support.ros_runs import (
     QBO,
     REPO,
     ROS_TOPICS,

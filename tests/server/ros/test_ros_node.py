@@ -15,8 +15,8 @@ import time
 import psutil
 import pytest
 
-from tests.mcap_files import read_mcap
-from tests.ros_runs import (
+from tests.support.mcap_files import read_mcap
+from tests.support.ros_runs import (
     PACE,
     QBO,
     REPO,
@@ -32,7 +32,7 @@ from tests.ros_runs import (
     serve_watched,
     wait_or_show_stacks,
 )
-from tests.viewers import LiveClient
+from tests.support.viewers import LiveClient
 
 
 @pytest.mark.ros
@@ -79,7 +79,7 @@ def test_every_frame_the_topics_name_is_in_the_tf_tree_that_tf2_builds(tmp_path)
         env = ros_env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
         frames = ["base_footprint", "base_link", "front_left_addon", "front_right_addon",
                   "left_camera_frame", "head_pan_link", "head_tilt_link"]
-        tf = subprocess.run([sys.executable, "-m", "tests.tf_frames", "--target", "odom",
+        tf = subprocess.run([sys.executable, "-m", "tests.support.tf_frames", "--target", "odom",
                              *frames], cwd=REPO, env=env, capture_output=True, text=True,
                             timeout=60)
         info = subprocess.run(["rostopic", "echo", "-n", "1", "/stereo/left/camera_info"],
@@ -149,9 +149,9 @@ def test_a_controller_gets_frames_on_request_and_a_viewer_the_stream(tmp_path):
         node = subprocess.Popen([*QBO, "sim-node", "open_space", "--parent", str(os.getpid())],
                                 cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
         assert node.stdout.readline().startswith("qbo_sim: ready")
-        client = subprocess.run([sys.executable, "-m", "tests.camera_client", "--images", "5",
-                                 "--idle", "1.5"], cwd=REPO, env=env, capture_output=True,
-                                text=True, timeout=120)
+        client = subprocess.run([sys.executable, "-m", "tests.support.camera_client",
+                                 "--images", "5", "--idle", "1.5"], cwd=REPO, env=env,
+                                capture_output=True, text=True, timeout=120)
         assert client.returncode == 0, client.stderr[-3000:]
         got = json.loads(client.stdout.splitlines()[-1])
         assert got["stamps"] == sorted(set(got["stamps"])), got  # a new frame each time

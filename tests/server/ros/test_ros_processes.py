@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from tests.ros_runs import (
+from tests.support.ros_runs import (
     QBO,
     REPO,
     ProcessWatch,

@@ -6,8 +6,8 @@ import pytest
 
 from server.wire.decision_client import run_pyswip, run_swipl
 from server.wire.replay import ReplayExecutor
-from tests.fig4 import fig4_script
-from tests.scripted import server_thread, transcript_text
+from tests.support.fig4 import fig4_script
+from tests.support.scripted import server_thread, transcript_text
 
 CLIENTS = {"swipl": run_swipl, "pyswip": run_pyswip}
 

@@ -6,7 +6,7 @@ import time
 from server.actions.executor import EndStatus, Operator, SensorBlock, Sighting
 from server.wire.replay import ReplayExecutor
 from server.wire.transcript import read_transcript
-from tests.scripted import server_thread, transcript_text
+from tests.support.scripted import server_thread, transcript_text
 
 BLOCKS = [SensorBlock(0.0, 0.0, 0.0, False), SensorBlock(10.0, 0.25, 0.5, True),
           SensorBlock(-20.5, 1.0, -1.0, False), SensorBlock(30.0, 1.5, 0.0, False)]

@@ -8,7 +8,7 @@ import os
 import subprocess
 import sys
 
-from tests.paths import REPO
+from tests.support.paths import REPO
 from tools.docs import figures as docs_figures
 from tools.docs import pages as docs_pages
 from tools.docs.blocks import BLOCK_PAGES, page_path

@@ -4,7 +4,7 @@ third of a wall second apart, then stays subscribed for IDLE wall seconds asking
 none, and prints one JSON line: each image's stamp (ROS s), and how many frames its
 subscription received while it asked and while it was idle.
 
-    python -m tests.camera_client --images 5 --idle 1.5
+    python -m tests.support.camera_client --images 5 --idle 1.5
 """
 
 from __future__ import annotations

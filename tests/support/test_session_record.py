@@ -1,4 +1,4 @@
-"""`pytest --record=FILE` (tests/session_record.py): the record a session leaves, read back."""
+"""`pytest --record=FILE` (tests/support/session_record.py): a session's record, read back."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 import subprocess
 import sys
 
-from tests.paths import REPO
+from tests.support.paths import REPO
 
 
 def _pytest(*args: str) -> subprocess.CompletedProcess:

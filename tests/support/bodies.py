@@ -1,7 +1,7 @@
 """Simulated Q.bo bodies for the tests: a robot in a small world, and driving it.
 
 Shared by the tests of the body (test_sim), the actions (test_experiments, test_echoes)
-and the property tests (test_hardening); plain functions, not fixtures, because several
+and the property test (test_actions_end); plain functions, not fixtures, because several
 tests build more than one world or a world of their own.
 """
 

@@ -2,7 +2,7 @@
 of its own (a rospy node), it prints one JSON line `{frame: true/false}`, whether each
 frame transforms into TARGET within the wait.
 
-    python -m tests.tf_frames --target odom front_left_addon left_camera_frame ...
+    python -m tests.support.tf_frames --target odom front_left_addon left_camera_frame ...
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from pathlib import Path
 from server.actions.executor import Operator, SensorBlock, Sighting
 from server.wire.protocol import parse_operator
 
-FIG4_LOG = Path(__file__).parent / "golden" / "fig4.log"
+FIG4_LOG = Path(__file__).parents[1] / "golden" / "fig4.log"
 _LABELS = ("Current_Direction ", "Current_Xcoodination ", "Current_Ycoodination ",
            "Object_exists:0none,1exist ")
 

@@ -1,6 +1,6 @@
 """Run a command on a busy machine: N processes burning a core each beside it.
 
-    python -m tests.busy [--burners N] -- COMMAND ...
+    python -m tests.support.busy [--burners N] -- COMMAND ...
 
 `make test-loaded` runs the whole suite so: a test that passes only on an idle machine
 tests the machine, not the code, and CI runs on whatever machine the developer had.
@@ -38,7 +38,7 @@ def stop(processes: list[subprocess.Popen]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tests.busy", description=__doc__.split(
+    parser = argparse.ArgumentParser(prog="python -m tests.support.busy", description=__doc__.split(
         "\n\n")[0])
     parser.add_argument("--burners", type=int, default=2,
                         help="how many CPU-burning processes run beside the command (2)")

@@ -13,9 +13,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from tests.records import record_run
+from tests.support.records import record_run
 
-GOLDEN = Path(__file__).parent / "golden"
+GOLDEN = Path(__file__).parents[1] / "golden"
 # (scenario, seed, program): decide.pl's files keep their first names
 RUNS = (("experiment1", 1, "decide"), ("experiment2", 1, "decide"),
         ("experiment1", 1, "beliefs"), ("experiment2", 1, "beliefs"))

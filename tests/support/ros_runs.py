@@ -24,7 +24,7 @@ import psutil
 
 from server.ros.client.session import free_port
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 QBO = [sys.executable, "-m", "server.cli"]

@@ -1,0 +1,1 @@
+"""What the tests share: bodies, scripted servers and clients, ROS runs, records."""
