@@ -1,22 +1,16 @@
 """Where the eye looks, and what it sees there: colour proposals and window features.
 
-Two stages, because a support vector machine over every window of an image pyramid
-costs about 9 ms an image for one class (measured 2026-12-13) and the eye must answer
-for several:
-
-1. **Proposals.**  A target's bands are one saturated colour (sim/looks.py).  Its
-   chroma plane (that colour minus the larger of the other two) lights up on them and
-   hardly anywhere else; the bands, with white between, are joined by a vertical
-   closing into one blob.  Each blob of a colour is a proposal, with where the post's
-   banded part would be if the blob were one: the window to classify.
-2. **Features** of a window, resized to 16 x 32 pixels (the banded part is twice as
-   tall as wide): OpenCV HOG descriptors of the gray image and of each chroma plane,
-   and each chroma plane's mean (colour is what tells the classes apart; HOG's block
-   normalisation takes the contrast away).
-
-Distractors, obstacles and a partly hidden post make proposals too: the SVM decides
-(classifier/recognizer.py).  A target of no colour would make none: the targets are
-coloured by design.
+Two stages, because a support vector machine over every window of an image pyramid costs
+about 9 ms an image for one class (measured 2026-12-13) and the eye answers for several.
+**Proposals**: a target's bands are one saturated colour (sim/looks.py); its chroma plane
+(that colour minus the larger of the other two) lights up on them and hardly anywhere
+else, and a vertical closing joins the bands into one blob.  Each blob of a colour is a
+proposal, with where the post's banded part would be if it were one: the window to
+classify.  **Features** of a window, resized to 16 x 32 pixels: OpenCV HOG descriptors of
+the gray image and of each chroma plane, and each chroma plane's mean (colour tells the
+classes apart; HOG's block normalisation takes the contrast away).  Distractors,
+obstacles and a partly hidden post make proposals too: the SVM decides
+(classifier/recognizer.py).
 """
 
 from __future__ import annotations

@@ -1,21 +1,15 @@
 """The eye: is a target of a class in this camera image, and at what bearing?
 
 Colour proposals say where a striped post could be (classifier/features.py); a
-multi-class linear support vector machine decides, for each proposal's windows,
-whether it is one and of which class: `none`, or a target's name (sim/looks.py).
-Multi-class is one-vs-one, as libsvm does it: one linear decision function per pair
-of classes, each a vote, the class with most votes wins (ties: the first).  Two
-trainers, one detector:
-
-- `svm`: scikit-learn's SVC with a linear kernel, which is libsvm, the paper's library;
-- `opencv-svm`: OpenCV's own cv2.ml.SVM on the same features, the comparison the paper
-  planned ("compare this with one implemented using OpenCV").
-
-Both learn from the data set's training split (per class about 40 target images and
-40 others, as in the paper): each target's box gives positive windows of its class,
-every proposal window that is not a target's gives a `none`, and so do random
-windows.  `detect(image, target)` answers for one class, from that colour's proposals
-only (what `looking_Qbo` asks in a mission); `detect_all(image)` answers for every class.
+multi-class linear support vector machine decides, for each proposal's windows, whether
+it is one and of which class: `none`, or a target's name (sim/looks.py).  Multi-class is
+one-vs-one, as libsvm does it (a vote per pair of classes; ties: the first).  Two
+trainers, one detector: `svm`, scikit-learn's SVC with a linear kernel (libsvm, the
+paper's library), and `opencv-svm`, OpenCV's cv2.ml.SVM on the same features (the
+comparison the paper planned).  Both learn from the data set's training split (per class
+about 40 target images and 40 others, as in the paper).  `detect(image, target)` answers
+for one class, from that colour's proposals only (what `looking_Qbo` asks in a mission);
+`detect_all(image)` for every class.
 """
 
 from __future__ import annotations

@@ -1,27 +1,16 @@
 """`qbo`: the command line of the project.
 
-    qbo serve SCENARIO [--host H] [--port P] [--out DIR] [--seed N] [--runs N] [--gui]
-             [--no-mcap] [--no-pictures] [--live [--live-port P] [--live-speed FACTOR]]
-             [ROBOT]
-    qbo run SCENARIO [--out DIR] [--port 0] [--seed N] [--client pyswip|swipl]
-             [--program FILE.pl] [--gui] [--no-mcap] [--no-pictures] [ROBOT]
-    ROBOT: --robot sim|ros [--ros-sim | --no-ros-sim] [--ros-interface FILE.toml]
-           [--real-time-factor X | --lockstep]
-    qbo train [--method svm|opencv-svm ...] [--out report.json]
-    qbo eval [--suite static|dynamic|all] [--n N] [--seed S] [--jobs J] [--noise SCALE ...]
-             [--method NAME ...] [--program FILE.pl ...] [--out DIR] [--timeout S]
-             [--executor local|dask] [--address tcp://HOST:PORT] [--mcap]
-    qbo bench [--out bench.json] [--part NAME ...]
-    qbo scenarios                    the scenarios under data/scenarios/, one a line
-    qbo --version
-    qbo sim-node SCENARIO [--real-time-factor X | --lockstep] [--paused]
-                 [--ros-interface FILE.toml] [--seed N] [--start-time S] [--parent PID]
-                 [ROS REMAPPINGS: cmd_vel:=/qbo/cmd_vel ...]
+    qbo run SCENARIO [--out DIR] [--program FILE.pl] [ROBOT] ...   one whole run
+    qbo serve SCENARIO [--port P] [--out DIR] [--live] [ROBOT] ...   the action server
+    qbo eval | train | bench | scenarios | sim-node | --version
+    ROBOT: --robot sim|ros [--ros-sim | --no-ros-sim] [--lockstep] ...
 
-SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file.
-
-Exit codes: 0 success, 1 the run did not reach its goal, 2 a usage or input error,
-130 stopped by SIGINT (Ctrl-C), 143 by SIGTERM; a stopped command leaves a whole record.
+SCENARIO is a name under data/scenarios/ (experiment1) or a path to a TOML file; each
+command's --help has every option (and docs/reference/cli.md, generated from them).
+Every error the project names (sim/errors.py) is said here, in one line, with its kind's
+exit code: 0 success, 1 the run did not reach its goal (or the robot failed), 2 a usage,
+input or set-up error, 130 stopped by SIGINT (Ctrl-C), 143 by SIGTERM; a stopped command
+leaves a whole record.
 """
 
 from __future__ import annotations

@@ -1,21 +1,18 @@
-"""Scenario files: the worlds, in TOML under data/scenarios/, their one loader and writer.
+"""Scenario files: the worlds in TOML under data/scenarios/, their one loader and writer
+(a bad file is a ScenarioError naming the file, the key and the reason).
 
-    name = "experiment1"
-    seed = 1
+    name = "experiment1"                                  and seed = 1
     [robot]        x, y (m), yaw_deg (CCW)              start pose, world frame
     [target]       x, y (m), name = "red"               the striped post to reach
-  or, for a mission of several goals (docs/reference/protocol.md, Missions):
+  or, for a mission of several goals (the protocol's Missions):
     [[targets]]    name (its look: red, blue, green), x, y (m)
     goals = ["red", "blue", "home"]                     in order; home: the start pose
     [[obstacles]]  x, y, size = [sx, sy, sz] (m), yaw_deg   static boxes
     [[distractors]] x, y, shape = "box" | "cylinder", size, colour (default "red")
     [[events]]     when = "target_first_seen", ahead (m), size, lateral (m)
     [noise]        scale (0 ideal robot, 1 default disturbances)
-    [limits]       max_decisions, max_robot_time_s, reach_distance_m   (per goal;
-                   max_robot_time_s: the robot's clock, wall time on a real one;
-                   max_sim_time_s, its old name, is read too)
-
-A bad file is rejected with ScenarioError naming the file, the key and the reason.
+    [limits]       max_decisions, max_robot_time_s (the robot's clock; max_sim_time_s,
+                   its old name, is read too), reach_distance_m: per goal
 """
 
 from __future__ import annotations

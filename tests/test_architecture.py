@@ -165,3 +165,65 @@ def test_the_tests_mirror_the_packages():
     top = sorted(p.name for p in tests.glob("*.py")
                  if p.name not in ("test_architecture.py", "conftest.py", "__init__.py"))
     assert not wrong and not top, f"tests or helpers out of place: {wrong + top}"
+
+
+MAX_DOCSTRING_LINES = 15  # what a module is for and the one reason a reader needs
+
+
+def test_no_module_docstring_is_longer_than_a_paragraph_or_two():
+    files = [p for package in (*PACKAGES, "tests") for p in (REPO / package).rglob("*.py")]
+    long = [f"{p.relative_to(REPO)}: {len(doc.strip().splitlines())} lines"
+            for p in sorted(files)
+            if (doc := ast.get_docstring(ast.parse(p.read_text()), clean=False))
+            and len(doc.strip().splitlines()) > MAX_DOCSTRING_LINES]
+    assert not long, f"module docstrings over {MAX_DOCSTRING_LINES} lines:\n" + "\n".join(long)
+
+
+def test_no_prolog_file_is_longer_than_a_sitting():
+    long = [f"{p.relative_to(REPO)}: {n} lines" for p in sorted((REPO / "prolog").rglob("*.pl"))
+            if (n := len(p.read_text().splitlines())) > MAX_LINES]
+    assert not long, f"over {MAX_LINES} lines:\n" + "\n".join(long)
+
+
+def test_every_error_class_derives_from_the_one_root():
+    """sim/errors.py's QboError is the root of every exception the packages define."""
+    import importlib
+    import inspect
+
+    from sim.errors import QboError
+
+    wrong = []
+    for name, path in sorted(_modules().items()):
+        tree = ast.parse(path.read_text())
+        classes = [node.name for node in tree.body if isinstance(node, ast.ClassDef)]
+        if not classes or not any(word in path.read_text() for word in ("Error", "Exception")):
+            continue
+        try:
+            module = importlib.import_module(name)
+        except ImportError:  # a module that needs ROS where there is none
+            continue
+        wrong += [f"{name}.{cls}" for cls in classes
+                  if inspect.isclass(getattr(module, cls, None))
+                  and issubclass(getattr(module, cls), BaseException)
+                  and not issubclass(getattr(module, cls), QboError)]
+    assert not wrong, "exceptions outside QboError's tree: " + ", ".join(wrong)
+
+
+def test_the_repository_stands_on_its_own():
+    """No tracked file points outside the repository (the folder beside a checkout), and
+    the Prolog throws SWI-Prolog's error(Formal, Context) terms, not bare ones."""
+    import subprocess
+
+    tracked = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
+                             check=True).stdout.split()
+    outside, bare = [], []
+    for name in tracked:
+        path = REPO / name
+        try:
+            text = path.read_text()
+        except (UnicodeDecodeError, OSError):
+            continue
+        outside += [name] if "../" + "shared" in text else []
+        bare += [name] if path.suffix in (".pl", ".plt") and "throw(qbo_" + "error(" in text \
+            else []
+    assert not outside and not bare, f"a path outside in {outside}; bare throws in {bare}"

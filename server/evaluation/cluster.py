@@ -1,19 +1,14 @@
 """Evaluations on a Dask cluster: the engine schedules, the run runs as locally.
 
-Dask (distributed) only schedules here.  Each Dask worker runs one task at a time
-(one thread), and a task is one run in that worker's `WorkerSlot`
-(server/evaluation/workers.py): a supervised child process of its own session, with
-the same timeout, so a crash, an exception or a hang is the run's status exactly
-as with the local pool, and the Dask worker itself stays well.  (Dask's own
-`client.cancel` cannot stop a running task: the slot's timeout does.)
-
-Without an address, a LocalCluster of `jobs` single-threaded worker processes is
-started on 127.0.0.1 for the run, with no dashboards, and stopped after it: every
-process it started is then checked by pid and killed if still there, also on Ctrl-C.
-With an address (`tcp://host:8786`), the run attaches to a running scheduler and
-leaves the cluster as it was.
-
-Ray was measured too (issue 16) and left out: its processes listened on the
+Each Dask worker runs one task at a time (one thread), and a task is one run in that
+worker's `WorkerSlot` (server/evaluation/workers.py): a supervised child process of its
+own session, with the same timeout, so a crash, an exception or a hang is the run's status
+exactly as with the local pool, and the Dask worker stays well (Dask's `client.cancel`
+cannot stop a running task: the slot's timeout does).  Without an address, a LocalCluster
+of `jobs` single-threaded workers is started on 127.0.0.1 for the run, with no dashboards,
+and every process it started is checked by pid after it and killed if still there, also
+on Ctrl-C.  With an address (`tcp://host:8786`) the run attaches to a running scheduler
+and leaves the cluster as it was.  Ray was left out: its processes listened on the
 machine's non-loopback interface even when told 127.0.0.1.
 """
 

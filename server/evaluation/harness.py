@@ -1,25 +1,12 @@
 """`qbo eval`: every method on the same randomized worlds, in parallel, with a record.
 
-The worlds come from sim/generator.py (seeds S, S+1, ...; one list per suite), so the
-same seed gives the same worlds and, PyBullet being deterministic, the same results
-(wall times aside).  Each run runs in a supervised worker process
-(server/evaluation/workers.py), scheduled by the local pool or by Dask
-(server/evaluation/cluster.py); a crash or a hang is recorded as that run's status
-and the evaluation goes on.  In DIR:
-
-- results.csv: one row per run and method, appended as runs end (so that an
-  interrupted evaluation keeps what it did), sorted when the evaluation ends; in the
-  mission suite a run is a mission (its goals, how many were reached, each goal's
-  status; the distances are its last goal's);
-- paths.jsonl: each run's true path, for the trajectory plots;
-- runs/<suite>-<seed>-<method>-noise<scale>/: summary.json, trace.jsonl (and for
-  `paper` transcript.txt, log.txt), the traces to learn from;
-- summary.json: success rate (with a 95 % Wilson interval), time to goal and the rest
-  per method, suite and noise scale (a mission succeeds when every goal is reached; its
-  per-goal success by place in the mission, targets and home apart); paper vs
-  paper-python operator agreement;
-- success_rate.png, time_to_goal.png, trajectories_<suite>.png, goal_success.png
-  (missions).
+The worlds come from sim/generator.py (seeds S, S+1, ...; one list per suite), so the same
+seed gives the same worlds and, PyBullet being deterministic, the same results (wall times
+aside).  Each run runs in a supervised worker process (server/evaluation/workers.py),
+scheduled by the local pool or by Dask (server/evaluation/cluster.py); a crash or a hang
+is recorded as that run's status and the evaluation goes on.  What the evaluation's
+folder holds (results.csv appended as runs end, paths.jsonl, summary.json, the plots,
+runs/ with each run's record, workers.log) is said on docs/tutorials/evaluate.md.
 """
 
 from __future__ import annotations

@@ -1,20 +1,14 @@
 """The methods an evaluation compares, registered by name.
 
-Every method drives the same GoalExecutor (the same robot, recogniser, events and
-judge), so that only the deciding differs.  A method is a function that runs one
-run on a fresh executor and returns what it decided; a new method is one
-`register(...)` call, and a name registered twice is an error.
-
-- `paper`: prolog/decide.pl (the swipl executable) over TCP to the action server.
-- `beliefs`: prolog/beliefs.pl, the paper's future work, the same way.
-- any user's decision program (`qbo eval --program FILE.pl`), named after its file,
-  the same way (`program_method`).
-- `paper-python`: decide.pl's rules in Python, in process, no Prolog and no TCP.
-- `planner-strict`, `planner-replan`: the traditional planner (baselines/planner.py).
-- `bug2`: the classical reactive navigator (baselines/bug2.py).
-
-A scenario of several goals (a mission, docs/reference/protocol.md) is run by the decision programs
-only, one connection a goal (`Method.missions`); the others navigate to one target.
+Every method drives the same GoalExecutor (the same robot, recogniser, events and judge),
+so that only the deciding differs.  A method is a function that runs one run on a fresh
+executor and returns what it decided; a new method is one `register(...)` call, and a
+name registered twice is an error.  `paper` is prolog/decide.pl and `beliefs`
+prolog/beliefs.pl (the swipl executable, over TCP), as is any user's program (`qbo eval
+--program FILE.pl`, named after its file); `paper-python` is decide.pl's rules in Python,
+in process; `planner-strict`, `planner-replan` and `bug2` are the baselines (server/
+baselines/).  A mission (several goals) is run by the decision programs only, one
+connection a goal (`Method.missions`); the others navigate to one target.
 """
 
 from __future__ import annotations

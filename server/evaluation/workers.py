@@ -1,19 +1,15 @@
 """Supervised run processes: a task runs in a process of its own, and a task that
 crashes or hangs costs that task only.
 
-Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that
-runs `work(task)` for one task at a time, in a session of its own, with one BLAS
-thread (sim/host/cores.py).  Each task's end is reported exactly once: the value when it
-returned, else how it failed as a WorkerFailure: ERROR with the traceback of an
-exception, CRASHED with the exit code when the process died, HUNG when it ran past the
-timeout.  A dead or hung worker is killed with its whole process group (a decision
-program it started goes too) and replaced.  A worker whose parent dies, even by
-SIGKILL, kills its group: nothing outlives the evaluation.
-
-Two ways to use them:
-- `run_supervised`: a local pool of `jobs` workers (`qbo eval`, the default engine);
-- `WorkerSlot`: one worker reused task after task, for a distributed engine's worker
-  process that runs one task at a time (server/evaluation/cluster.py).
+Each worker is a fresh `spawn` process (no PyBullet or Prolog state is forked) that runs
+`work(task)` for one task at a time, in a session of its own, with one BLAS thread
+(sim/host/cores.py).  Each task's end is reported exactly once: the value when it
+returned, else a WorkerFailure: ERROR with the traceback, CRASHED with the exit code,
+HUNG past the timeout.  A dead or hung worker is killed with its whole process group (a
+decision program it started goes too) and replaced; a worker whose parent dies, even by
+SIGKILL, kills its group.  `run_supervised` is a local pool of `jobs` workers (`qbo
+eval`'s default engine); `WorkerSlot` one worker reused task after task, for a
+distributed engine's worker process (server/evaluation/cluster.py).
 """
 
 from __future__ import annotations

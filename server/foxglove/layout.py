@@ -1,19 +1,13 @@
-"""The Foxglove layout for a run, in two formats kept in docs/foxglove/ (a test
-checks that the files are what this builds, and that every topic they name is one that
-topics.py logs):
+"""The Foxglove layout for a run, in two formats kept in docs/foxglove/ (a test checks that
+the files are what this builds, and that every topic they name is one topics.py logs).
 
-- qbo-layout.json: built with the SDK's layout types, the format of the SDK and of
-  Foxglove's current releases;
-- qbo-layout-lichtblick.json: the classic import format (`configById` and a
-  react-mosaic tree of binary splits: Lichtblick's `LayoutData`, its
-  packages/suite-base/src/context/CurrentLayoutContext/actions.ts), which Lichtblick
-  and Foxglove Studio's earlier releases import.
-
-    python -m server.foxglove.layout     # rewrite both files after changing the layout
-
-A 3-D view following the robot (world, body outline true and believed, sonar cones), the
-camera image with the recogniser's window, the log, and plots of the sonar ranges and
-the odometry's heading error.
+qbo-layout.json is built with the SDK's layout types (the SDK's and Foxglove's current
+format); qbo-layout-lichtblick.json is the classic import format (`configById` and a
+react-mosaic tree of binary splits, Lichtblick's `LayoutData`), which Lichtblick and
+Foxglove Studio's earlier releases import.  `python -m server.foxglove.layout` rewrites
+both after a change.  The layout: a 3-D view following the robot (world, body outline
+true and believed, sonar cones), the camera image with the recogniser's window, the log,
+and plots of the sonar ranges and the odometry's heading error.
 """
 
 from __future__ import annotations

@@ -1,20 +1,14 @@
 """Q.bo's model for ROS tools: sim/urdf/qbo.urdf as a ROS robot_description.
 
-The simulator's URDF is the body PyBullet loads, and stays as it is (a link more would
-change the physics).  For ROS it is rewritten: `base_footprint` on the floor as the
-root (the frame the real base's odometry reports, base_controller.cpp), the sonar and
-camera frames renamed to the robot interface's (the driver's `front_left_addon`, ...),
-the left eye's optical frame below it (REP 103: z along the axis, x right, y down; what
-images and camera_info are stamped in), and the wheels fixed: nothing publishes their
-angles (the driver's /joint_states carries the head), so a state publisher could place
-them nowhere.  `check_urdf` (Debian's liburdfdom-tools) accepts it (tested).
-
-`joint_transforms` is robot_state_publisher's job for this model, done by the simulated
-node itself (server/ros/node/sim_node.py): the fixed joints once on /tf_static, the head's two on
-/tf with each /joint_states.  Debian's robot_state_publisher does the same, but roscpp
-binds its XML-RPC server to 0.0.0.0 whatever ROS_IP says (measured: one port on
-127.0.0.1, one on 0.0.0.0), and nothing started here may listen beyond loopback.  On a
-real Q.bo, run it with this description (README, "Over ROS").
+The simulator's URDF is the body PyBullet loads and stays as it is (a link more would
+change the physics).  For ROS it is rewritten: `base_footprint` on the floor as the root
+(the frame the real base's odometry reports), the sonar and camera frames renamed to the
+robot interface's, the left eye's optical frame below it (REP 103), and the wheels fixed
+(nothing publishes their angles).  `check_urdf` accepts it (tested).  `joint_rotation`
+is robot_state_publisher's job for this model, done by the simulated node itself
+(server/ros/node/topics.py): Debian's robot_state_publisher binds its XML-RPC server to
+0.0.0.0 whatever ROS_IP says, and nothing started here may listen beyond loopback.  On a
+real Q.bo, run it with this description (docs/tutorials/real-qbo.md).
 """
 
 from __future__ import annotations

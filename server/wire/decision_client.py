@@ -1,22 +1,16 @@
 """Run a decision program against an action server.
 
 A decision program is a Prolog file that defines `top(+Host, +Port)` as the paper's
-decide.pl does (prolog/qbo_wire.pl speaks the protocol for it); it is started as
-`swipl -q -g 'top(Host,Port)' -t halt FILE.pl`.  A mission of several goals
-(docs/reference/protocol.md, Missions) runs `mission(Host, Port, Goals)` when the program defines
-it (beliefs.pl does), else `top(Host, Port)` once per goal.  Two ways to run one:
-
-- `run_swipl`: the `swipl` executable in a child process, any program.  Given the
-  EpisodeThread that serves it, the child is watched: a program that never connects
-  within CONNECT_TIMEOUT_S, or is still running GRACE_S after its episodes ended
-  (it hung), is killed by its pid and its failure raised.
-- `run_pyswip`: in this Python process through pyswip (the program must be a module
-  file); its goals run under qbo_wire.pl's `qbo_run/3`, which never halts Prolog and
-  turns an exception into its kind and its one-line message.
-
-Both return when the server ends the episode and raise DecisionProgramError with a
-one-line reason when the program fails.  The server must run in another process or
-thread.
+decide.pl does (prolog/qbo_wire.pl speaks the protocol for it), started as `swipl -q -g
+'top(Host,Port)' -t halt FILE.pl`; a mission of several goals runs `mission(Host, Port,
+Goals)` where the program defines it (beliefs.pl does), else `top/2` once per goal.
+`run_swipl` runs the `swipl` executable in a child process, any program; given the
+EpisodeThread that serves it, a child that never connects within CONNECT_TIMEOUT_S or is
+still running GRACE_S after its episodes ended is killed by its pid.  `run_pyswip` runs it
+in this process through pyswip (a module file), under qbo_wire.pl's `qbo_run/3`, which
+never halts Prolog.  Both return when the server ends the episode and raise
+DecisionProgramError with a one-line reason when the program fails; the server must run
+in another process or thread.
 """
 
 from __future__ import annotations

@@ -1,24 +1,15 @@
 """Stopping a command on SIGINT or SIGTERM, never in the middle of writing its record.
 
-A terminal's Ctrl-C reaches every process of its group at once, and `qbo run` passes
-a signal on to the server it started: a process may receive the same stop twice, and
-the second must not cut short the shutdown that the first began.  So the first SIGINT
-or SIGTERM raises KeyboardInterrupt and those that follow are ignored.  And a stop
-must not land between "the summary is written" and "the MCAP file is renamed": code
-that finishes a record runs inside `deferred()`, and a stop that arrives there is
-raised when the block ends.
-
-Python runs a handler only in the main thread, between two bytecodes, and the kernel
-may hand a process's signal to any of its threads (rospy's, Dask's, ...): the main
-thread, blocked in a `recv` for the client's next line, then slept on with the stop
-pending (seen: `qbo serve --robot ros` ignored SIGINT until a later signal woke it).  So
-the C-level handler's wakeup file descriptor is read by a thread that then interrupts
-the main thread's system call with a signal of its own (SIGUSR2, handled by nothing);
-the pending stop's handler runs then.
-
-The command line installs the handlers (`install`, once, in the main thread); the
-library only marks the blocks.  Without the handlers (the library used from Python)
-`deferred()` does nothing and Ctrl-C is Python's usual KeyboardInterrupt.
+A terminal's Ctrl-C reaches every process of its group, and `qbo run` passes a signal on
+to its server: a process may get the same stop twice, so the first SIGINT or SIGTERM
+raises KeyboardInterrupt and those that follow are ignored.  Code that finishes a record
+runs inside `deferred()`, and a stop that arrives there is raised when the block ends.
+Python runs a handler only in the main thread, and the kernel may hand a signal to any
+thread (rospy's, Dask's): the main thread, blocked in a `recv`, then slept on with the
+stop pending.  So a thread reads the C-level handler's wakeup file descriptor and
+interrupts the main thread's system call with SIGUSR2 (handled by nothing).  The command
+line installs the handlers (`install`, once, in the main thread); the library only marks
+the blocks, and without the handlers `deferred()` does nothing.
 """
 
 from __future__ import annotations

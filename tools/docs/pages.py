@@ -1,25 +1,15 @@
-"""The documentation pages that are generated, never typed: `python -m tools.docs`.
+"""The documentation pages that are generated, never typed: `python -m tools.docs`
+(`--check`: write nothing, exit 1 naming each page out of date and each figure typed into
+prose, tools/docs/figures.py).
 
-    python -m tools.docs            # write them under docs/
-    python -m tools.docs --check    # exit 1, naming each, if one is not up to date, and
-                                     # each figure typed into prose (tools/docs/figures.py)
-
-- docs/reference/cli.md: every `qbo` command with its usage and options, from the
-  argument parser itself (server/cli.py), so a new option is documented by its help text;
-- docs/reference/scenarios.md: the scenarios under data/scenarios/, from their files;
-- docs/reference/prolog.md: the decision programs' public predicates, from their PlDoc
-  comments;
-- docs/results/tables.md: the evaluation tables, from the summaries committed under
-  docs/eval*/ (`qbo eval` wrote them), each with the command that reproduces it;
-- docs/results/bench.md: the benchmark results committed under docs/bench/ (`qbo bench
-  --out`), each with its command, date and machine;
-- docs/results/overview.md: one row per result, each from the file it names
-  (tools/docs/overview.py);
-- in the hand-written pages of tools/docs/blocks.py's BLOCK_PAGES, each generated block
-  (a `qbo eval` table, the eye's report, the test records, ...) from the files it names.
-
-`make docs` runs it before `mkdocs build --strict`; tests/tools/docs/test_pages.py fails
-when a committed page differs from what its sources generate.
+It writes docs/reference/cli.md (every `qbo` command, from the argument parser itself),
+docs/reference/scenarios.md (from data/scenarios/), docs/reference/prolog.md (the
+programs' PlDoc comments), docs/results/tables.md (the committed `qbo eval` summaries
+under docs/eval*/), docs/results/bench.md (docs/bench/), docs/results/overview.md
+(tools/docs/overview.py), and the generated blocks of the hand-written pages
+(tools/docs/blocks.py).  `make docs` runs it before `mkdocs build --strict`;
+tests/tools/docs/test_pages.py fails when a committed page differs from what its
+sources generate.
 """
 
 from __future__ import annotations
