@@ -188,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--idle-timeout", type=float, default=300.0,
                        help="seconds a silent client is waited for (default 300)")
     serve.add_argument("--allow-remote", action="store_true",
-                       help="allow a --host that is not loopback (see README)")
+                       help="allow a --host that is not loopback (docs/concepts/protocol.md)")
     serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
     serve.add_argument("--record-program", type=Path, default=None, metavar="FILE.pl",
                        help="the decision program that will connect (qbo run passes its "
@@ -198,7 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "\"live\": [host, port] or null} to this inherited file "
                             "descriptor and close it (how qbo run learns the port)")
     serve.add_argument("--no-mcap", action="store_true",
-                       help="with --out, do not write run.mcap (README: Looking at a run)")
+                       help="with --out, do not write run.mcap (docs/tutorials/foxglove.md)")
     serve.add_argument("--no-pictures", action="store_true",
                        help="with --out, do not draw trajectory.png and figure.png (each "
                             "costs a second or two of CPU a run)")
@@ -259,7 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
                             help="wall seconds after which a run counts as hung")
     evaluation.add_argument("--executor", choices=("local", "dask"), default="local",
                             help="the engine that schedules the runs: local (a process "
-                                 "pool, default) or dask (a cluster; README)")
+                                 "pool, default) or dask (a cluster: docs/tutorials/cluster.md)")
     evaluation.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
                             help="a running Dask scheduler; default: a local cluster on "
                                  "127.0.0.1 for this run")

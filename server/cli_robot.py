@@ -21,7 +21,7 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     robot.add_argument("--ros-sim", action=argparse.BooleanOptionalAction, default=None,
                        help="start a ROS master on 127.0.0.1 and a simulated Q.bo node "
                             "(default unless ROS_MASTER_URI is set); --no-ros-sim: drive "
-                            "the robot of ROS_MASTER_URI (README: On a real Q.bo)")
+                            "the robot of ROS_MASTER_URI (docs/tutorials/real-qbo.md)")
     robot.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
                        help="topic names, frames and rates ([ros] table); default Q.bo's")
     robot.add_argument("--real-time-factor", type=float, default=None, metavar="X",
