@@ -48,3 +48,38 @@ def test_malformed_scenario_file_exits_2_and_runs_nothing(tmp_path, body, reason
     assert done.returncode == 2, done.stderr
     assert str(path) in done.stderr and reason in done.stderr, done.stderr
     assert not (tmp_path / "out").exists(), "nothing should have run"
+
+
+def test_qbo_run_says_the_server_s_reason_in_one_line(tmp_path):
+    """The handshake carries the failure: `qbo run` on a port in use prints the server's
+    reason once, as its own one line, and exits with its code; no traceback."""
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        done = subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1",
+                               "--port", str(port), "--out", str(tmp_path / "run")],
+                              capture_output=True, text=True, timeout=120)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr
+    assert lines == [f"qbo run: cannot listen on 127.0.0.1:{port}: address already in use"], \
+        done.stderr
+
+
+def test_the_options_go_to_the_command_line_and_back(tmp_path):
+    """ServeOptions and RosOptions, written as flags (how `qbo run` starts its server) and
+    parsed by `qbo serve`'s own parser, are what they were."""
+    from dataclasses import replace
+
+    from server.cli import build_parser
+    from server.ros.client.options import RosOptions
+    from server.serve import LiveOptions, ServeOptions
+
+    for options in (ServeOptions(),
+                    ServeOptions(port=50123, out=tmp_path / "o", runs=3, gui=True,
+                                 idle_timeout_s=12.5, mcap=False, pictures=False,
+                                 live=LiveOptions(port=0, pace=2.5), program=tmp_path / "p.pl"),
+                    ServeOptions(ros=RosOptions(simulate=True, real_time_factor=3.0)),
+                    ServeOptions(ros=RosOptions(simulate=False, lockstep=True))):
+        args = build_parser().parse_args(["serve", "experiment1", *options.argv()])
+        assert replace(ServeOptions.from_args(args), handshake=None) == options
