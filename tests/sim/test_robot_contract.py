@@ -4,7 +4,6 @@ simulated node in lockstep, free-running, and attached as a real robot (the real
 silent sonars, no ground truth), each made by the project's body factory."""
 
 import json
-import os
 import subprocess
 import sys
 
@@ -13,7 +12,7 @@ import pytest
 from sim.bodies import IN_PROCESS, make_body
 from sim.checker import check_robot
 from sim.scenario_file import load_scenario
-from tests.support.ros_runs import QBO, REPO, kill_unfinished, own_master
+from tests.support.ros_runs import REPO, standing_node
 
 
 def test_the_pybullet_body_keeps_the_contract():
@@ -47,18 +46,7 @@ def test_a_body_over_ros_keeps_the_contract(name, robot, truth):
 def test_a_real_robot_s_body_keeps_the_contract(tmp_path):
     """Attached to a standing `qbo sim-node` as to a real Q.bo: no truth, and sonars
     that say nothing when nothing echoes."""
-    master, env = own_master(tmp_path)
-    node = None
-    try:
-        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--parent", str(os.getpid())],
-                                cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
-        assert node.stdout.readline().startswith("qbo_sim: ready")
+    with standing_node(tmp_path, "open_space") as (_node, env):
         said = _checked_over_ros("ros-attached", env)
-        assert not said["failures"], "\n".join(said["failures"])
-        assert (said["robot"], said["truth"]) == ("RosQbo", False), said
-    finally:
-        for process in (node, master):
-            if process is not None and process.poll() is None:
-                process.terminate()
-                process.wait(10)
-        kill_unfinished(node, master)
+    assert not said["failures"], "\n".join(said["failures"])
+    assert (said["robot"], said["truth"]) == ("RosQbo", False), said

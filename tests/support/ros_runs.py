@@ -243,6 +243,28 @@ def own_master(tmp_path: Path) -> tuple[subprocess.Popen, dict[str, str]]:
     return master, env
 
 
+@contextlib.contextmanager
+def standing_node(tmp_path: Path, scenario: str, *flags: str):
+    """`qbo sim-node SCENARIO FLAGS` standing on a master of the test's own, as a user
+    starts one: (the node, its environment) once it is ready; both stopped by their
+    pids after, whatever the test did."""
+    master, env = own_master(tmp_path)
+    node = None
+    try:
+        node = subprocess.Popen([*QBO, "sim-node", scenario, *flags, "--parent",
+                                 str(os.getpid())], cwd=REPO, env=env,
+                                stdout=subprocess.PIPE, text=True)
+        assert node.stdout.readline().startswith("qbo_sim: ready")
+        yield node, env
+    finally:
+        for process in (node, master):
+            if process is not None and process.poll() is None:
+                process.terminate()
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    process.wait(10)
+        kill_unfinished(node, master)
+
+
 def ros_tool(env: dict[str, str], *command: str) -> str:
     done = subprocess.run(list(command), env=env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, f"{command}: {done.stderr}"

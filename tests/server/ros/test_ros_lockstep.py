@@ -6,7 +6,6 @@ node are the runs of `--robot sim`, line for line; and attached to a robot's own
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import time
@@ -16,17 +15,15 @@ import yaml
 
 from server.ros.interface import SIM_WORLD
 from tests.support.ros_runs import (
-    QBO,
     REPO,
     ROS_TOPICS,
     assert_same_run,
     event_kinds,
-    kill_unfinished,
     operators,
-    own_master,
     qbo_run,
     ros_env,
     ros_tool,
+    standing_node,
 )
 
 
@@ -94,22 +91,11 @@ def _attached_in_lockstep(tmp_path, scenario: str):
     test's own where `qbo sim-node SCENARIO --lockstep` stands, as a user starts one:
     the run, its process watch, and the node's world as it reports it after the run
     (the latched /qbo_sim/world, read with rostopic as a ROS user would)."""
-    master, env = own_master(tmp_path)
-    node = None
-    try:
-        node = subprocess.Popen([*QBO, "sim-node", scenario, "--lockstep",
-                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
-                                stdout=subprocess.PIPE, text=True)
-        assert node.stdout.readline().startswith("qbo_sim: ready")
+    with standing_node(tmp_path, scenario, "--lockstep") as (_node, env):
         run, watch = qbo_run([scenario, "--robot", "ros", "--no-ros-sim", "--no-mcap",
                               "--lockstep"], tmp_path / "run", env=env)
         echoed = ros_tool(env, "rostopic", "echo", "-n", "1", SIM_WORLD).split("\n---")[0]
         world = json.loads(yaml.safe_load(echoed)["data"])
-    finally:
-        for process in (node, master):
-            if process is not None:
-                process.terminate()
-                process.wait(10)
     assert run.returncode == 0, f"{run.stdout[-3000:]}\n{run.stderr[-3000:]}"
     return run, watch, world
 
@@ -182,18 +168,10 @@ def test_an_obstacle_asked_for_as_soon_as_the_world_is_made_is_placed(tmp_path):
     out on a publisher the standing simulator was not yet connected to: rospy dropped it
     (a fresh clone's make test on an idle machine; the robot met no obstacle).  The
     request now waits for the subscriber the master knows of."""
-    master, env = own_master(tmp_path)
-    node = None
-    try:
-        node = subprocess.Popen([*QBO, "sim-node", "experiment2", "--lockstep",
-                                 "--parent", str(os.getpid())], cwd=REPO, env=env,
-                                stdout=subprocess.PIPE, text=True)
-        assert node.stdout.readline().startswith("qbo_sim: ready")
+    with standing_node(tmp_path, "experiment2", "--lockstep") as (_node, env):
         subprocess.run([sys.executable, "-c", ASK_AT_ONCE], cwd=REPO, env=env, check=True,
                        timeout=60)
         give_up = time.monotonic() + 30  # the node places between requests
         while (placed := _placed(env)) == 0 and time.monotonic() < give_up:
             time.sleep(0.2)
         assert placed == 1, "the request was lost"
-    finally:
-        kill_unfinished(node, master)

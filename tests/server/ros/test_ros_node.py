@@ -5,7 +5,6 @@ tf2 builds, roslaunch, remappings, a Foxglove viewer of a ROS episode.
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -30,6 +29,7 @@ from tests.support.ros_runs import (
     ros_env,
     ros_tool,
     serve_watched,
+    standing_node,
     wait_or_show_stacks,
 )
 from tests.support.viewers import LiveClient
@@ -143,12 +143,7 @@ def test_a_controller_gets_frames_on_request_and_a_viewer_the_stream(tmp_path):
     """The server's camera (RosQbo) stays subscribed and asks for each image: the
     simulated camera sends it that frame, stamped after the request, and nothing while
     it asks for none; a viewer that never asks (`rostopic echo`) gets the capped stream."""
-    master, env = own_master(tmp_path)
-    node = None
-    try:
-        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--parent", str(os.getpid())],
-                                cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
-        assert node.stdout.readline().startswith("qbo_sim: ready")
+    with standing_node(tmp_path, "open_space") as (node, env):
         client = subprocess.run([sys.executable, "-m", "tests.support.camera_client",
                                  "--images", "5", "--idle", "1.5"], cwd=REPO, env=env,
                                 capture_output=True, text=True, timeout=120)
@@ -161,28 +156,18 @@ def test_a_controller_gets_frames_on_request_and_a_viewer_the_stream(tmp_path):
         assert viewer.count("frame_id: \"left_camera_frame\"") == 3, viewer
         node.send_signal(signal.SIGTERM)
         assert node.wait(30) == 0
-    finally:
-        kill_unfinished(node, master)
 
 
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
 def test_qbo_sim_node_takes_ros_remappings(tmp_path):
-    master, env = own_master(tmp_path)
-    node = None
-    try:
-        node = subprocess.Popen([*QBO, "sim-node", "open_space", "--parent", str(os.getpid()),
-                                 "cmd_vel:=/qbo/cmd_vel"], cwd=REPO, env=env,
-                                stdout=subprocess.PIPE, text=True)
-        assert node.stdout.readline().startswith("qbo_sim: ready")
+    with standing_node(tmp_path, "open_space", "cmd_vel:=/qbo/cmd_vel") as (node, env):
         info = ros_tool(env, "rostopic", "info", "/qbo/cmd_vel")
         assert "/qbo_sim" in info.split("Subscribers:")[1], info
         assert ros_tool(env, "rosparam", "get", "/use_sim_time").strip() == "true"
         node.send_signal(signal.SIGTERM)
         assert node.wait(30) == 0
-    finally:
-        kill_unfinished(node, master)
 
 
 @pytest.mark.ros
