@@ -118,6 +118,7 @@ def _eval(args: argparse.Namespace) -> int:
         plan_jobs,
     )
     from server.evaluation.methods import get_method, method_names
+    from server.evaluation.record import check_plan
 
     suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
     # without --method: every registered method (that runs missions, for the mission
@@ -129,13 +130,16 @@ def _eval(args: argparse.Namespace) -> int:
     check_engine(args.executor, args.address)
     if args.jobs < 1 or args.timeout <= 0:
         raise UsageError("--jobs must be at least 1 and --timeout positive")
+    if not args.fresh:
+        check_plan(args.out, jobs_list)  # another evaluation there: refused at once
     where = f"the Dask cluster at {args.address}" if args.address else \
         f"{args.jobs} {args.executor} workers"
     print(f"qbo eval: {len(jobs_list)} runs on {where}; record in {args.out}",
           file=sys.stderr)
     stopping = _stop_on_signals()  # the evaluation stops its workers, keeps a consistent record
     summary = evaluate(jobs_list, args.out, EvalOptions(
-        jobs=args.jobs, timeout_s=args.timeout, engine=args.executor, address=args.address))
+        jobs=args.jobs, timeout_s=args.timeout, engine=args.executor, address=args.address,
+        fresh=args.fresh))
     print(format_table(summary))
     if "mission" in suites:
         print(format_goal_table(summary))
@@ -263,6 +267,10 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
                             help="a running Dask scheduler; default: a local cluster on "
                                  "127.0.0.1 for this run")
+    evaluation.add_argument("--fresh", action="store_true",
+                            help="start afresh in an --out that holds another evaluation "
+                                 "(without it: the same command goes on with the runs not "
+                                 "yet done, and another plan is refused)")
     evaluation.add_argument("--mcap", action="store_true",
                             help="also write each run's run.mcap (off: about 0.7 MB "
                                  "a run)")

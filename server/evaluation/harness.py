@@ -14,7 +14,6 @@ from __future__ import annotations
 import csv
 import functools
 import hashlib
-import io
 import json
 import math
 import os
@@ -28,6 +27,7 @@ from server.actions.summary import MissionSummary
 from server.evaluation.cluster import check_engine, run_tasks
 from server.evaluation.goals import NOT_TRIED, goal_success
 from server.evaluation.methods import get_method, method_names, program_method
+from server.evaluation.record import EvalRecord, write_rows
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
 from sim.errors import UsageError
@@ -156,65 +156,71 @@ class EvalOptions:
     pictures: bool = True  # the plots of the record
     engine: str = "local"  # cluster.ENGINES
     address: str | None = None  # a running Dask scheduler's (engine dask)
+    fresh: bool = False  # start afresh in a folder that holds another evaluation
 
 
 def evaluate(jobs_list: list[Job], out: Path, options: EvalOptions = EvalOptions(), *,
              work=run_job, progress=sys.stderr) -> dict:
-    """Run every job (`work(job, out)`, run_job unless a test says) as `options` say;
-    write the record in `out`; return summary.json's content."""
+    """Run every job (`work(job, out)`, run_job unless a test says) as `options` say, but
+    those an earlier evaluation of the same plan in `out` finished (record.py); write the
+    record of the whole plan in `out`; return summary.json's content."""
     jobs, engine, address = options.jobs, options.engine, options.address
     check_engine(engine, address)  # before the record folder is made
-    out.mkdir(parents=True, exist_ok=True)
-    results_path, paths_path = out / "results.csv", out / "paths.jsonl"
-    rows: list[dict] = []
+    record = EvalRecord(out, jobs_list, fresh=options.fresh)  # a different plan: refused
+    todo = [job for job in jobs_list if job.key not in record.done]
+    if record.done and progress is not None:
+        print(f"qbo eval: {len(record.done)} of {len(jobs_list)} runs were done in {out} "
+              f"already; running the other {len(todo)}", file=progress, flush=True)
+    results_path = out / "results.csv"
+    _write_rows(results_path, [entry["row"] for entry in record.done.values()])
     started = time.perf_counter()
-    bar = _Progress(len(jobs_list), progress)
-    with results_path.open("w", newline="") as results, paths_path.open("w") as paths:
+    bar = _Progress(len(todo), progress)
+    with results_path.open("a", newline="") as results:
         writer = csv.DictWriter(results, COLUMNS)
-        writer.writeheader()
-        results.flush()
 
         def on_end(task: tuple[Job, str], end: TaskEnd) -> None:
             job = task[0]
+            path = None
             if end.ok:
                 row = end.value["row"]
-                paths.write(json.dumps({"key": job.key, **_job_fields(job),
-                                        "reached": row["reached"], "goals": end.value["goals"],
-                                        "path": end.value["path"]}) + "\n")
-                paths.flush()
+                path = {"key": job.key, **_job_fields(job), "reached": row["reached"],
+                        "goals": end.value["goals"], "path": end.value["path"]}
             else:  # the run never gave a row: record how it ended instead
                 row = {**_job_fields(job), "status": end.failure, "reached": False,
                        "error": end.error.strip().splitlines()[-1]}
-            rows.append(row)
+            record.finished({"key": job.key, "row": row, "path": path})
             writer.writerow(row)
             results.flush()
             bar.step(job, row["status"])
 
         interrupted = False
         try:
-            run_tasks(engine, [(job, str(out)) for job in jobs_list], work, jobs=jobs,
+            run_tasks(engine, [(job, str(out)) for job in todo], work, jobs=jobs,
                       timeout_s=options.timeout_s, on_end=on_end, address=address)
         except KeyboardInterrupt:
             interrupted = True
+        finally:
+            record.close()
     bar.close()
+    entries = [record.done[job.key] for job in jobs_list if job.key in record.done]
+    rows = [entry["row"] for entry in entries]
     order = method_order(jobs_list)
     rows.sort(key=lambda r: (r["noise"], r["suite"], r["seed"], order.index(r["method"])))
     _write_rows(results_path, rows)
+    paths = [entry["path"] for entry in entries if entry["path"] is not None]
+    write_atomically(out / "paths.jsonl", "".join(json.dumps(p) + "\n" for p in paths))
     summary = summarize(rows, jobs_list, time.perf_counter() - started, jobs, interrupted)
     summary["engine"] = engine if address is None else f"{engine} at {address}"
+    summary["resumed_from"] = len(jobs_list) - len(todo)  # runs an earlier start had done
     write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if options.pictures and rows:
         from server.evaluation.plots import draw_all
-        draw_all(out, rows, [json.loads(line) for line in paths_path.open()])
+        draw_all(out, rows, paths)
     return summary
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
-    text = io.StringIO(newline="")
-    writer = csv.DictWriter(text, COLUMNS)
-    writer.writeheader()
-    writer.writerows(rows)
-    write_atomically(path, text.getvalue())
+    write_rows(path, COLUMNS, rows)
 
 
 def method_order(jobs_list: list[Job]) -> list[str]:

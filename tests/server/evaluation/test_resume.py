@@ -1,0 +1,80 @@
+"""An interrupted evaluation goes on where it stopped: killed outright at random moments
+and started again with the same command, it ends with the rows of one that never
+stopped, no finished run done twice; another plan in the same folder is refused."""
+
+import contextlib
+import csv
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from server.evaluation.harness import plan_jobs
+from server.evaluation.record import JOURNAL, EvalRecord
+from sim.errors import UsageError
+
+PLAN = ["eval", "--suite", "all", "--n", "2", "--method", "paper-python", "bug2",
+        "--jobs", "2"]  # 8 runs of a few seconds each
+
+
+def _eval(out, *extra) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "server.cli", *PLAN, "--out", str(out),
+                           *extra], capture_output=True, text=True, timeout=300)
+
+
+def _rows(out) -> list[dict]:
+    return [{key: value for key, value in row.items() if "wall" not in key}
+            for row in csv.DictReader((out / "results.csv").open())]
+
+
+@pytest.mark.slow
+def test_killed_three_times_it_ends_as_one_that_never_stopped(tmp_path):
+    whole = _eval(tmp_path / "whole")
+    assert whole.returncode == 0, whole.stderr[-2000:]
+    out = tmp_path / "killed"
+    moments = random.Random(41).sample([3.0, 5.0, 7.0, 9.0, 11.0], 3)
+    said = []
+    for moment in moments:
+        started = subprocess.Popen([sys.executable, "-m", "server.cli", *PLAN, "--out",
+                                    str(out)], stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.PIPE, text=True, start_new_session=True)
+        time.sleep(moment)
+        with contextlib.suppress(ProcessLookupError):  # it may have ended by itself
+            os.killpg(started.pid, signal.SIGKILL)  # the whole group, outright
+        said.append(started.communicate()[1])
+    before = len((out / JOURNAL).read_text().splitlines())
+    done = _eval(out)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert _rows(out) == _rows(tmp_path / "whole"), (moments, said, done.stderr[-2000:])
+    keys = [json.loads(line)["key"] for line in (out / JOURNAL).open()]
+    assert sorted(keys) == sorted(set(keys)) and len(keys) == 8, keys  # none done twice
+    assert not before or f"{before} of 8 runs were done in {out} already" in done.stderr, \
+        done.stderr
+
+
+def test_another_plan_in_a_used_folder_is_refused_and_fresh_starts_afresh(tmp_path):
+    first = plan_jobs(["static"], 2, 1, ["bug2"], [1.0])
+    EvalRecord(tmp_path, first).close()
+    other = plan_jobs(["static"], 3, 1, ["bug2"], [1.0])
+    with pytest.raises(UsageError, match=r"holds another evaluation .*1 runs it does not plan"):
+        EvalRecord(tmp_path, other)
+    record = EvalRecord(tmp_path, other, fresh=True)
+    assert record.done == {}
+    record.close()
+
+
+def test_a_torn_journal_line_is_dropped_and_its_run_done_again(tmp_path):
+    jobs = plan_jobs(["static"], 2, 1, ["bug2"], [1.0])
+    record = EvalRecord(tmp_path, jobs)
+    record.finished({"key": jobs[0].key, "row": {"seed": 1}, "path": None})
+    record.close()
+    with (tmp_path / JOURNAL).open("a") as journal:
+        journal.write('{"key": "' + jobs[1].key + '", "row": {"se')  # a disk that filled
+    again = EvalRecord(tmp_path, jobs)
+    assert list(again.done) == [jobs[0].key]
+    again.close()
