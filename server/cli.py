@@ -23,7 +23,9 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from server import cli_values as values
 from server.cli_robot import add_robot_options, add_sim_node_options, sim_node
+from server.cli_values import OneLineParser
 from server.ros.client.options import RosOptions
 from sim.errors import QboError, UsageError
 from sim.version import version
@@ -31,6 +33,7 @@ from sim.version import version
 if TYPE_CHECKING:
     from sim.host.stopping import Stopping
 
+PROGRAM = values.existing_file(".pl", "decision program", "a Prolog .pl file")
 SCENARIO_HELP = "a name under data/scenarios/ (qbo scenarios lists them) or a TOML file"
 
 
@@ -97,6 +100,8 @@ def _run(args: argparse.Namespace) -> int:
     except UsageError as error:
         raise UsageError(f"--program: {error}") from error
     ros = RosOptions.from_args(args)  # checked here: the server would say it only later
+    if args.gui:
+        values.display_needed("--gui")
     client = args.client or ("pyswip" if program == DECIDE_PL else "swipl")
     stopping = _stop_on_signals()  # run() passes it on to the server, which ends the record
     try:
@@ -170,9 +175,9 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="qbo", description=__doc__.split("\n\n")[0])
+    parser = OneLineParser(prog="qbo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--version", action="version", version=f"qbo {version()}")
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     scenarios = commands.add_parser("scenarios", help="list the scenarios qbo run NAME takes",
                                     description="Every scenario under data/scenarios/: its "
@@ -180,24 +185,27 @@ def build_parser() -> argparse.ArgumentParser:
     scenarios.set_defaults(handler=_scenarios)
 
     serve = commands.add_parser("serve", help="the action server: one episode per client")
-    serve.add_argument("scenario", help=SCENARIO_HELP)
-    serve.add_argument("--host", default="127.0.0.1",
+    serve.add_argument("scenario", type=values.scenario, help=SCENARIO_HELP)
+    serve.add_argument("--host", type=values.host, default="127.0.0.1",
                        help="the address to listen on (default 127.0.0.1, loopback)")
-    serve.add_argument("--port", type=int, default=50001,
+    serve.add_argument("--port", type=values.port, default=50001,
                        help="the action server's TCP port (default 50001, 0: a free one)")
-    serve.add_argument("--out", type=Path, default=None, help="where the runs' records go")
-    serve.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    serve.add_argument("--runs", type=int, default=None,
+    serve.add_argument("--out", type=values.out_dir, default=None,
+                       help="where the runs' records go (one run: in it; several: run1/, ...)")
+    serve.add_argument("--seed", type=values.seed, default=None,
+                       help="override the scenario's seed")
+    serve.add_argument("--runs", type=values.count, default=None,
                        help="stop after N runs (a run: a scenario's goals, one episode each)")
-    serve.add_argument("--idle-timeout", type=float, default=300.0,
+    serve.add_argument("--idle-timeout", type=values.positive, default=300.0,
                        help="seconds a silent client is waited for (default 300)")
     serve.add_argument("--allow-remote", action="store_true",
                        help="allow a --host that is not loopback (docs/concepts/protocol.md)")
     serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
-    serve.add_argument("--record-program", type=Path, default=None, metavar="FILE.pl",
+    serve.add_argument("--record-program", type=PROGRAM, default=None,
+                       metavar="FILE.pl",
                        help="the decision program that will connect (qbo run passes its "
                             "own): named in each run.mcap's metadata and attached")
-    serve.add_argument("--ready-fd", type=int, default=None, metavar="FD",
+    serve.add_argument("--ready-fd", type=values.open_fd, default=None, metavar="FD",
                        help="once listening, write one JSON line {\"address\": [host, port], "
                             "\"live\": [host, port] or null} to this inherited file "
                             "descriptor and close it (how qbo run learns the port)")
@@ -208,24 +216,26 @@ def build_parser() -> argparse.ArgumentParser:
                             "costs a second or two of CPU a run)")
     serve.add_argument("--live", action="store_true",
                        help="stream each run to Foxglove over WebSocket while it runs")
-    serve.add_argument("--live-port", type=int, default=8765,
+    serve.add_argument("--live-port", type=values.port, default=8765,
                        help="the live view's port on --host (default 8765, 0: a free one)")
-    serve.add_argument("--live-speed", type=float, default=None, metavar="FACTOR",
+    serve.add_argument("--live-speed", type=values.positive, default=None, metavar="FACTOR",
                        help="with --live, hold runs to robot time x FACTOR (default 1; "
                             "not with --robot ros, whose clock is the robot's)")
     add_robot_options(serve)
     serve.set_defaults(handler=_serve)
 
     run = commands.add_parser("run", help="one run: server and decide.pl; exit 0 if reached")
-    run.add_argument("scenario", help=SCENARIO_HELP)
-    run.add_argument("--out", type=Path, default=Path("runs/latest"),
+    run.add_argument("scenario", type=values.scenario, help=SCENARIO_HELP)
+    run.add_argument("--out", type=values.out_dir, default=Path("runs/latest"),
                      help="the record's folder (default runs/latest)")
-    run.add_argument("--port", type=int, default=0,
+    run.add_argument("--port", type=values.port, default=0,
                      help="the server's port on 127.0.0.1 (default 0: a free one)")
-    run.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    run.add_argument("--seed", type=values.seed, default=None,
+                     help="override the scenario's seed")
     run.add_argument("--client", choices=("pyswip", "swipl"), default=None,
                      help="how the program runs: pyswip (default for decide.pl) or swipl")
-    run.add_argument("--program", default=None, metavar="FILE.pl",
+    run.add_argument("--program", type=PROGRAM, default=None,
+                     metavar="FILE.pl",
                      help="a decision program defining top(+Host, +Port); default "
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true", help="open the PyBullet window")
@@ -238,33 +248,38 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train the recognisers, report them side by side")
     train.add_argument("--method", nargs="+", action="extend", choices=("svm", "opencv-svm"),
                        metavar="NAME", help="svm and/or opencv-svm (default both)")
-    train.add_argument("--out", type=Path, default=Path("runs/recogniser-report.json"),
+    train.add_argument("--out", type=values.out_file, default=Path("runs/recogniser-report.json"),
                        help="the report's JSON file (default runs/recogniser-report.json)")
     train.set_defaults(handler=_train)
 
     evaluation = commands.add_parser("eval", help="every method on the same random worlds")
     evaluation.add_argument("--suite", choices=("static", "dynamic", "mission", "all"),
                             default="all", help="all: static and dynamic (missions apart)")
-    evaluation.add_argument("--n", type=int, default=20, help="worlds per suite (default 20)")
-    evaluation.add_argument("--seed", type=int, default=1, help="first world's seed")
-    evaluation.add_argument("--jobs", type=int, default=2, help="worker processes")
+    evaluation.add_argument("--n", type=values.count, default=20,
+                            help="worlds per suite (default 20)")
+    evaluation.add_argument("--seed", type=values.seed, default=1, help="first world's seed")
+    evaluation.add_argument("--jobs", type=values.count, default=2, help="worker processes")
     # the list flags take one or more values, and may be repeated: --method a b --method c
-    evaluation.add_argument("--noise", type=float, nargs="+", action="extend", metavar="SCALE",
+    evaluation.add_argument("--noise", type=values.non_negative, nargs="+", action="extend",
+                            metavar="SCALE",
                             help="disturbance scale(s): 0 ideal, 1 default (default 1)")
-    evaluation.add_argument("--method", nargs="+", action="extend", metavar="NAME",
+    evaluation.add_argument("--method", type=values.name, nargs="+", action="extend",
+                            metavar="NAME",
                             help="method(s) to compare; default: all of them (none when "
                                  "--program is given)")
-    evaluation.add_argument("--program", nargs="+", action="extend", metavar="FILE.pl",
+    evaluation.add_argument("--program", type=PROGRAM, nargs="+",
+                            action="extend", metavar="FILE.pl",
                             help="decision program(s) defining top(+Host, +Port), each a "
                                  "method named after its file")
-    evaluation.add_argument("--out", type=Path, default=Path("runs/eval"),
+    evaluation.add_argument("--out", type=values.out_dir, default=Path("runs/eval"),
                             help="the evaluation's folder (default runs/eval)")
-    evaluation.add_argument("--timeout", type=float, default=300.0,
+    evaluation.add_argument("--timeout", type=values.positive, default=300.0,
                             help="wall seconds after which a run counts as hung")
     evaluation.add_argument("--executor", choices=("local", "dask"), default="local",
                             help="the engine that schedules the runs: local (a process "
                                  "pool, default) or dask (a cluster: docs/tutorials/cluster.md)")
-    evaluation.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
+    evaluation.add_argument("--address", type=values.scheduler, default=None,
+                            metavar="tcp://HOST:PORT",
                             help="a running Dask scheduler; default: a local cluster on "
                                  "127.0.0.1 for this run")
     evaluation.add_argument("--fresh", action="store_true",
@@ -286,9 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
     node.set_defaults(handler=sim_node)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
-    bench.add_argument("--out", type=Path, default=Path("bench.json"),
+    bench.add_argument("--out", type=values.out_file, default=Path("bench.json"),
                        help="the results' JSON file (default bench.json)")
-    bench.add_argument("--part", nargs="+", action="extend", metavar="NAME",
+    bench.add_argument("--part", type=values.name, nargs="+", action="extend", metavar="NAME",
                        help="run only these parts; default: all")
     bench.set_defaults(handler=_bench)
     return parser

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import argparse
 import os
-from pathlib import Path
 
+from server.cli_values import existing_file, positive
 from sim.errors import SetupError
 
 
@@ -22,9 +22,10 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
                        help="start a ROS master on 127.0.0.1 and a simulated Q.bo node "
                             "(default unless ROS_MASTER_URI is set); --no-ros-sim: drive "
                             "the robot of ROS_MASTER_URI (docs/tutorials/real-qbo.md)")
-    robot.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
+    robot.add_argument("--ros-interface", type=existing_file(".toml"), default=None,
+                       metavar="FILE.toml",
                        help="topic names, frames and rates ([ros] table); default Q.bo's")
-    robot.add_argument("--real-time-factor", type=float, default=None, metavar="X",
+    robot.add_argument("--real-time-factor", type=positive, default=None, metavar="X",
                        help="with --ros-sim, hold the simulation to X times real time "
                             "(default: as fast as it runs)")
     robot.add_argument("--lockstep", action="store_true",
@@ -37,14 +38,21 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
 def add_sim_node_options(parser: argparse.ArgumentParser) -> None:
     """`qbo sim-node`'s flags: the node's own (server/ros/node_protocol.py's NodeOptions,
     which imports no ROS)."""
+    from server import cli_values
     from server.ros.node_protocol import NodeOptions
 
-    NodeOptions.add_arguments(parser)
+    NodeOptions.add_arguments(parser, cli_values)
 
 
 def sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
     """The simulated Q.bo as a ROS node of its own on ROS_MASTER_URI's master, its time
     running, until Ctrl-C or SIGTERM (server/ros/node/sim_node.py)."""
+    from server.ros.node_protocol import NodeOptions
+    from sim.scenario_file import load_scenario
+
+    options = NodeOptions.from_args(args)  # what the command says first, then ROS
+    if options.scenario is not None:  # a bad file: exit 2 here, before the node starts
+        load_scenario(options.scenario)
     from server.ros.client.session import master_answers, ros_available
 
     missing = ros_available()
@@ -57,11 +65,6 @@ def sim_node(args: argparse.Namespace, remaps: list[str]) -> int:
     if not master_answers(uri):
         raise SetupError(f"no ROS master answers at ROS_MASTER_URI={uri}")
     from server.ros.node.sim_node import run_node
-    from server.ros.node_protocol import NodeOptions
-    from sim.scenario_file import load_scenario
 
-    options = NodeOptions.from_args(args)
-    if options.scenario is not None:  # a bad name or file: exit 2 here, before the node
-        load_scenario(options.scenario)
     run_node(options, remaps)
     return 0

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from server.actions.executor import EndStatus, EpisodeResult
+from server.cli_values import display_needed
 from server.ros.client.options import RosOptions
 from server.ros.errors import RobotLost  # imports no ROS
 from server.wire.handshake import Handshake
@@ -65,6 +66,8 @@ class ServeOptions:
         """From `qbo serve`'s parsed flags (the handshake apart: the caller makes it
         first, so that a bad flag is said on it too); UsageError names a bad one."""
         ros = RosOptions.from_args(args)
+        if args.gui:
+            display_needed("--gui")
         if args.live_speed is not None and args.live_speed <= 0:
             raise UsageError(f"--live-speed must be positive, got {args.live_speed:g}")
         if args.live_speed is not None and ros is not None:

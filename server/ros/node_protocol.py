@@ -34,11 +34,18 @@ class NodeOptions:
     parent: int | None = None  # the process it ends with, even killed outright
 
     @staticmethod
-    def add_arguments(parser) -> None:
-        parser.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+    def add_arguments(parser, kinds=None) -> None:
+        """The node's flags on `parser`; `kinds`: the command line's checked kinds of
+        value (server/cli_values.py, for `qbo sim-node`), else plain numbers and paths
+        (the node's own parser, whose flags the session writes)."""
+        scenario, factor, interface, seed, start, parent = (None, float, Path, int, float, int) \
+            if kinds is None else (kinds.scenario, kinds.non_negative, kinds.existing_file(
+                ".toml"), kinds.seed, kinds.positive, kinds.pid)
+        parser.add_argument("scenario", nargs="?", default=None, type=scenario,
+                            metavar="SCENARIO",
                             help="a name under data/scenarios/ (qbo scenarios lists them) or "
                                  "a TOML file; left out: a scenario's TOML on standard input")
-        parser.add_argument("--real-time-factor", type=float, default=1.0, metavar="X",
+        parser.add_argument("--real-time-factor", type=factor, default=1.0, metavar="X",
                             help="robot seconds per wall second at most (default 1: real "
                                  "time; 0: as fast as it can, as Gazebo's update rate 0)")
         parser.add_argument("--lockstep", action="store_true",
@@ -46,14 +53,15 @@ class NodeOptions:
                                  "run --robot ros --no-ros-sim --lockstep`): reproducible runs")
         parser.add_argument("--paused", action="store_true",
                             help="start paused, until a message on /qbo_sim/unpause")
-        parser.add_argument("--ros-interface", type=Path, default=None, metavar="FILE.toml",
+        parser.add_argument("--ros-interface", type=interface, default=None,
+                            metavar="FILE.toml",
                             help="other topic names, frames or rates ([ros] table)")
-        parser.add_argument("--seed", type=int, default=None,
+        parser.add_argument("--seed", type=seed, default=None,
                             help="the disturbances' seed (default: the scenario's)")
-        parser.add_argument("--start-time", type=float, default=1.0, metavar="S",
+        parser.add_argument("--start-time", type=start, default=1.0, metavar="S",
                             help="ROS time (s) at the start (default 1; 0 means 'no clock "
                                  "yet' to rospy)")
-        parser.add_argument("--parent", type=int, default=None, metavar="PID",
+        parser.add_argument("--parent", type=parent, default=None, metavar="PID",
                             help="end when this process ends, even killed outright")
 
     @classmethod

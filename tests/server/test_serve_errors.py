@@ -66,7 +66,7 @@ def test_qbo_run_says_the_server_s_reason_in_one_line(tmp_path):
         done.stderr
 
 
-def test_the_options_go_to_the_command_line_and_back(tmp_path):
+def test_the_options_go_to_the_command_line_and_back(tmp_path, monkeypatch):
     """ServeOptions and RosOptions, written as flags (how `qbo run` starts its server) and
     parsed by `qbo serve`'s own parser, are what they were."""
     from dataclasses import replace
@@ -75,6 +75,8 @@ def test_the_options_go_to_the_command_line_and_back(tmp_path):
     from server.ros.client.options import RosOptions
     from server.serve import LiveOptions, ServeOptions
 
+    (tmp_path / "p.pl").write_text("top(_, _).\n")
+    monkeypatch.setenv("DISPLAY", ":99")  # --gui wants one (nothing opens a window here)
     for options in (ServeOptions(),
                     ServeOptions(port=50123, out=tmp_path / "o", runs=3, gui=True,
                                  idle_timeout_s=12.5, mcap=False, pictures=False,

@@ -108,7 +108,8 @@ def test_the_rviz_config_shows_the_model_the_sonars_and_the_camera_of_the_interf
 
 @pytest.mark.parametrize(("args", "said"), [
     (["--ros-sim"], "--ros-sim/--no-ros-sim: only with --robot ros"),
-    (["--robot", "ros", "--real-time-factor", "0"], "--real-time-factor must be positive"),
+    (["--robot", "ros", "--real-time-factor", "0"],
+     "argument --real-time-factor: 0 is not a finite number above 0"),
     (["--robot", "ros", "--gui"], "--gui: with --robot ros"),
     (["--lockstep"], "--lockstep: only with --robot ros"),
     (["--robot", "ros", "--lockstep", "--real-time-factor", "2"],
