@@ -134,8 +134,11 @@ class RosLink:
 
     def _on_recorded(self, message, topic: str) -> None:
         stamp = message.header.stamp if hasattr(message, "header") else None
-        if stamp is None and getattr(message, "transforms", None):
+        if stamp is None and getattr(message, "transforms", None) and topic != "/tf_static":
             stamp = message.transforms[0].header.stamp
+        # /tf_static is latched: stamped when the node started, maybe minutes before this
+        # mission, it goes into the bag when it is heard (as `rosbag record` writes it),
+        # or the bag would seem to begin then (`rosbag info`: 4:30 for a 75 s run)
         self.write(topic, message, stamp)
 
     def record_topics(self, topics: list[tuple[str, type]]) -> None:
