@@ -166,7 +166,8 @@ class _Server:
         recorder = self.view.recorder(mcap_path, about) if self.view is not None \
             else None if mcap_path is None else mcap_recorder(mcap_path, about)
         return GoalExecutor.start(self.scenario, self.recognizer, folder, body=self.body,
-                                  pictures=self.drawn, observer=recorder)
+                                  pictures=self.drawn, observer=recorder,
+                                  program=self.options.program)
 
     def _episode(self, conn) -> None:
         scenario, executor, transcript = self.scenario, None, None

@@ -80,12 +80,13 @@ class GoalExecutor:
     @classmethod
     def start(cls, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
               body: BodySpec = IN_PROCESS, pictures: PictureQueue | None = None,
-              observer: RunObserver | None = None) -> GoalExecutor:
+              observer: RunObserver | None = None, program: Path | None = None
+              ) -> GoalExecutor:
         """A new mission of `scenario` (its world built, its record begun in `out_dir`):
         the executor of its first goal.  `body`: which body (sim/bodies.py), PyBullet in
         this process unless it says otherwise."""
         return cls(Mission(scenario, recognizer, out_dir, body=body, pictures=pictures,
-                           observer=observer), 0)
+                           observer=observer, program=program), 0)
 
     @property
     def mission_over(self) -> bool:

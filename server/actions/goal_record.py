@@ -131,6 +131,7 @@ class GoalRecord:
             sensed_reached=sensed_end,
             events=mission.events[self._events_before:],
             ros_timing=self.robot.timing(),
+            program=mission.program,
         )
 
     def _spent_so_far(self) -> dict[str, float]:

@@ -38,9 +38,11 @@ class Mission:
 
     def __init__(self, scenario: Scenario, recognizer: Recognizer, out_dir: Path | None, *,
                  body: BodySpec = IN_PROCESS, pictures: PictureQueue | None = None,
-                 observer: RunObserver | None = None):
+                 observer: RunObserver | None = None, program: Path | None = None):
         """`body`: which body sim/bodies.py's factory makes (PyBullet in this process,
-        or a Q.bo over ROS: a simulated node, or a real robot)."""
+        or a Q.bo over ROS: a simulated node, or a real robot); `program`: the decision
+        program that will play it, named in the summary when known."""
+        self.program = None if program is None else str(program)
         self.scenario = scenario
         # trajectory.png and figure.png, drawn by this queue (None: no pictures, and no
         # snapshots taken for them)
@@ -143,6 +145,7 @@ class Mission:
             noise_scale=self.scenario.noise_scale,
             per_goal=[row.row() for row in rows],
             events=self.events,
+            program=self.program,
         )
 
     def snapshot(self, key: str) -> None:

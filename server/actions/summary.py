@@ -84,6 +84,7 @@ class GoalSummary:
     sensed_reached: dict | None
     events: list[dict] = field(default_factory=list)
     ros_timing: dict | None = None  # a robot over ROS: how its time went; else absent
+    program: str | None = None  # the decision program that played it, when known
 
     def row(self) -> GoalRow:
         return GoalRow(self.goal, self.status, self.reached, self.decisions,
@@ -92,8 +93,9 @@ class GoalSummary:
 
     def to_json(self) -> dict:
         data = _to_file(asdict(self))
-        if self.ros_timing is None:
-            del data["ros_timing"]
+        for unknown in ("ros_timing", "program"):
+            if data[unknown] is None:
+                del data[unknown]
         return data
 
     @classmethod
@@ -121,10 +123,13 @@ class MissionSummary:
     noise_scale: float
     per_goal: list[GoalRow]
     events: list[dict]
+    program: str | None = None  # the decision program that played it, when known
 
     def to_json(self) -> dict:
         data = {"scenario": self.scenario, "seed": self.seed, "mission": True}
         data.update(_to_file(asdict(self)))
+        if self.program is None:
+            del data["program"]
         data["per_goal"] = [row.to_json() for row in self.per_goal]
         return data
 

@@ -6,6 +6,7 @@ and a one-line reason, and an evaluation goes on.
 """
 
 import csv
+import json
 import subprocess
 import sys
 
@@ -46,6 +47,8 @@ def test_qbo_run_runs_the_example_program(tmp_path):
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert "reached" in done.stdout and "forward_Qbo(" in done.stdout, done.stdout[-2000:]
     assert (tmp_path / "transcript.txt").exists() and (tmp_path / "log.txt").exists()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["program"] == str(EXAMPLE), summary.get("program")  # which program played
     drawn = sorted(path.name for path in tmp_path.glob("*.png"))
     assert drawn == [], f"--no-pictures, and yet {drawn}"
 
