@@ -27,7 +27,7 @@ validation:
   unrecognized_links: warn
   anchors: warn
 nav:
-  - Home: index.md
+  - qbo-prolog: index.md
   - Getting started: getting-started.md
   - Tutorials:
       - Write your own decision program: tutorials/own-program.md
@@ -38,24 +38,24 @@ nav:
       - The simulated Q.bo over ROS: tutorials/ros.md
       - Drive a real Q.bo: tutorials/real-qbo.md
   - Concepts:
-      - Atomic actions and the behaviour: concepts/behaviour.md
-      - Decision programs and beliefs: concepts/decision-programs.md
+      - The behaviour: concepts/behaviour.md
+      - The decision programs: concepts/decision-programs.md
       - The protocol: concepts/protocol.md
       - The body: concepts/body.md
       - The eye: concepts/eye.md
   - Reference:
-      - The qbo command line: reference/cli.md
+      - "The `qbo` command line": reference/cli.md
       - Scenarios: reference/scenarios.md
-      - The protocol's specification: reference/protocol.md
+      - "The protocol: the specification": reference/protocol.md
       - The Q.bo's facts: reference/qbo-facts.md
       - The Prolog API: reference/prolog.md
-      - Layout of the code: reference/layout.md
+      - Layout: reference/layout.md
       - Tests: reference/tests.md
   - Results:
-      - At a glance: results/overview.md
+      - Results at a glance: results/overview.md
       - Evaluation tables: results/tables.md
-      - Evaluation: results/evaluation.md
-      - Missions: results/missions.md
-      - Over ROS: results/ros.md
+      - Evaluation results: results/evaluation.md
+      - Mission results: results/missions.md
+      - Results over ROS: results/ros.md
       - Benchmark results: results/bench.md
   - Benchmarks: benchmarks.md

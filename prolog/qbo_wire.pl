@@ -24,7 +24,7 @@ The smallest use (examples/last_seen.pl is a whole program):
         ).
 
 Errors are SWI-Prolog's error(Formal, Context) terms whose Formal says
-what went wrong (see ERRORS below), printed as one line by message//1;
+what went wrong (the ERRORS section), printed as one line by message//1;
 the server closing the connection where a looking_Qbo reply should be
 is qbo_end_of_episode, which qbo_episode/3 turns into success.
 */
