@@ -79,7 +79,7 @@ def _serve(args: argparse.Namespace) -> int:
     stopping = _stop_on_signals()  # the episode under way ends `interrupted`
     try:
         options = ServeOptions.from_args(args)
-        serve(_scenario(args), replace(options, handshake=handshake))
+        lost = serve(_scenario(args), replace(options, handshake=handshake))
     except QboError as error:
         if handshake is not None and handshake.fail(error):
             return error.exit_code  # said to the `qbo run` that started it, which says it
@@ -87,7 +87,7 @@ def _serve(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("qbo serve: stopped", file=sys.stderr)
         return stopping.exit_code
-    return 0
+    return 1 if lost else 0  # a run lost its robot (its record says how)
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -162,6 +162,8 @@ def _await_exit(server: subprocess.Popen, timeout_s: float) -> None:
 
 def _outcome(summary: Summary) -> str:
     """How the episode (or mission) ended, in one line."""
+    if summary.reason and not summary.decisions:  # it failed before it began
+        return f"{summary.scenario} seed {summary.seed}: {summary.status}: {summary.reason}"
     kinds = " -> ".join(event["kind"] for event in summary.events)
     goals = ""
     if isinstance(summary, MissionSummary):

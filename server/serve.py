@@ -96,18 +96,21 @@ class ServeOptions:
         return flags + ([] if self.ros is None else self.ros.argv())
 
 
-def serve(scenario: Scenario, options: ServeOptions) -> None:
+def serve(scenario: Scenario, options: ServeOptions) -> int:
     """One mission per connection, until `options.runs` are over or a stop.  With
     `options.ros`, the robot is driven over ROS 1 (server/ros): a simulated Q.bo node
     that stays up from the start, its world reset for each mission, or the real robot of
-    ROS_MASTER_URI.  `options.program` goes into the records' metadata."""
+    ROS_MASTER_URI.  `options.program` goes into the records' metadata.  Returns how
+    many runs lost their robot (each still left a whole record)."""
     from classifier.recognizer import load_or_train
 
     recognizer = load_or_train("svm")
     with contextlib.ExitStack() as stack:
         ros = options.ros
         session = None if ros is None else stack.enter_context(ros_session(ros))
-        _Server(scenario, recognizer, options, session).serve()
+        server = _Server(scenario, recognizer, options, session)
+        server.serve()
+        return server.lost
 
 
 def ros_session(ros: RosOptions):
@@ -149,6 +152,7 @@ class _Server:
             options.handshake.ready(self.listener.address,
                                     None if self.view is None else self.view.address)
         self.goals = MissionGoals(self._new_mission, options.runs)
+        self.lost = 0  # runs whose robot stopped answering
 
     def _folder(self) -> Path | None:
         out, runs = self.options.out, self.options.runs
@@ -206,6 +210,7 @@ class _Server:
 
     def _robot_lost(self, lost: RobotLost) -> None:
         simulated = self.options.ros is not None and self.options.ros.simulate
+        self.lost += 1
         print(f"qbo serve: run {self.goals.begun}: {lost}; the next client gets a fresh "
               f"{'node' if simulated else 'connection to the robot'}", file=sys.stderr,
               flush=True)

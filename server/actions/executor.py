@@ -139,6 +139,7 @@ class EpisodeResult:
     decisions: int  # actions answered with a sensor block (looking_Qbo not counted)
     bad_lines: int = 0  # wire only: operator lines that broke the grammar
     client_wait_s: float = 0.0  # wire only: wall time spent waiting for the client
+    reason: str = ""  # why it ended so, when it was a failure (a lost robot, an error)
 
 
 class Executor(Protocol):

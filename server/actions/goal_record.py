@@ -132,6 +132,7 @@ class GoalRecord:
             events=mission.events[self._events_before:],
             ros_timing=self.robot.timing(),
             program=mission.program,
+            reason=result.reason or None,
         )
 
     def _spent_so_far(self) -> dict[str, float]:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from classifier.recognizer import Recognizer
 from server.actions.echoes import EchoMemory
+from server.actions.executor import EndStatus
 from server.actions.picture_queue import PictureQueue
 from server.actions.summary import GoalSummary, MissionSummary, Summary
 from server.actions.watch import RunObserver, WatchedRobot
@@ -49,21 +50,7 @@ class Mission:
         self.pictures = pictures
         self.recognizer = recognizer
         self.out_dir = out_dir
-        self.world: MissionWorld
-        self.robot: TrackedRobot
-        made = make_body(body, scenario, out_dir)
-        self.world, self.robot = made.world, made.robot
-        settle(self.robot)  # the protocol: odometry 0.0 at the start pose of a mission
-        # the Robot the actions (and the baselines) drive: watched when someone observes
         self.observer = observer
-        self.body: Robot = self.robot
-        if observer is not None:
-            watched = WatchedRobot(self.robot, observer, self.robot.true_pose)
-            observer.begin(scenario, [(self.world.body_name(body), box)
-                                      for body, box, _ in self.world.obstacles],
-                           self.robot.time_s())
-            watched.observe_tick()
-            self.body = watched
         self.started_wall = time.perf_counter()
         self.pending_events = list(scenario.events)  # each fires once a mission
         self.events: list[dict] = []  # every goal's, in order, each naming its goal
@@ -75,15 +62,38 @@ class Mission:
         self.snapshots: list[tuple[str, object]] = []
         self.contacts_traced = 0  # robot.truth.contacts already written to the trace
         self.trace = None
-        if out_dir is not None:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            self.trace = (out_dir / "trace.jsonl").open("w", encoding="utf-8", buffering=1)
+        self.world: MissionWorld | None = None  # None only while a mission cannot start
+        self.robot: TrackedRobot | None = None
+        try:
+            self._begin(body, observer)
+        except Exception as error:  # a robot lost before the first goal: still a record
+            self.end(EndStatus.SERVER_ERROR, reason=f"the mission did not start: {error}")
+            raise
+
+    def _begin(self, body: BodySpec, observer: RunObserver | None) -> None:
+        """The body made and settled, the observer told, the record begun."""
+        made = make_body(body, self.scenario, self.out_dir)
+        self.world, self.robot = made.world, made.robot
+        settle(self.robot)  # the protocol: odometry 0.0 at the start pose of a mission
+        # the Robot the actions (and the baselines) drive: watched when someone observes
+        self.body: Robot = self.robot
+        if observer is not None:
+            watched = WatchedRobot(self.robot, observer, self.robot.true_pose)
+            observer.begin(self.scenario, [(self.world.body_name(thing), box)
+                                           for thing, box, _ in self.world.obstacles],
+                           self.robot.time_s())
+            watched.observe_tick()
+            self.body = watched
+        if self.out_dir is not None:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            self.trace = (self.out_dir / "trace.jsonl").open("w", encoding="utf-8",
+                                                             buffering=1)
             self.snapshot("start")
 
     @property
     def has_truth(self) -> bool:
         """The body knows where it truly is (a simulation); a real robot does not."""
-        return self.robot.truth is not None
+        return self.robot is not None and self.robot.truth is not None
 
     @property
     def over(self) -> bool:
@@ -102,27 +112,29 @@ class Mission:
             write_atomically(self.out_dir / "summary.json",
                              json.dumps(self.summary(None).to_json(), indent=2) + "\n")
 
-    def end(self, status: str) -> None:
-        """The mission is over, with `status` (its last goal's, or `interrupted` between
-        goals): the record's last write, the pictures, and the world released.  Once."""
+    def end(self, status: str, reason: str | None = None) -> None:
+        """The mission is over, with `status` (its last goal's, `interrupted` between
+        goals, or `server_error` with its `reason` when it could not start): the record's
+        last write, the pictures, and the world released.  Once."""
         try:
             if self.trace is not None:
                 self.trace.close()
             if self.observer is not None:  # first: its finishing counts in the summary
                 self.observer.end()
-            self.final_summary = self.summary(status)
+            self.final_summary = self.summary(status, reason)
             if self.out_dir is not None:
                 write_atomically(self.out_dir / "summary.json",
                                  json.dumps(self.final_summary.to_json(), indent=2) + "\n")
-                if self.pictures is not None:
+                if self.pictures is not None and self.robot is not None:
                     path = list(self.robot.truth.path) if self.has_truth else []
                     self.pictures.draw(self.out_dir, self.scenario,
                                        [(box, placed) for _, box, placed in self.world.obstacles],
                                        path, self.events, self.snapshots, status)
         finally:
-            self.world.close()
+            if self.world is not None:
+                self.world.close()
 
-    def summary(self, status: str | None) -> Summary:
+    def summary(self, status: str | None, reason: str | None = None) -> Summary:
         """One goal's summary as it is, for a mission of one; else the mission's, with a
         row per goal (`status` None: under way)."""
         if not self.scenario.is_mission and self.goal_summaries:
@@ -137,7 +149,8 @@ class Mission:
             reached=len(reached) == len(self.scenario.goals),
             goals_reached=len(reached),
             decisions=sum(row.decisions for row in rows),
-            robot_time_s=round(self.robot.time_s(), 3), wall_time_s=round(wall, 3),
+            robot_time_s=0.0 if self.robot is None else round(self.robot.time_s(), 3),
+            wall_time_s=round(wall, 3),
             path_length_m=round(self.robot.truth.path_length_m, 4) if self.has_truth else None,
             odometry_heading_error_deg=rounded(odometry_heading_error_deg(self), 2),
             collisions=len(self.robot.truth.collisions) if self.has_truth else None,
@@ -146,6 +159,7 @@ class Mission:
             per_goal=[row.row() for row in rows],
             events=self.events,
             program=self.program,
+            reason=reason,
         )
 
     def snapshot(self, key: str) -> None:
@@ -165,7 +179,7 @@ def rounded(value: float | None, digits: int) -> float | None:
 
 def odometry_heading_error_deg(mission: Mission) -> float | None:
     """How far the odometry heading is from the truth (slip, scrapes, drift)."""
-    truth = mission.robot.true_pose()
+    truth = None if mission.robot is None else mission.robot.true_pose()
     if truth is None:
         return None
     yaw = truth[2]

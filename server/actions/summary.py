@@ -85,6 +85,7 @@ class GoalSummary:
     events: list[dict] = field(default_factory=list)
     ros_timing: dict | None = None  # a robot over ROS: how its time went; else absent
     program: str | None = None  # the decision program that played it, when known
+    reason: str | None = None  # why it failed, when it did (a lost robot, an error)
 
     def row(self) -> GoalRow:
         return GoalRow(self.goal, self.status, self.reached, self.decisions,
@@ -93,7 +94,7 @@ class GoalSummary:
 
     def to_json(self) -> dict:
         data = _to_file(asdict(self))
-        for unknown in ("ros_timing", "program"):
+        for unknown in ("ros_timing", "program", "reason"):
             if data[unknown] is None:
                 del data[unknown]
         return data
@@ -124,12 +125,14 @@ class MissionSummary:
     per_goal: list[GoalRow]
     events: list[dict]
     program: str | None = None  # the decision program that played it, when known
+    reason: str | None = None  # why it failed, when it did (a lost robot, an error)
 
     def to_json(self) -> dict:
         data = {"scenario": self.scenario, "seed": self.seed, "mission": True}
         data.update(_to_file(asdict(self)))
-        if self.program is None:
-            del data["program"]
+        for unknown in ("program", "reason"):
+            if data[unknown] is None:
+                del data[unknown]
         data["per_goal"] = [row.to_json() for row in self.per_goal]
         return data
 

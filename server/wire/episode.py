@@ -96,16 +96,16 @@ class Episode:
     def run(self, conn: socket.socket) -> EpisodeResult:
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         conn.settimeout(self.idle_timeout_s)
-        status = EndStatus.INTERRUPTED
+        status, reason = EndStatus.INTERRUPTED, ""
         try:
             status = self._converse(conn, LineReader(conn))
         except ClientGone as gone:
             self.transcript.record("error", str(gone))
             log.info("episode: %s", gone)
-            status = EndStatus.CLIENT_DISCONNECTED
+            status, reason = EndStatus.CLIENT_DISCONNECTED, str(gone)
         except Exception as exc:
             self.transcript.record("error", f"server error: {exc!r}")
-            status = EndStatus.SERVER_ERROR
+            status, reason = EndStatus.SERVER_ERROR, str(exc) or repr(exc)
             raise
         finally:
             with deferred():  # a stop now is raised once the record is whole
@@ -113,7 +113,7 @@ class Episode:
                 self.transcript.close()
                 _close(conn)
                 result = EpisodeResult(status, self.decisions, self.bad_lines,
-                                       self.client_wait_s)
+                                       self.client_wait_s, reason)
                 self.executor.finish(result)
         return result
 

@@ -6,7 +6,8 @@ every node that follows /use_sim_time.  A world starts paused (as Gazebo's `-u`)
 /qbo_sim/unpause, then steps in ticks of 1/60 s, as fast as it can or at most
 `--real-time-factor` times real time; in `--lockstep` it moves only at the controller's
 requests (node/lockstep.py).  Its services: `stop_base` (the real base's),
-/qbo_sim/reset_world (the scenario's world anew, paused, ROS time going on) and
+/qbo_sim/reset_world (the scenario's world anew, as the first one started: paused with
+--paused, else running; ROS time never runs back) and
 /qbo_sim/published (how many /odom its ticks published).  For scoring only it publishes the
 truth on /qbo_sim/* (server/ros/interface.py) and takes a scenario event's obstacles.
 
@@ -87,9 +88,13 @@ class SimQboNode:
     """Owns the world, the body and the node's topics; `spin()` runs it until shutdown."""
 
     def __init__(self, scenario, interface: RosInterface, start_time_s: float,
-                 real_time_factor: float | None, *, lockstep: bool = False):
+                 real_time_factor: float | None, *, lockstep: bool = False,
+                 paused: bool = True):
         """`lockstep`: the world moves only when the controller asks (the module's
-        docstring); it ticks at the control period, and the controller settles it."""
+        docstring); it ticks at the control period, and the controller settles it.
+        `paused`: each world (the first, and each reset_world's) starts paused until
+        /qbo_sim/unpause; else its time runs at once, as a robot's does."""
+        self.paused = paused
         self.interface = interface
         self.scenario = scenario
         self.start_time_s = start_time_s
@@ -136,8 +141,8 @@ class SimQboNode:
                 self.robot.tick()
             self.robot.reset_odometry()  # a Q.bo's /odom starts at 0 where its driver starts
         self.settled_s = self.robot.time_s()
-        with self._lock:
-            self._commands = Commands()
+        with self._lock:  # a reset world starts as the first did: paused, or running
+            self._commands = Commands(unpaused=not self.paused)
         self._lockstep = LockstepReplies(self)
         self.topics.restart(self.now_s())
 
@@ -158,8 +163,9 @@ class SimQboNode:
     # ---------------------------------------------------------------- callbacks
 
     def _on_reset_world(self, _request) -> EmptyResponse:
-        """Gazebo's reset_world: the scenario's world anew, paused until the next
-        unpause (a lockstep world until the next request); returns once it stands."""
+        """Gazebo's reset_world: the scenario's world anew, as the first started (paused
+        until the next unpause, or running; a lockstep world until the next request);
+        returns once it stands."""
         self._reset_done.clear()
         self._reset_asked.set()
         if not self._reset_done.wait(RESET_WITHIN_S):
@@ -335,9 +341,7 @@ def run_node(options: NodeOptions, remaps: list[str]) -> None:
     for stopping in (signal.SIGTERM, signal.SIGINT):
         signal.signal(stopping, lambda *_: stop.set())
     node = SimQboNode(scenario, interface, options.start_time_s, options.real_time_factor,
-                      lockstep=options.lockstep)
-    if not options.paused:
-        node.unpause()
+                      lockstep=options.lockstep, paused=options.paused)
     print(NODE_READY, flush=True)
     node.spin(stop)
     node.world.close()
