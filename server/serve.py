@@ -24,7 +24,7 @@ from server.wire.listener import ActionServer, ServerError, is_loopback
 from server.wire.serving import MissionGoals, serve_episode
 from server.wire.transcript import Transcript, transcript_name
 from sim.bodies import BodySpec
-from sim.errors import UsageError
+from sim.errors import RecordError, UsageError
 from sim.host.stopping import deferred
 from sim.scenario import Scenario
 
@@ -192,6 +192,12 @@ class _Server:
                                    idle_timeout_s=self.options.idle_timeout_s)
         except RobotLost as lost:  # recorded as server_error; the next client, a fresh robot
             self._robot_lost(lost)
+            return
+        except RecordError as full:  # recorded as far as it could be: nothing more to serve
+            self.lost += 1
+            print(f"qbo serve: run {self.goals.begun}: {full}; the record is cut there",
+                  file=sys.stderr, flush=True)
+            self.listener.close()
             return
         except KeyboardInterrupt:
             if executor is not None and executor.final_summary is None:

@@ -35,6 +35,11 @@ class RobotError(QboError):
     """The robot failed during a run: a topic went silent, its process died."""
 
 
+class RecordError(QboError):
+    """The record cannot be written (a full disk, a folder gone): the message names the
+    file.  The run ends at once, its record cut at its last whole line or chunk."""
+
+
 class ProtocolError(QboError, ValueError):
     """A line that breaks the protocol, or a peer that left it."""
 

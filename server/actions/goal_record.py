@@ -27,6 +27,7 @@ from server.actions.mission import (
     rounded,
 )
 from server.actions.summary import GoalSummary
+from sim.errors import RecordError
 from sim.host.stopping import deferred
 
 
@@ -85,7 +86,11 @@ class GoalRecord:
         }
         with deferred():
             if mission.trace is not None:
-                mission.trace.write(json.dumps(line) + "\n")
+                try:
+                    mission.trace.write(json.dumps(line) + "\n")
+                except OSError as exc:  # a full disk: the run ends, the trace is cut
+                    raise RecordError(f"cannot write {mission.trace.name}: "
+                                      f"{exc.strerror or exc}") from exc
             if mission.observer is not None:
                 mission.observer.decision(self.robot.time_s(), line)
 

@@ -11,6 +11,7 @@ actions/goal_executor.py's GoalExecutor is one goal of it.
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -22,9 +23,13 @@ from server.actions.summary import GoalSummary, MissionSummary, Summary
 from server.actions.watch import RunObserver, WatchedRobot
 from sim.bodies import IN_PROCESS, BodySpec, make_body
 from sim.geometry import normalize_degrees
-from sim.host.files import write_atomically
+from sim.host.files import Reserve, cut_to_last_line, write_atomically
 from sim.robot import MissionWorld, Robot, TrackedRobot, settle
 from sim.scenario import Scenario
+
+# trajectory.png and figure.png take some 0.5 MB: on a disk with less room (a run that
+# ended because it filled) they are not drawn, and the summary says why the run ended
+PICTURES_ROOM_BYTES = 2 << 20
 
 
 class Mission:
@@ -62,6 +67,7 @@ class Mission:
         self.snapshots: list[tuple[str, object]] = []
         self.contacts_traced = 0  # robot.truth.contacts already written to the trace
         self.trace = None
+        self._reserve: Reserve | None = None  # room kept for summary.json on its disk
         self.world: MissionWorld | None = None  # None only while a mission cannot start
         self.robot: TrackedRobot | None = None
         try:
@@ -86,6 +92,7 @@ class Mission:
             self.body = watched
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
+            self._reserve = Reserve(self.out_dir)
             self.trace = (self.out_dir / "trace.jsonl").open("w", encoding="utf-8",
                                                              buffering=1)
             self.snapshot("start")
@@ -118,19 +125,27 @@ class Mission:
         last write, the pictures, and the world released.  Once."""
         try:
             if self.trace is not None:
-                self.trace.close()
+                try:
+                    self.trace.close()
+                except OSError:  # a full disk: the trace keeps its whole lines
+                    cut_to_last_line(Path(self.trace.name))
             if self.observer is not None:  # first: its finishing counts in the summary
                 self.observer.end()
             self.final_summary = self.summary(status, reason)
             if self.out_dir is not None:
+                if self._reserve is not None:  # its room, given back just for it
+                    self._reserve.release()
                 write_atomically(self.out_dir / "summary.json",
                                  json.dumps(self.final_summary.to_json(), indent=2) + "\n")
-                if self.pictures is not None and self.robot is not None:
+                if self.pictures is not None and self.robot is not None \
+                        and shutil.disk_usage(self.out_dir).free >= PICTURES_ROOM_BYTES:
                     path = list(self.robot.truth.path) if self.has_truth else []
                     self.pictures.draw(self.out_dir, self.scenario,
                                        [(box, placed) for _, box, placed in self.world.obstacles],
                                        path, self.events, self.snapshots, status)
         finally:
+            if self._reserve is not None:
+                self._reserve.release()
             if self.world is not None:
                 self.world.close()
 

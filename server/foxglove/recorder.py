@@ -12,6 +12,7 @@ watching live, and tells `on_time` the time of each tick.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import threading
@@ -52,6 +53,7 @@ from server.foxglove.scene import (
     world_scene,
 )
 from server.foxglove.topics import CAMERA_OPTICAL_FRAME, SONAR_FRAMES, Channels
+from sim.errors import RecordError
 from sim.geometry import normalize_degrees
 from sim.qbo import SONAR_FAN_DEG, camera_intrinsics
 from sim.robot import Odometry
@@ -63,6 +65,9 @@ from sim.version import version
 # (SIGKILL, a power cut) leaves a run.mcap.partial whose streaming read recovers
 # everything up to at most this long before the kill (the writer's 1 MiB chunks held
 # experiment 1's first 51 s, and a kill in them left nothing readable)
+# The SDK's own log lines (one per message it could not write, once a disk is full)
+# would repeat what the run's one RecordError says: below CRITICAL it says nothing
+foxglove.set_log_level("CRITICAL")
 FLUSH_EVERY_S = 1.0
 JPEG_QUALITY = 80  # a 320x240 look is about 10 kB: experiment 1's file stays under 2 MB
 WIRE_SOURCES = {"client": ("decision program", LogLevel.Info),
@@ -267,17 +272,23 @@ class FoxgloveRecorder:
 
     @_timed
     def end(self) -> None:
+        """The file closed and named run.mcap; on a full disk its last chunk may be cut,
+        the earlier ones read back (a streaming read), and it is named so all the same."""
         if self._writer is None:
             return
-        self._writer.close()
-        self._writer = None
+        writer, self._writer = self._writer, None
+        with contextlib.suppress(RuntimeError):  # the SDK's error for a failed write
+            writer.close()
         self._partial_path().replace(self.mcap_path)
 
     def _flush(self, t_s: float) -> None:
         """End the chunk under way and write it out (to the kernel: a SIGKILL of this
-        process cannot lose it)."""
+        process cannot lose it).  A write that fails (a full disk) ends the run."""
         if self._writer is not None:
-            self._writer.flush()
+            try:
+                self._writer.flush()
+            except RuntimeError as exc:  # the SDK says only "I/O error from writing"
+                raise RecordError(f"cannot write {self.mcap_path}: {exc}") from exc
         self._flushed_t_s = t_s
 
     # ------------------------------------------------------------ the scene

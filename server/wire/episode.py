@@ -31,7 +31,7 @@ from server.wire.protocol import (
     quote,
 )
 from server.wire.transcript import Transcript
-from sim.errors import ProtocolError
+from sim.errors import ProtocolError, RecordError
 from sim.host.stopping import deferred
 
 log = logging.getLogger("qbo.server")
@@ -109,8 +109,11 @@ class Episode:
             raise
         finally:
             with deferred():  # a stop now is raised once the record is whole
-                self.transcript.record("end", status)
-                self.transcript.close()
+                try:
+                    self.transcript.record("end", status)
+                    self.transcript.close()
+                except RecordError as full:  # the transcript is cut at its last line
+                    status, reason = EndStatus.SERVER_ERROR, reason or str(full)
                 _close(conn)
                 result = EpisodeResult(status, self.decisions, self.bad_lines,
                                        self.client_wait_s, reason)

@@ -12,10 +12,14 @@ robot's clock (deterministic in simulation).  Sides: `server` (a line sent),
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TextIO
+
+from sim.errors import RecordError
+from sim.host.files import cut_to_last_line
 
 SIDES = ("server", "client", "error", "end")
 TranscriptListener = Callable[[float, str, str], None]  # (sim_s, side, text)
@@ -46,16 +50,30 @@ class Transcript:
             self._listener(self._sim_clock(), side, text)
         if self._file is not None:
             wall = time.perf_counter() - self._start
-            self._file.write(f"{wall:.6f}\t{self._sim_clock():.3f}\t{side}\t{text}\n")
+            try:
+                self._file.write(f"{wall:.6f}\t{self._sim_clock():.3f}\t{side}\t{text}\n")
+            except OSError as exc:  # the disk is full: the file keeps its whole lines
+                self._fail(exc)
 
     def record_sent(self, payload: bytes) -> None:
         """One `server` entry per line of a reply that went out in one send."""
         for line in payload.decode("ascii").splitlines():
             self.record("server", line)
 
+    def _fail(self, exc: OSError) -> None:
+        name = self._file.name
+        with contextlib.suppress(OSError):
+            self._file.close()
+        self._file = None
+        cut_to_last_line(Path(name))
+        raise RecordError(f"cannot write {name}: {exc.strerror or exc}") from exc
+
     def close(self) -> None:
         if self._file is not None:
-            self._file.close()
+            try:
+                self._file.close()
+            except OSError as exc:
+                self._fail(exc)
             self._file = None
 
 
