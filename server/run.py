@@ -97,9 +97,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
         interrupted = True
         server.send_signal(signal.SIGINT)
         _await_exit(server, 60)
-    if not summary_path.exists() and server.returncode == SetupError.exit_code \
-            and not interrupted:
-        return SetupError.exit_code  # the server stopped first and said why on stderr
+    if server.returncode == SetupError.exit_code and not interrupted:
+        return SetupError.exit_code  # the server stopped (its record says so) and said why
     if not summary_path.exists():
         print(f"qbo run: stopped before the run began: no record in {out}" if interrupted
               else f"qbo run: the server left no summary in {out} (exit {server.returncode})",
