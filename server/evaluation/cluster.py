@@ -37,7 +37,10 @@ CLUSTER_STOP_S = 10.0  # seconds a stopped worker process is given before SIGKIL
 # Dask settings of every cluster this module starts.
 DASK_CONFIG = {
     "distributed.worker.daemon": False,  # a daemonic process may not start the run's
-    "distributed.scheduler.allowed-failures": 0,  # a task whose worker died is not re-run
+    # a task whose Dask worker died (killed, a lost machine) runs again once, elsewhere: a
+    # run's own crash ends its slot's process, never the worker, so this is the worker's
+    # loss alone (with none, a worker killed mid-run cost its run and the one queued on it)
+    "distributed.scheduler.allowed-failures": 1,
     "distributed.worker.memory.terminate": False,  # the run's memory is its slot's
     "distributed.worker.profile.enabled": False,  # its stack sampling costs CPU all along
 }

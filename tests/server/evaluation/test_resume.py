@@ -78,3 +78,35 @@ def test_a_torn_journal_line_is_dropped_and_its_run_done_again(tmp_path):
     again = EvalRecord(tmp_path, jobs)
     assert list(again.done) == [jobs[0].key]
     again.close()
+
+
+@pytest.mark.dask
+@pytest.mark.slow
+@pytest.mark.xdist_group("dask")
+def test_a_dask_worker_killed_mid_run_costs_nothing(tmp_path):
+    """The Dask engine runs a task whose worker died once more, elsewhere: the rows are
+    those of an evaluation that lost no worker."""
+    import psutil
+
+    whole = _eval(tmp_path / "whole")
+    assert whole.returncode == 0, whole.stderr[-2000:]
+    out = tmp_path / "dask"
+    started = subprocess.Popen([sys.executable, "-m", "server.cli", *PLAN, "--executor", "dask",
+                                "--out", str(out)], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        give_up = time.monotonic() + 120
+        while not (out / JOURNAL).exists() or not (out / JOURNAL).read_text():
+            assert time.monotonic() < give_up and started.poll() is None, "no run ended"
+            time.sleep(0.05)
+        workers = [child for child in psutil.Process(started.pid).children()
+                   if "spawn_main" in " ".join(child.cmdline())]
+        assert workers, "no Dask worker process"
+        workers[0].kill()
+        _, said = started.communicate(timeout=300)
+    finally:
+        if started.poll() is None:
+            started.kill()
+            started.wait()
+    assert started.returncode == 0, said[-2000:]
+    assert _rows(out) == _rows(tmp_path / "whole"), said[-2000:]
