@@ -25,9 +25,10 @@ ALLOWED = {
     "sim": {"sim"},
     # the machine's helpers (atomic files, process lifetime, stops, quiet, cores, machine)
     "sim.host": set(),
+    "sim.errors": set(),  # the one error root, below everything
 }
-for _allowed in ALLOWED.values():  # every layer may use the machine's helpers
-    _allowed.add("sim.host")
+for _layer_name, _allowed in ALLOWED.items():  # every layer may use the machine's
+    _allowed.update({"sim.host", "sim.errors"} - {_layer_name})  # helpers and the errors
 # ROS 1's Python packages (Debian's): only server/ros may import them
 ROS_MODULES = ("rospy", "rosgraph", "rosbag", "rosmaster", "roslaunch", "rosservice",
                "rostopic", "rosnode", "tf2_ros", "tf2_msgs", "std_msgs", "std_srvs",
