@@ -25,13 +25,12 @@ def _small_disk(folder, size="256k"):
         subprocess.run(["umount", "-l", str(folder)], check=False)
 
 
-@pytest.mark.slow
-def test_a_run_whose_disk_fills_ends_with_a_whole_record(tmp_path):
+def _whole_record_on_a_full_disk(tmp_path, *robot) -> dict:
     with _small_disk(tmp_path / "disk") as disk:
         out = disk / "run"
         done = subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1",
-                               "--out", str(out)], cwd=REPO, capture_output=True, text=True,
-                              timeout=300)
+                               "--out", str(out), *robot], cwd=REPO, capture_output=True,
+                              text=True, timeout=300)
         said = done.stderr.strip().splitlines()
         assert done.returncode == 1, done.stderr[-3000:]
         assert "Traceback" not in done.stderr and len(said) == 1, done.stderr[-3000:]
@@ -46,5 +45,21 @@ def test_a_run_whose_disk_fills_ends_with_a_whole_record(tmp_path):
             text = (out / name).read_text()
             assert text.endswith("\n"), f"{name} ends in a cut line: {text[-200:]!r}"
         decisions = [json.loads(line) for line in (out / "trace.jsonl").open()]
-        assert len(decisions) == summary["decisions"] > 0, (len(decisions), summary)
+        assert len(decisions) == summary["decisions"], (len(decisions), summary)
         assert recover_messages(out / "run.mcap"), "run.mcap holds no whole chunk"
+        return summary
+
+
+@pytest.mark.slow
+def test_a_run_whose_disk_fills_ends_with_a_whole_record(tmp_path):
+    assert _whole_record_on_a_full_disk(tmp_path)["decisions"] > 0
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")  # a master, a node, a server and swipl each: one at a time
+def test_a_lockstep_run_over_ros_whose_disk_fills_ends_with_a_whole_record(tmp_path):
+    """The bag fills the disk first here: its writes in rospy's threads are kept for the
+    robot's next tick to raise; the bag is closed and named run.bag all the same."""
+    summary = _whole_record_on_a_full_disk(tmp_path, "--robot", "ros", "--lockstep")
+    assert "run.bag" in summary["reason"] or "run.mcap" in summary["reason"], summary

@@ -1,19 +1,23 @@
 """A run's rosbag: what the server received from the robot and sent to it.
 
-rosbag's own writer (Debian's python3-rosbag), fed by the RosQbo's callbacks and commands
-(server/ros/client/robot.py) from several threads, hence the lock.  It writes `run.bag.active`
-and renames it `run.bag` when closed, as `rosbag record` does: a run killed outright
-leaves the .active file, which `rosbag reindex` repairs.  `rosbag info run.bag` reads it.
+rosbag's own writer (Debian's python3-rosbag), fed by the robot's callbacks and commands
+(server/ros/client/link.py) from several threads, hence the lock.  It writes
+`run.bag.active` and renames it `run.bag` when closed, as `rosbag record` does: a run killed
+outright leaves the .active file, which `rosbag reindex` repairs.  On a full disk a write
+is a RecordError naming the bag (the run ends), and the bag is still closed and renamed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 from pathlib import Path
 
 import rosbag
 import rospy
+
+from sim.errors import RecordError
 
 
 class BagRecorder:
@@ -26,17 +30,25 @@ class BagRecorder:
         self._lock = threading.Lock()
         self._bag: rosbag.Bag | None = rosbag.Bag(str(self._active), "w")
         self.messages = 0
+        self.failed: str | None = None  # why a write failed (a full disk)
 
     def write(self, topic: str, message, stamp: rospy.Time) -> None:
         with self._lock:
+            if self.failed is not None:  # once full, every later write says so again
+                raise RecordError(self.failed)
             if self._bag is not None:
-                self._bag.write(topic, message, stamp)
+                try:
+                    self._bag.write(topic, message, stamp)
+                except OSError as exc:
+                    self.failed = f"cannot write {self.path}: {exc.strerror or exc}"
+                    raise RecordError(self.failed) from exc
                 self.messages += 1
 
     def close(self) -> None:
         with self._lock:
             if self._bag is None:
                 return
-            self._bag.close()
-            self._bag = None
+            bag, self._bag = self._bag, None
+            with contextlib.suppress(OSError):  # a full disk: its index may be cut
+                bag.close()
             os.replace(self._active, self.path)

@@ -9,6 +9,7 @@ and hears to the run's rosbag (client/bag.py) when it has one.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import threading
@@ -37,6 +38,7 @@ from server.ros.interface import (
     subscribe,
     twist_message,
 )
+from sim.errors import RecordError
 from sim.robot import HEAD_SPEED_RADPS, clamp_head
 
 Record = Callable[[str, object, rospy.Time], None]  # (topic, message, time): the bag
@@ -67,6 +69,7 @@ class RosLink:
         self.sonars: list[tuple[float, float] | None] = [None, None]  # (range m, stamp s)
         self.image: Image | None = None
         self.images_received = 0
+        self.record_error: RecordError | None = None  # a bag write that failed
         self.command = (0.0, 0.0)  # the base's, held until changed
         # cmd_vel -> odom: from a command's publication to the arrival of the first /odom
         # stamped at or after it (ROS seconds): the odom period plus the transport
@@ -147,9 +150,20 @@ class RosLink:
                                         queue_size=SENSOR_QUEUE) for name, kind in topics]
 
     def write(self, topic: str, message, stamp) -> None:
-        """To the bag, if the run has one; stamped now when the message has no stamp."""
-        if self._record is not None:
-            self._record(topic, message, stamp if stamp else rospy.Time.now())
+        """To the bag, if the run has one; stamped now when the message has no stamp.  A
+        bag that cannot be written (a full disk) is kept in `record_error`, for the
+        robot's next tick or reading to raise in the main thread (a callback's thread
+        would only log it), and the bag is written no more."""
+        if self._record is not None and self.record_error is None:
+            try:
+                self._record(topic, message, stamp if stamp else rospy.Time.now())
+            except RecordError as error:
+                self.record_error = error
+
+    def check_record(self) -> None:
+        """Raise the bag's RecordError, if a write failed: the run ends at once."""
+        if self.record_error is not None:
+            raise self.record_error
 
     def pose(self) -> tuple[float, float, float]:
         """The last /odom's pose: x m, y m, yaw rad."""
@@ -187,6 +201,10 @@ class RosLink:
         message = String(operator or "action")
         self.actions.publish(message)
         self.write(ACTION_TOPIC, message, None)
+
+    def _stop_base(self) -> None:
+        with contextlib.suppress(rospy.ROSException, rospy.ServiceException, OSError):
+            _stop_base_service()
 
     def ask_frame(self) -> None:
         self._frame_request.publish(Empty())
@@ -273,13 +291,26 @@ class RosLink:
         return silent
 
     def close(self) -> None:
-        """Stop the base and leave the topics."""
+        """Stop the base (a zero /cmd_vel, and the driver's stop_base where it is
+        offered: base_controller.cpp's, the simulated node's) and leave the topics."""
         self.send_velocity((0.0, 0.0))
+        self._stop_base()
         for subscriber in [*self._subscribers, *([self._camera] if self._camera else [])]:
             subscriber.unregister()
         self._camera = None
         for publisher in (self._cmd_vel, self._cmd_joints, self.actions, self._frame_request):
             publisher.unregister()
+
+
+STOP_BASE = "stop_base"  # the real base's service (std_srvs/Empty), and the node's
+STOP_BASE_WAIT_S = 0.5  # wall seconds to find it; a robot without it is stopped by /cmd_vel
+
+
+def _stop_base_service() -> None:
+    from std_srvs.srv import Empty as EmptyService
+
+    rospy.wait_for_service(STOP_BASE, timeout=STOP_BASE_WAIT_S)
+    rospy.ServiceProxy(STOP_BASE, EmptyService)()
 
 
 def odom_delivery(link: RosLink, within_s: float = 5.0) -> dict:

@@ -170,6 +170,7 @@ class LockstepQbo:
             x, y, _ = state.truth
             self.truth.pose(state.time_s, x, y, state.odometry[:2])
         self.wall_s["waiting_for_robot_time"] += time.perf_counter() - started
+        self.link.check_record()
 
     # ---------------------------------------------------------------- readings
 
@@ -187,6 +188,7 @@ class LockstepQbo:
         sent = self._ask("image").images
         message = self.link.await_image(lambda: self.link.images_received >= sent)
         self.wall_s["camera"] += time.perf_counter() - started
+        self.link.check_record()
         return image_of(message)
 
     # ---------------------------------------------------------------- truth (scoring only)

@@ -114,6 +114,7 @@ class RosQbo:
         self.ticks += 1
         self.link.send_velocity()
         self.wall_s["waiting_for_robot_time"] += time.perf_counter() - started
+        self.link.check_record()
 
     def _sleep_until(self, t_s: float) -> None:
         if rospy.rostime.is_wallclock():  # a real robot: ROS time is the wall clock
@@ -161,6 +162,7 @@ class RosQbo:
             lambda: self.link.image is not None and self.link.image.header.stamp >= asked,
             again_every_s=FRAME_REASK_S)
         self.wall_s["camera"] += time.perf_counter() - started
+        self.link.check_record()
         return image_of(message)
 
     # ---------------------------------------------------------------- truth (scoring only)
