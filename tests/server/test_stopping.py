@@ -47,14 +47,32 @@ def _decisions(out: Path) -> int:
     return len(trace.read_text().splitlines()) if trace.exists() else -1
 
 
+def _running(pid: int) -> bool:
+    """Running, or a zombie nobody waits for (one whose parent lives)."""
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
 def _stop(process: subprocess.Popen, how: int, *, group: bool, log: Path) -> int:
+    """Send the stop and wait for the command; every process it had started must be
+    gone by then or soon after (none left running, none left a zombie)."""
+    tree = {child.pid: " ".join(child.cmdline())
+            for child in psutil.Process(process.pid).children(recursive=True)}
     (os.killpg if group else os.kill)(process.pid, how)
     try:
-        return process.wait(90)
+        code = process.wait(90)
     except subprocess.TimeoutExpired:
         os.killpg(process.pid, signal.SIGKILL)  # by the group's id: all it started
         process.wait()
         pytest.fail(f"still running 90 s after the signal:\n{log.read_text()}")
+    give_up = time.monotonic() + 10
+    while (left := {pid: command for pid, command in tree.items() if _running(pid)}) \
+            and time.monotonic() < give_up:
+        time.sleep(0.1)
+    assert not left, f"left behind after the signal: {left}\n{log.read_text()}"
+    return code
 
 
 def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
