@@ -47,49 +47,27 @@ def _number(text: str, kind, what: str):
     return value
 
 
-@_kind(("-1", "65536", "http"))
-def port(text: str) -> int:
-    """A TCP port, 0 to 65535 (0: a free one)."""
-    value = _number(text, int, "a port (0 to 65535)")
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"{value} is not a port (0 to 65535)")
-    return value
+def _within(kind, what: str, bad: tuple[str, ...], *, low=None, high=None, above=None):
+    """A converter to `kind` (int or float, finite) of `what`: at least `low`, at most
+    `high`, more than `above`, where given."""
+    @_kind(bad)
+    def convert(text: str):
+        value = _number(text, kind, what)
+        if (low is not None and value < low) or (high is not None and value > high) \
+                or (above is not None and value <= above):
+            raise argparse.ArgumentTypeError(f"{text} is not {what}")
+        return value
+    return convert
 
 
-@_kind(("0", "-3", "two"))
-def count(text: str) -> int:
-    """A whole number, at least 1."""
-    value = _number(text, int, "a whole number of at least 1")
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not a whole number of at least 1")
-    return value
-
-
-@_kind(("-1", "1.5"))
-def seed(text: str) -> int:
-    """A seed: a whole number, 0 or more."""
-    value = _number(text, int, "a seed (a whole number, 0 or more)")
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is not a seed (a whole number, 0 or more)")
-    return value
-
-
-@_kind(("0", "-2", "nan", "inf", "fast"))
-def positive(text: str) -> float:
-    """A finite number above 0."""
-    value = _number(text, float, "a finite number above 0")
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{value:g} is not a finite number above 0")
-    return value
-
-
-@_kind(("-1", "nan", "inf", "none"))
-def non_negative(text: str) -> float:
-    """A finite number, 0 or more."""
-    value = _number(text, float, "a finite number, 0 or more")
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value:g} is not a finite number, 0 or more")
-    return value
+port = _within(int, "a port (0 to 65535)", ("-1", "65536", "http"), low=0, high=65535)
+count = _within(int, "a whole number of at least 1", ("0", "-3", "two"), low=1)
+seed = _within(int, "a seed (a whole number, 0 or more)", ("-1", "1.5"), low=0)
+positive = _within(float, "a finite number above 0", ("0", "-2", "nan", "inf", "fast"),
+                   above=0)
+non_negative = _within(float, "a finite number, 0 or more", ("-1", "nan", "inf", "none"),
+                       low=0)
+pid = _within(int, "a process id", ("0", "-5", "me"), low=1)
 
 
 @_kind(("-1", "999", "x"))
@@ -100,15 +78,6 @@ def open_fd(text: str) -> int:
         os.fstat(value)
     except OSError:
         raise argparse.ArgumentTypeError(f"{value} is not an open file descriptor") from None
-    return value
-
-
-@_kind(("0", "-5", "me"))
-def pid(text: str) -> int:
-    """A process id, above 0."""
-    value = _number(text, int, "a process id")
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not a process id")
     return value
 
 
