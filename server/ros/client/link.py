@@ -2,8 +2,8 @@
 
 Every robot over ROS (robot.py's free-running RosQbo, lockstep.py's LockstepQbo) is made
 of one `RosLink`: it publishes /cmd_vel, /cmd_joints (the head clamped to its ranges) and
-the action's operator, subscribes to /odom, /joint_states, the sonars and (from the first
-image on, until `close`) the camera, keeps the latest of each, and writes whatever it sends
+the action's operator, subscribes to /odom, /joint_states, the sonars and the camera (all
+at construction, until `close`), keeps the latest of each, and writes whatever it sends
 and hears to the run's rosbag (client/bag.py) when it has one.
 """
 
@@ -95,8 +95,13 @@ class RosLink:
         if record is not None:  # for the bag only: what rviz needs to replay the run
             self.record_topics([("/tf", TFMessage), ("/tf_static", TFMessage),
                                 (interface.camera_info, CameraInfo)])
-        self._camera: rospy.Subscriber | None = None
         self._await_robot()
+        # the camera too, now: rospy registers a topic with the master in the caller's
+        # thread and retries for ever, so one made mid-run (at the first look) hung the
+        # run whose master had gone; its connection is awaited at the first image
+        self._camera = subscribe(interface.image, Image, self._on_image, queue_size=1,
+                                 buff_size=IMAGE_BUFF_BYTES)
+        self._camera_connected = False
         self.started_s = rospy.get_time()  # ROS time when the robot was there
         self._odom_after_s = self.started_s
 
@@ -212,21 +217,20 @@ class RosLink:
     # ---------------------------------------------------------------- the camera
 
     def subscribe_camera(self) -> None:
-        """Subscribe to the image (once, until `close`) and wait until its publisher has
-        connected: a simulated camera sends a frame only on request, to the connections
-        it has, and one sent before the connection stood would be lost.  A subscription
-        made anew for each image left the simulated camera sending to the one closing (a
-        frame lost, 0.2 s of wall time in half the looks)."""
-        if self._camera is not None:
+        """Wait (once) until the image's publisher has connected to the subscription the
+        link holds until `close`: a simulated camera sends a frame only on request, to the
+        connections it has, and one sent before the connection stood would be lost.  A
+        subscription made anew for each image left the simulated camera sending to the one
+        closing (a frame lost, 0.2 s of wall time in half the looks)."""
+        if self._camera_connected:
             return
-        self._camera = subscribe(self.interface.image, Image, self._on_image, queue_size=1,
-                                 buff_size=IMAGE_BUFF_BYTES)
         give_up = time.monotonic() + self.silence_s
         while self._camera.get_num_connections() == 0:
             if time.monotonic() > give_up:
                 raise RobotLost(f"nobody publishes {self.interface.image} after "
                                 f"{self.silence_s:g} s")
             time.sleep(0.002)
+        self._camera_connected = True
 
     def await_image(self, arrived: Callable[[], bool], *, again_every_s: float | None = None
                     ) -> Image:
@@ -295,9 +299,8 @@ class RosLink:
         offered: base_controller.cpp's, the simulated node's) and leave the topics."""
         self.send_velocity((0.0, 0.0))
         self._stop_base()
-        for subscriber in [*self._subscribers, *([self._camera] if self._camera else [])]:
+        for subscriber in [*self._subscribers, self._camera]:
             subscriber.unregister()
-        self._camera = None
         for publisher in (self._cmd_vel, self._cmd_joints, self.actions, self._frame_request):
             publisher.unregister()
 

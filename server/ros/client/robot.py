@@ -153,8 +153,8 @@ class RosQbo:
 
     def camera_image(self) -> np.ndarray:
         """The first image stamped at or after now (wall-time bound: `silence_s`), the
-        camera subscribed to from the first image on: on a real robot that costs the
-        stream's transport (its 30 frames a second are received, one is used)."""
+        camera subscribed to for the whole run: on a real robot that costs the stream's
+        transport (its 30 frames a second are received, one is used)."""
         started = time.perf_counter()
         asked = rospy.get_rostime()
         self.link.subscribe_camera()
