@@ -13,6 +13,7 @@ import pytest
 
 from tests.support.mcap_files import read_mcap
 from tests.support.ros_runs import (
+    PACE,
     QBO,
     REPO,
     ProcessWatch,
@@ -97,3 +98,33 @@ def test_a_node_that_dies_in_the_middle_of_a_run_leaves_a_whole_record(tmp_path)
     _assert_whole_record(out, "server_error", "")
     watch.assert_all_gone()
 
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.xdist_group("ros")
+def test_a_master_lost_in_the_middle_of_a_run_leaves_a_whole_record(tmp_path):
+    """Topics are peer to peer: with its master killed the run goes on (rospy warns
+    that its registrations are out of sync) and ends as it would have, its record whole
+    and its exit code its outcome's.  (A topic registered mid-run, the camera's at the
+    first look, hung it: rospy retries a registration for ever in the caller's thread.)"""
+    out = tmp_path / "run"
+    run = subprocess.Popen([*QBO, "run", "experiment1", "--robot", "ros", *PACE, "--out",
+                            str(out), "--no-pictures"], cwd=REPO, env=ros_env(),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    watch = ProcessWatch(run)
+    try:
+        master = watch.wait_for("server.ros.client.master")
+        give_up = time.monotonic() + 60
+        while not (out / "transcript.txt").exists():  # the episode has begun, no look yet
+            assert time.monotonic() < give_up and run.poll() is None, "no episode began"
+            time.sleep(0.01)
+        os.kill(next(pid for pid, command in watch.ros_processes().items()
+                     if command == master), signal.SIGKILL)
+        _stdout, stderr = run.communicate(timeout=240)
+    finally:
+        kill_unfinished(run)
+        watch.stop()
+    summary = _assert_whole_record(out, json.loads((out / "summary.json").read_text())["status"],
+                                   "")
+    assert run.returncode == (0 if summary["reached"] else 1), stderr[-2000:]
+    watch.assert_all_gone()
