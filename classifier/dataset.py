@@ -10,9 +10,7 @@ under data/images/; manifest.jsonl records, per image: split, case, the class th
 image was made for and whether its target is in view, and for every target in view
 its true bearing from the camera axis (degrees, counter-clockwise positive), distance,
 box (of the banded part, unoccluded) and visible fraction; the camera pose, the seed
-and the renderer.
-
-    python -m classifier.dataset      # regenerate (deterministic), then commit
+and the renderer.  `python -m classifier.dataset` regenerates it (deterministic).
 """
 
 from __future__ import annotations

@@ -11,8 +11,7 @@
     [[distractors]] x, y, shape = "box" | "cylinder", size, colour (default "red")
     [[events]]     when = "target_first_seen", ahead (m), size, lateral (m)
     [noise]        scale (0 ideal robot, 1 default disturbances)
-    [limits]       max_decisions, max_robot_time_s (the robot's clock; max_sim_time_s,
-                   its old name, is read too), reach_distance_m: per goal
+    [limits]       max_decisions, max_robot_time_s (or max_sim_time_s), reach_distance_m
 """
 
 from __future__ import annotations

@@ -171,12 +171,20 @@ def test_the_tests_mirror_the_packages():
 MAX_DOCSTRING_LINES = 15  # what a module is for and the one reason a reader needs
 
 
+def _docstring_lines(path: Path) -> int:
+    """The module docstring's lines in the file, its quotes' lines included."""
+    body = ast.parse(path.read_text()).body
+    first = body[0] if body else None
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+            and isinstance(first.value.value, str):
+        return first.end_lineno - first.lineno + 1
+    return 0
+
+
 def test_no_module_docstring_is_longer_than_a_paragraph_or_two():
     files = [p for package in (*PACKAGES, "tests") for p in (REPO / package).rglob("*.py")]
-    long = [f"{p.relative_to(REPO)}: {len(doc.strip().splitlines())} lines"
-            for p in sorted(files)
-            if (doc := ast.get_docstring(ast.parse(p.read_text()), clean=False))
-            and len(doc.strip().splitlines()) > MAX_DOCSTRING_LINES]
+    long = [f"{p.relative_to(REPO)}: {n} lines" for p in sorted(files)
+            if (n := _docstring_lines(p)) > MAX_DOCSTRING_LINES]
     assert not long, f"module docstrings over {MAX_DOCSTRING_LINES} lines:\n" + "\n".join(long)
 
 

@@ -10,9 +10,8 @@ run starts with an `run_start` event and with the world of the last one
 cleared, and the server broadcasts the time of each control tick (the protocol's
 `time` capability), so a viewer's clock follows robot time instead of its own wall
 clock.  A viewer that subscribes late gets the scene (world, robot outline, fixed
-frames) at once, and from then on what is logged; the recorder paces a simulated
-run to robot time x `pace` so that a viewer sees it move (a ROS robot has a clock
-of its own: `pace` None).
+frames) at once, and from then on what is logged; the recorder paces a simulated run
+to robot time x `pace` so that a viewer sees it move (a ROS robot's own clock: None).
 """
 
 from __future__ import annotations

@@ -10,9 +10,8 @@ committed files the opening comment names:
     <!-- test records -->                                          docs/tests/*.json
     <!-- bench parts -->                                           what each part measures
 
-each closed by `<!-- end of KIND -->` (the table kinds by `<!-- end of table -->`).
-tools/docs/pages.py fills the pages in BLOCK_PAGES, and its test fails when a committed
-page differs from what its files generate.
+each closed by `<!-- end of KIND -->` (tables by `<!-- end of table -->`); pages.py fills
+the pages in BLOCK_PAGES, and its test fails when one differs from what its files make.
 """
 
 from __future__ import annotations
