@@ -22,13 +22,16 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 QBO    := $(VENV)/bin/qbo
 STAMP  := $(VENV)/.setup-done
+SOURCES := server sim classifier tools tests
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup test check test-loaded docs lint prolog-test run-experiment1 run-experiment2 run-mission serve train eval bench golden clean
 
-# pip install --no-compile: pip byte-compiles every module of every package it installs (13
-# of the 27 s the install took, 2026-12-18); Python compiles those a run imports at their
-# first import
+# Everything byte-compiled once here, by pip (13 of the 27 s the install takes) and
+# compileall for the project's own sources: where PYTHONDONTWRITEBYTECODE is set (it is on
+# these machines) Python never writes a .pyc itself and compiles every module it imports
+# again in every process: importing what `qbo serve` needs took 6.0 s so, 2.3 s compiled
+# (2026-12-18), and the suite starts hundreds of processes
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml Makefile
@@ -44,7 +47,8 @@ $(STAMP): pyproject.toml Makefile
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 needed, found " + sys.version'
 	$(PYTHON) -m venv --clear --system-site-packages $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet --no-compile -e '.[dev,dask]'
+	$(PY) -m pip install --quiet -e '.[dev,dask]'
+	$(PY) -m compileall -q -j 0 $(SOURCES) >/dev/null
 	@touch $@
 
 # the whole suite on three xdist workers for two cores (the ROS runs, paced to robot

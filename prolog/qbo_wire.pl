@@ -71,13 +71,23 @@ connect_attempts(10, 0.5).
 %   connection's streams, which are closed however Goal ends.  Succeeds
 %   when Goal succeeds or the server ends the episode in the middle of a
 %   looking_Qbo reply (qbo_end_of_episode).
+%
+%   During the episode user_output (the program's log) is fully buffered
+%   and flushed whenever the program waits on the server (qbo_look/4) or
+%   sends it an operator (qbo_send/2), so that the log is out before the
+%   robot acts: line buffering made each log line a system call, a third
+%   of decide.pl's time a decision cycle (`qbo bench --part protocol`).
 qbo_episode(Host, Port, Goal) :-
     qbo_connect(Host, Port, In, Out),
     prompt(_, ''),
+    stream_property(user_output, buffer(Buffering)),
     setup_call_cleanup(
-        true,
+        set_stream(user_output, buffer(full)),
         catch(call(Goal, In, Out), qbo_end_of_episode, true),
-        qbo_close(In, Out)).
+        ( flush_output(user_output),
+          set_stream(user_output, buffer(Buffering)),
+          qbo_close(In, Out)
+        )).
 
 %!  qbo_connect(+Host, +Port, -In, -Out) is det.
 %
@@ -239,6 +249,7 @@ text_number(Text, Number) :-
 %   and read the reply: Found is `true` or `false`, Direction the
 %   target's absolute direction in degrees (0.0 when not found).
 qbo_look(In, Out, Found, Direction) :-
+    flush_output(user_output),
     write(Out, looking_Qbo), nl(Out), flush_output(Out),
     read_protocol_line(In, T1),
     read_protocol_line(In, T2),

@@ -92,6 +92,10 @@ class SimQbo:
         joints = {b.getJointInfo(self.body, j)[1].decode(): j
                   for j in range(b.getNumJoints(self.body))}
         self.left_wheel, self.right_wheel = joints["left_wheel_joint"], joints["right_wheel_joint"]
+        self._wheels = [self.left_wheel, self.right_wheel]
+        # what odometry believes the wheels' radii are (a run's, drawn once)
+        self._believed_radius_m = tuple(WHEEL_RADIUS_M * f
+                                        for f in disturbances.odometry_radius_factors)
         self.pan_joint, self.tilt_joint = joints["head_pan_joint"], joints["head_tilt_joint"]
         # a wheel's contact sphere (r 0.102 m) sticks out 0.09 m beyond the real tyre's
         # side: it may touch the floor only (sim/world.py: the filter bits), and the
@@ -116,7 +120,8 @@ class SimQbo:
         self._link_parts = {-1: "base", **{j: b.getJointInfo(self.body, j)[12].decode()
                                            for j in range(b.getNumJoints(self.body))}}
         self.truth = TruthLog(start_xy=self.true_pose()[:2])  # things touched: body ids
-        self.wall_s = {"physics": 0.0, "camera": 0.0}  # where the wall time went
+        # where the wall time went: stepping, the tick's odometry and truth, the eye
+        self.wall_s = {"physics": 0.0, "bookkeeping": 0.0, "camera": 0.0}
         fov = vertical_fov_deg(CAMERA_HFOV_DEG, CAMERA_WIDTH, CAMERA_HEIGHT)
         self._projection = b.computeProjectionMatrixFOV(fov, CAMERA_WIDTH / CAMERA_HEIGHT,
                                                         CAMERA_NEAR_M, CAMERA_FAR_M)
@@ -154,13 +159,21 @@ class SimQbo:
 
     def tick(self) -> None:
         started = time.perf_counter()
-        self._drive()
-        for _ in range(self.steps_per_tick):
-            self.bullet.stepSimulation()
-        self._steps += self.steps_per_tick
+        self.step_physics()
+        stepped = time.perf_counter()
         self._integrate_odometry()
         self._track_truth()
-        self.wall_s["physics"] += time.perf_counter() - started
+        self.wall_s["physics"] += stepped - started
+        self.wall_s["bookkeeping"] += time.perf_counter() - stepped
+
+    def step_physics(self) -> None:
+        """A tick's physics alone: the wheel motors' targets and the steps, without the
+        odometry and the truth that tick() keeps (`qbo bench` holds tick() to this)."""
+        self._drive()
+        step = self.bullet.stepSimulation
+        for _ in range(self.steps_per_tick):
+            step()
+        self._steps += self.steps_per_tick
 
     def time_s(self) -> float:
         return self._steps * PHYSICS_STEP_S
@@ -175,7 +188,7 @@ class SimQbo:
             change = min(max(wanted[i] - self._wheel_speed[i], -max_change), max_change)
             self._wheel_speed[i] += change
         self.bullet.setJointMotorControlArray(
-            self.body, [self.left_wheel, self.right_wheel], p.VELOCITY_CONTROL,
+            self.body, self._wheels, p.VELOCITY_CONTROL,
             targetVelocities=[self._wheel_speed[0] * self._gains[0],
                               self._wheel_speed[1] * self._gains[1]],
             forces=[WHEEL_TORQUE_NM, WHEEL_TORQUE_NM])
@@ -183,13 +196,13 @@ class SimQbo:
     # ---------------------------------------------------------------- odometry
 
     def _encoder_ticks(self) -> tuple[int, int]:
-        return tuple(math.floor(self.bullet.getJointState(self.body, wheel)[0]
-                                / (2 * math.pi) * ENCODER_TICKS_PER_REV)
-                     for wheel in (self.left_wheel, self.right_wheel))
+        left, right = self.bullet.getJointStates(self.body, self._wheels)
+        return (math.floor(left[0] / (2 * math.pi) * ENCODER_TICKS_PER_REV),
+                math.floor(right[0] / (2 * math.pi) * ENCODER_TICKS_PER_REV))
 
     def _integrate_odometry(self) -> None:
         ticks = self._encoder_ticks()
-        radius = [WHEEL_RADIUS_M * f for f in self.disturbances.odometry_radius_factors]
+        radius = self._believed_radius_m
         left, right = ((ticks[i] - self._ticks[i]) / ENCODER_TICKS_PER_REV * 2 * math.pi
                        * radius[i] for i in range(2))
         self._ticks = ticks
@@ -274,8 +287,12 @@ class SimQbo:
         x, y, _ = self.true_pose()
         now = self.time_s()
         self.truth.pose(now, x, y, (self._odometry.x_m, self._odometry.y_m))
-        self.truth.touching(now, {(self._part(point), body) for body in self.world.solid_bodies()
-                                  for point in self.bullet.getContactPoints(self.body, body)})
+        # one query for every contact of the body (the floor's too, left out here) rather
+        # than one per solid body: the same points (bodyB is the thing touched)
+        solid = self.world.solid_ids
+        self.truth.touching(now, {(self._part(point), point[2])
+                                  for point in self.bullet.getContactPoints(bodyA=self.body)
+                                  if point[2] in solid})
 
     def _part(self, point) -> str:
         """Which part of the body a contact point is on: `shell` or `tyres` (the base

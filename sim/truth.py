@@ -67,6 +67,8 @@ class TruthLog:
     def touching(self, t_s: float, parts: set[tuple[str, Thing]]) -> None:
         """What touches the body now, (part, thing) pairs: the contacts (and collisions,
         per thing) that are new since the last call began at `t_s`."""
+        if parts == self._touching:  # most ticks: the same as the last (mostly nothing)
+            return
         things_before = {thing for _, thing in self._touching}
         for thing in sorted({thing for _, thing in parts} - things_before):
             self.collisions.append(Collision(t_s, thing))

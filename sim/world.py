@@ -104,6 +104,7 @@ class World:
         self.floor = b.createMultiBody(0, floor_shape, floor_look, basePosition=[0, 0, -0.05])
         b.changeDynamics(self.floor, -1, lateralFriction=1.0)
         b.setCollisionFilterGroupMask(self.floor, -1, FLOOR_GROUP, -1)
+        self.solid_ids: set[int] = set()  # solid_bodies() as a set, kept as bodies come
         # name -> body, in the scenario's order
         self.targets = {t.name: self._add_target(t) for t in scenario.targets}
         self.obstacles: list[tuple[int, Box, bool]] = []  # (body, box, placed by an event)
@@ -171,6 +172,7 @@ class World:
         """Give a solid body (and its links) the filter that keeps wheel spheres off it."""
         for link in range(-1, links):
             self.bullet.setCollisionFilterGroupMask(body, link, SOLID_GROUP, SOLID_MASK)
+        self.solid_ids.add(body)
         return body
 
     # -------------------------------------------------------------- truth

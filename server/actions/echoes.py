@@ -92,16 +92,35 @@ def arcs(readings: Sequence[Reading]) -> np.ndarray:
 def _looked_through(points: np.ndarray, origins: np.ndarray, axes: np.ndarray,
                     ranges: np.ndarray) -> np.ndarray:
     """How many readings saw past each point (it lay well inside their cone, nearer than
-    their echo by CARVE_MARGIN_M)."""
+    their echo by CARVE_MARGIN_M).
+
+    A scan's points against its readings are a million pairs, of which a cone holds a
+    fourteenth: a cheap first cut by the cosine of the angle off the axis, widened by a
+    microradian so that it keeps every pair the exact test (the angle itself) passes, and
+    the exact test on those only; in blocks of points whose pairs stay in the cache.
+    The counts are those of testing every pair exactly (tests/actions/test_echoes.py);
+    3-4 times faster on a scan's calls (2-core EPYC, 2026-12-18)."""
+    counts = np.zeros(len(points), dtype=int)
     if len(points) == 0 or len(origins) == 0:
-        return np.zeros(len(points), dtype=int)
-    dx = points[:, None, 0] - origins[None, :, 0]
-    dy = points[:, None, 1] - origins[None, :, 1]
-    distance = np.hypot(dx, dy)
-    off_axis = np.abs((np.arctan2(dy, dx) - axes[None, :] + np.pi) % (2 * np.pi) - np.pi)
-    through = (off_axis <= math.radians(CARVE_HALF_CONE_DEG)) \
-        & (distance < ranges[None, :] - CARVE_MARGIN_M)
-    return through.sum(axis=1)
+        return counts
+    cos_axes, sin_axes = np.cos(axes), np.sin(axes)
+    reach = ranges - CARVE_MARGIN_M
+    for start in range(0, len(points), _CARVE_BLOCK):
+        block = points[start:start + _CARVE_BLOCK]
+        dx = block[:, None, 0] - origins[None, :, 0]
+        dy = block[:, None, 1] - origins[None, :, 1]
+        distance = np.hypot(dx, dy)
+        maybe = (distance < reach) & (dx * cos_axes + dy * sin_axes >= _CARVE_COS * distance)
+        rows, cols = np.nonzero(maybe)
+        off_axis = np.abs((np.arctan2(dy[rows, cols], dx[rows, cols]) - axes[cols] + np.pi)
+                          % (2 * np.pi) - np.pi)
+        inside = off_axis <= math.radians(CARVE_HALF_CONE_DEG)
+        counts[start:start + _CARVE_BLOCK] = np.bincount(rows[inside], minlength=len(block))
+    return counts
+
+
+_CARVE_COS = math.cos(math.radians(CARVE_HALF_CONE_DEG) + 1e-6)
+_CARVE_BLOCK = 64  # points a block: 64 x 500 readings' pairs, 256 kB an array
 
 
 class EchoMemory:

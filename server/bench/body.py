@@ -1,5 +1,6 @@
-"""`--part body`, `--part solver` and `--part eye`: the PyBullet body's physics and camera,
-what the physics solver's iterations cost and buy, the recogniser's cost per image.
+"""`--part body`, `--part solver` and `--part eye`: the PyBullet body's physics (alone: the
+ceiling of every simulated run; in whole ticks) and camera, what the physics solver's
+iterations cost and buy, the recogniser's cost per image.
 """
 
 from __future__ import annotations
@@ -34,10 +35,10 @@ def _physics_steps_per_s(scenario, seconds: float) -> float:
 
 
 def machine_pace(seconds: float = 20.0) -> float:
-    """Physics steps/s of the robot alone on experiment 1's floor (the `body` part's
-    ceiling), over `seconds` of robot time: how fast this machine runs the simulation
-    today, kept beside a timing that another day or machine is compared with (the test
-    records: tests/support/session_record.py)."""
+    """Physics steps/s of the robot alone on experiment 1's floor, over `seconds` of
+    robot time: how fast this machine runs the simulation today, kept beside a timing
+    that another day or machine is compared with (the test records:
+    tests/support/session_record.py)."""
     from dataclasses import replace
 
     from sim.scenario_file import load_scenario
@@ -46,20 +47,45 @@ def machine_pace(seconds: float = 20.0) -> float:
     return _physics_steps_per_s(replace(scenario, obstacles=(), distractors=()), seconds)
 
 
+def stepping_rates(scenario, steps: int) -> tuple[float, float]:
+    """Physics steps/s in `scenario`'s world over `steps` steps of a drive that runs into
+    experiment 1's obstacle, scrapes along it and turns (SOLVER_DRIVES', repeated): the
+    physics alone (SimQbo.step_physics, the ceiling) and whole ticks (with the odometry,
+    contact and path bookkeeping), both timed in the same ticks (SimQbo.wall_s), so
+    that the machine's moods do not come between them."""
+    world, robot = _robot_in(scenario)
+    ticks = max(1, steps // robot.steps_per_tick)
+    done = 0
+    while done < ticks:
+        for linear, angular, seconds in SOLVER_DRIVES["drive into the obstacle"]:
+            robot.set_base_velocity(linear, angular)
+            for _ in range(min(ticks - done, round(seconds / robot.control_period_s))):
+                robot.tick()
+                done += 1
+    world.close()
+    stepped = ticks * robot.steps_per_tick
+    physics, bookkeeping = robot.wall_s["physics"], robot.wall_s["bookkeeping"]
+    return stepped / physics, stepped / (physics + bookkeeping)
+
+
 def bench_body() -> list[Row]:
-    """Physics steps/s and real-time factor in experiment 1's world; camera ms per image."""
+    """Physics steps/s in experiment 1's world, alone and in whole ticks; the real-time
+    factor; camera ms per image."""
 
     from sim.scenario_file import load_scenario
     from sim.world import PHYSICS_STEP_S
 
     scenario = load_scenario("experiment1")
-    rate = _physics_steps_per_s(scenario, 60.0)
-    ceiling = machine_pace(60.0)
-    rtf = rate * PHYSICS_STEP_S
-    rows = [Row("body", "physics, robot alone on the floor", ceiling, "steps/s"),
-            Row("body", "physics, experiment 1 world", rate, "steps/s", "", rate / ceiling),
-            Row("body", "real-time factor, experiment 1", rtf, "x real time", ">= 30",
-                None, rtf >= 30)]
+    steps = round(60.0 / PHYSICS_STEP_S)
+    alone, ticked = stepping_rates(scenario, steps)
+    rtf = alone * PHYSICS_STEP_S
+    rows = [Row("body", "physics alone, experiment 1 world", alone, "steps/s"),
+            Row("body", "whole ticks (+ odometry, contacts, path)", ticked, "steps/s",
+                ">= 1/1.05 of physics alone", ticked / alone, ticked / alone >= 1 / 1.05),
+            Row("body", "real-time factor, physics alone", rtf, "x real time", ">= 30",
+                None, rtf >= 30),
+            Row("body", "physics, robot alone on the floor (the pace)", machine_pace(20.0),
+                "steps/s", "", None)]
     world, robot = _robot_in(scenario)
     view, projection = robot.eye_matrices()
     for width, height, goal in ((160, 120, 5.0), (320, 240, None)):

@@ -1,5 +1,6 @@
-"""`--part protocol`: decision cycles per second over the wire, against a bare swipl ping-
-pong (the ceiling).
+"""`--part protocol`: decision cycles per second over the wire: decide.pl (through pyswip
+and swipl) against the least client that speaks the protocol as it does
+(prolog/minimal_client.pl, its ceiling), and a bare swipl ping-pong (the wire's).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from server.wire.serving import EpisodeThread
 from sim.host.quiet import silenced
 
 PINGPONG_PL = REPO / "prolog" / "pingpong.pl"
+MINIMAL_CLIENT_PL = REPO / "prolog" / "minimal_client.pl"
 
 
 # Fig. 4's first block, and a look that alternates so that both branches of
@@ -34,6 +36,12 @@ def _decision_cycles_per_s(run_client: Callable[[str, int], None], cycles: int) 
             silenced(1):
         run_client(*served.address)  # decide.pl logs six lines a cycle (swipl inherits)
     return cycles / (executor.finished_s - executor.first_sensed_s)
+
+
+def run_minimal(host: str, port: int) -> None:
+    """prolog/minimal_client.pl in a swipl child, to its end."""
+    subprocess.run(["swipl", "-q", "-g", f"minimal_client('{host}', {port})", "-t", "halt",
+                    str(MINIMAL_CLIENT_PL)], check=True, timeout=120)
 
 
 def _pingpong_round_trips_per_s(round_trips: int) -> float:
@@ -58,13 +66,28 @@ def _pingpong_round_trips_per_s(round_trips: int) -> float:
     return round_trips / elapsed
 
 
-def bench_protocol(cycles: int = 20000) -> list[Row]:
-    """Decision cycles per second (block, looking_Qbo, reply, operator) vs ping-pong."""
-    ceiling = _pingpong_round_trips_per_s(2 * cycles) / 2  # a cycle is two round trips
-    rows = [Row("protocol", "ping-pong ceiling (2 round trips)", ceiling, "cycles/s")]
-    for name, client in (("swipl", run_swipl), ("pyswip", run_pyswip)):
-        rate = _decision_cycles_per_s(client, cycles)
-        rows.append(Row("protocol", f"decide.pl via {name}", rate, "cycles/s",
-                        ">= 10000 and >= 0.5 of ceiling", rate / ceiling,
-                        rate >= 10000 and rate / ceiling >= 0.5))
+def bench_protocol(cycles: int = 20000, rounds: int = 5) -> list[Row]:
+    """Decision cycles per second (block, looking_Qbo, reply, operator): decide.pl via
+    pyswip and via swipl against the minimal client, `rounds` runs of each alternated
+    (the order turned each round, so that all three see the same machine), medians;
+    the bare ping-pong beside them."""
+    import statistics
+
+    clients = {"minimal client (swipl)": run_minimal, "decide.pl via pyswip": run_pyswip,
+               "decide.pl via swipl": run_swipl}
+    rates: dict[str, list[float]] = {name: [] for name in clients}
+    for i in range(rounds):
+        for name in list(clients) if i % 2 == 0 else reversed(clients):
+            rates[name].append(_decision_cycles_per_s(clients[name], cycles))
+    medians = {name: statistics.median(values) for name, values in rates.items()}
+    ceiling = medians["minimal client (swipl)"]
+    wire = _pingpong_round_trips_per_s(2 * cycles) / 2  # a cycle is two round trips
+    rows = [Row("protocol", "ping-pong, the wire alone (2 round trips)", wire, "cycles/s"),
+            Row("protocol", f"minimal client (swipl), median of {rounds}", ceiling, "cycles/s",
+                "", ceiling / wire)]
+    for name in ("decide.pl via pyswip", "decide.pl via swipl"):
+        rate = medians[name]
+        rows.append(Row("protocol", f"{name}, median of {rounds}", rate, "cycles/s",
+                        ">= 0.85 of the minimal client", rate / ceiling,
+                        rate / ceiling >= 0.85))
     return rows

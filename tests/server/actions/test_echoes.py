@@ -11,8 +11,13 @@ import numpy as np
 from server.actions.atomic import forward_qbo, scan
 from server.actions.clearance import TURN_MARGIN_M, reverse_before_turning
 from server.actions.echoes import (
+    CARVE_HALF_CONE_DEG,
+    CARVE_MARGIN_M,
     EchoMemory,
     Reading,
+    _arc_points,
+    _looked_through,
+    _sonar_rays,
     arcs,
     corridor_hits,
     in_outline,
@@ -52,6 +57,32 @@ def test_a_scan_pictures_a_box_where_it_is_not_across_the_cones():
 def _readings_of_a_wall(count: int, range_m: float) -> list[Reading]:
     return [Reading(0.0, 0.0, heading, (range_m, range_m), 1.0)
             for heading in np.linspace(-5.0, 5.0, count)]
+
+
+def _looked_through_pair_by_pair(points, origins, axes, ranges) -> np.ndarray:
+    """The carving's definition, every (point, reading) pair tested exactly."""
+    dx = points[:, None, 0] - origins[None, :, 0]
+    dy = points[:, None, 1] - origins[None, :, 1]
+    off_axis = np.abs((np.arctan2(dy, dx) - axes[None, :] + np.pi) % (2 * np.pi) - np.pi)
+    through = (off_axis <= math.radians(CARVE_HALF_CONE_DEG)) \
+        & (np.hypot(dx, dy) < ranges[None, :] - CARVE_MARGIN_M)
+    return through.sum(axis=1)
+
+
+def test_the_carving_counts_what_testing_every_pair_counts():
+    box = Box(0.8, 0.2, (0.3, 0.6, 0.4))
+    world, robot = make_robot(0.0, obstacles=[box, Box(-0.3, -0.7, (0.5, 0.2, 0.4))])
+    rays = _sonar_rays(scan(robot))
+    world.close()
+    rng = np.random.default_rng(7)
+    # a scan's own candidates, points on the cones' edges and all about (the cut's margins)
+    edges = [rays[0] + r * np.stack([np.cos(rays[1] + s), np.sin(rays[1] + s)], axis=1)
+             for r in (0.3, 1.0) for s in (-math.radians(CARVE_HALF_CONE_DEG), 0.0)]
+    for points in (arcs([]), np.concatenate([arcs([]), _arc_points(*rays)]), *edges,
+                   rng.uniform(-3, 3, (3000, 2)), rays[0]):
+        fast, exact = _looked_through(points, *rays), _looked_through_pair_by_pair(points, *rays)
+        assert fast.tolist() == exact.tolist(), \
+            f"{int((fast != exact).sum())} of {len(points)} points counted differently"
 
 
 def test_one_missed_echo_does_not_erase_what_others_saw():
