@@ -71,12 +71,9 @@ connect_attempts(10, 0.5).
 %   connection's streams, which are closed however Goal ends.  Succeeds
 %   when Goal succeeds or the server ends the episode in the middle of a
 %   looking_Qbo reply (qbo_end_of_episode).
-%
-%   During the episode user_output (the program's log) is fully buffered
-%   and flushed whenever the program waits on the server (qbo_look/4) or
-%   sends it an operator (qbo_send/2), so that the log is out before the
-%   robot acts: line buffering made each log line a system call, a third
-%   of decide.pl's time a decision cycle (`qbo bench --part protocol`).
+%   The log (user_output) is fully buffered meanwhile, flushed as the
+%   program waits (qbo_look/4) or acts (qbo_send/2): a system call a log
+%   line was a third of decide.pl's cost (`qbo bench --part protocol`).
 qbo_episode(Host, Port, Goal) :-
     qbo_connect(Host, Port, In, Out),
     prompt(_, ''),
@@ -84,10 +81,8 @@ qbo_episode(Host, Port, Goal) :-
     setup_call_cleanup(
         set_stream(user_output, buffer(full)),
         catch(call(Goal, In, Out), qbo_end_of_episode, true),
-        ( flush_output(user_output),
-          set_stream(user_output, buffer(Buffering)),
-          qbo_close(In, Out)
-        )).
+        ( flush_output(user_output), set_stream(user_output, buffer(Buffering)),
+          qbo_close(In, Out) )).
 
 %!  qbo_connect(+Host, +Port, -In, -Out) is det.
 %
@@ -132,11 +127,7 @@ connect(Host, Port, Tries, Pause, I, O) :-
 %   for qbo_read_block/2 (its first block is longer than 5 characters).
 busy(In) :-
     catch(peek_string(In, 5, Start), error(_, _), fail),
-    (   Start == "busy\n"
-    ;   Start == "busy"                    % without its newline: the end of stream
-    ;   Start == "busy\r"
-    ),
-    !.
+    memberchk(Start, ["busy\n", "busy\r", "busy"]).  % the last: the end of the stream
 
 %!  error_text(+Error, -Text) is det.
 error_text(socket_error(_, Text), Text) :- !.
@@ -386,8 +377,7 @@ qbo_run(Goal, Kind, Error) :-
           ->  Kind = ok, Error = ''
           ;   Kind = failed, qbo_error_message(goal_failed(Goal), Error)
           ),
-          E,
-          ( qbo_error_kind(E, Kind), qbo_error_message(E, Error) )).
+          E, ( qbo_error_kind(E, Kind), qbo_error_message(E, Error) )).
 
 %!  qbo_main(:Goal) is det.
 %
@@ -397,11 +387,8 @@ qbo_run(Goal, Kind, Error) :-
 %   exit status, not from the text.
 qbo_main(Goal) :-
     catch(( call(Goal) -> true ; throw(goal_failed(Goal)) ),
-          E,
-          ( print_message(error, E),
-            qbo_error_kind(E, Kind),
-            exit_status(Kind, Status),
-            halt(Status) )).
+          E, ( print_message(error, E),
+               qbo_error_kind(E, Kind), exit_status(Kind, Status), halt(Status) )).
 
 %!  exit_status(?Kind, ?Status) is nondet.
 %

@@ -21,7 +21,13 @@ from pathlib import Path
 from server.actions.summary import MissionSummary, Summary, read_summary
 from server.ros.client.options import RosOptions
 from server.serve import LISTENING, ServeOptions
-from server.wire.decision_client import DECIDE_PL, DecisionProgramError, run_pyswip, run_swipl
+from server.wire.decision_client import (
+    DECIDE_PL,
+    DecisionProgramError,
+    load_program,
+    run_pyswip,
+    run_swipl,
+)
 from server.wire.handshake import await_handshake
 from sim.errors import SetupError
 from sim.host.tee import tee_stdout
@@ -68,6 +74,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     said.start()
     interrupted = False
     try:
+        if client == "pyswip":  # SWI-Prolog and the program load while the server starts
+            load_program(program)
         said_so = await_handshake(ready_read)
         if said_so is None or "error" in said_so:  # it could not serve (a scenario, ROS)
             code = server.wait()

@@ -21,7 +21,6 @@ from server.ros.client.options import RosOptions
 from server.ros.errors import RobotLost  # imports no ROS
 from server.wire.handshake import Handshake
 from server.wire.listener import ActionServer, ServerError, is_loopback
-from server.wire.serving import MissionGoals, serve_episode
 from server.wire.transcript import Transcript, transcript_name
 from sim.bodies import BodySpec
 from sim.errors import RecordError, UsageError
@@ -128,7 +127,10 @@ class _Server:
     """One `qbo serve`: its listener, its missions, their records and viewers."""
 
     def __init__(self, scenario: Scenario, recognizer, options: ServeOptions, session):
+        # here, not at the top: `qbo run` imports this module for ServeOptions only, and
+        # starts its server sooner without numpy and the actions (0.12 s)
         from server.actions.picture_queue import PictureQueue
+        from server.wire.serving import MissionGoals
 
         self.scenario, self.recognizer, self.options = scenario, recognizer, options
         self.session, ros = session, options.ros
@@ -187,6 +189,8 @@ class _Server:
                     None if folder is None else folder / transcript_name(scenario.goals,
                                                                          executor.goal_index),
                     executor.robot_time_s, listener=None if recorder is None else recorder.wire)
+            from server.wire.serving import serve_episode
+
             result = serve_episode(conn, executor, transcript,
                                    max_decisions=scenario.limits.max_decisions,
                                    idle_timeout_s=self.options.idle_timeout_s)

@@ -5,6 +5,7 @@ does not import matplotlib, which only the drawing process loads.
 
 from __future__ import annotations
 
+import atexit
 import multiprocessing
 import os
 import pickle
@@ -22,6 +23,10 @@ def _start_drawing(parent_pid: int) -> None:
     """The drawing process's start: it leaves Ctrl-C to its parent, ends with it, and
     loads matplotlib while the first run goes on."""
     ignore_ctrl_c_and_end_with_parent(parent_pid)
+    # its end, once the pool lets it go: at once, not after the interpreter's teardown
+    # of matplotlib (0.13-0.17 s the server waited for it): every picture it drew is
+    # written whole and renamed into place by then (sim/host/files.py)
+    atexit.register(os._exit, 0)
     import server.actions.pictures  # noqa: F401
 
 

@@ -90,10 +90,11 @@ def program_goal(host: str, port: int, goals: Sequence[str] = ()) -> str:
     return f"(current_predicate(mission/3) -> {mission} ; {', '.join([top] * len(goals))})"
 
 
-def _loaded_module(program: Path):
-    """Prolog, with the program loaded (once per process: Prolog knows which files it
-    has loaded), and the program's module.  Nothing is imported into `user`: decide.pl
-    and beliefs.pl both export top/2."""
+def load_program(program: Path):
+    """Prolog (pyswip's), with the program loaded (once per process: Prolog knows which
+    files it has loaded), and the program's module.  Nothing is imported into `user`:
+    decide.pl and beliefs.pl both export top/2.  `qbo run` calls it while its server
+    starts; run_pyswip finds it done."""
     from pyswip import Prolog  # imported here: loading libswipl costs ~50 ms
 
     path, wire = (str(file).replace("'", "\\'") for file in (program, QBO_WIRE_PL))
@@ -113,7 +114,7 @@ def run_pyswip(host: str, port: int, *, program: Path = DECIDE_PL,
                goals: Sequence[str] = ()) -> None:
     """Run the scenario's goals (program_goal's) in this process through pyswip; never
     halts Prolog."""
-    prolog, module = _loaded_module(program)
+    prolog, module = load_program(program)
     top = f"qbo_wire:qbo_run({module}:{top_goal(host, port)}, Kind, Error)"
     if len(goals) <= 1:
         _query(prolog, top)

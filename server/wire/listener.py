@@ -53,7 +53,7 @@ class ActionServer:
             raise ServerError(f"cannot listen on {host}:{port}: {why}") from exc
         self._listening.listen(8)
         self.address: tuple[str, int] = self._listening.getsockname()
-        self._waiting: queue.Queue[socket.socket] = queue.Queue()
+        self._waiting: queue.Queue[socket.socket | None] = queue.Queue()
         self._active = threading.Event()
         self._closed = threading.Event()
         self._acceptor = threading.Thread(target=self._accept_forever, daemon=True,
@@ -79,9 +79,11 @@ class ActionServer:
             self.close()
 
     def close(self) -> None:
-        """Stop listening; a serve() waiting for its next client returns (any thread)."""
+        """Stop listening; a serve() waiting for its next client returns (any thread) at
+        once: the None queued behind any client accepted before wakes it."""
         self._closed.set()
         self._listening.close()
+        self._waiting.put(None)
 
     def __enter__(self) -> ActionServer:
         return self
@@ -93,8 +95,8 @@ class ActionServer:
         """The next accepted client; None once closed with no client left waiting (one
         accepted before close() is still served: it connected to a listening server)."""
         while True:
-            try:  # a timeout, so that KeyboardInterrupt and close() are seen while waiting
-                return self._waiting.get(timeout=0.2)
+            try:  # a timeout, so that a KeyboardInterrupt is seen while waiting
+                return self._waiting.get(timeout=0.2)  # None: closed
             except queue.Empty:
                 if self._closed.is_set():
                     return None
