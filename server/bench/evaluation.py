@@ -10,13 +10,15 @@ from pathlib import Path
 from server.bench.rows import Row
 
 
-def _evaluate_or_stop(jobs_list, out: Path, engine: str = "local") -> dict:
-    """An evaluation with 2 workers; Ctrl-C stops the benchmark, not just this evaluation
-    (evaluate() turns it into an interrupted record and returns)."""
+def _evaluate_or_stop(jobs_list, out: Path, engine: str = "local", jobs: int = 2,
+                      pictures: bool = False) -> dict:
+    """An evaluation with `jobs` workers (and its plots, with `pictures`); Ctrl-C stops the
+    benchmark, not just this evaluation (evaluate() turns it into an interrupted record
+    and returns)."""
     from server.evaluation.harness import EvalOptions, evaluate
 
-    summary = evaluate(jobs_list, out, EvalOptions(jobs=2, pictures=False, engine=engine),
-                       progress=None)
+    summary = evaluate(jobs_list, out, EvalOptions(jobs=jobs, pictures=pictures,
+                                                   engine=engine), progress=None)
     if summary["interrupted"]:
         raise KeyboardInterrupt
     return summary
@@ -117,20 +119,38 @@ def bench_scaling() -> list[Row]:
 
 
 def bench_suite(n: int = 100) -> list[Row]:
-    """A whole `paper` suite (n static worlds) with 2 workers, on each engine in turn."""
+    """A whole `paper` suite (n static worlds, plots drawn) with 2 workers, on each engine
+    in turn, and with 1 on the local pool: the wall time against its ceiling, the runs' own wall
+    times (summary.json's, the episodes) shared by the workers, and 2 workers over 1."""
     import tempfile
 
     from server.evaluation.cluster import ENGINES
     from server.evaluation.harness import plan_jobs
 
     jobs_list = plan_jobs(["static"], n, 1, ["paper"], [1.0])
-    rows = []
-    for engine in ENGINES:
+    rows, walls = [], {}
+    for engine, jobs in [(engine, 2) for engine in ENGINES] + [("local", 1)]:
         with tempfile.TemporaryDirectory() as tmp:
             started = time.perf_counter()
-            summary = _evaluate_or_stop(jobs_list, Path(tmp), engine=engine)
-            wall = time.perf_counter() - started
+            summary = _evaluate_or_stop(jobs_list, Path(tmp), engine=engine, jobs=jobs,
+                                        pictures=True)  # as `qbo eval` draws them
+            wall = walls[engine, jobs] = time.perf_counter() - started
+            runs_s = sum(float(row["wall_time_s"]) for row in _rows(Path(tmp)))
         reached = summary["table"][0]["reached"]
-        rows.append(Row("suite", f"{engine}: {n} paper runs, 2 workers ({reached} reached)",
-                        wall, "s wall", "<= 300", None, wall <= 300))
+        ceiling = runs_s / jobs
+        rows += [Row("suite", f"{engine}: {n} paper runs, {jobs} worker(s) ({reached} reached)",
+                     wall, "s wall", "<= 300" if jobs == 2 else "", None,
+                     wall <= 300 if jobs == 2 else None),
+                 Row("suite", f"  {engine}, {jobs}: the runs' own wall times / {jobs}", ceiling,
+                     "s wall", "wall <= 1.15 x this", wall / ceiling, wall <= 1.15 * ceiling)]
+    speedup = walls["local", 1] / walls["local", 2]
+    rows.append(Row("suite", "local: 2 workers over 1", speedup, "x", ">= 1.9", None,
+                    speedup >= 1.9))
     return rows
+
+
+def _rows(out: Path) -> list[dict]:
+    import csv
+
+    with (out / "results.csv").open() as results:
+        return list(csv.DictReader(results))

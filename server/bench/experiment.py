@@ -1,5 +1,6 @@
-"""`--part experiment` and `--part mcap`: `qbo run experiment1` from command to exit, and
-what its MCAP file costs.
+"""`--part experiment` and `--part mcap`: `qbo run experiment1` from command to exit
+against its episode and the episode against its physics alone, and what its MCAP file
+costs.
 """
 
 from __future__ import annotations
@@ -11,23 +12,54 @@ from server.bench.rows import Row
 from server.bench.runs import run_scenario
 
 
-def bench_experiment() -> list[Row]:
-    """`qbo run experiment1` from the command to exit: wall time, real-time factor, split."""
+def bench_experiment(runs: int = 5) -> list[Row]:
+    """`qbo run experiment1` from the command to exit, `runs` times (medians): its wall
+    time against its episode's own (summary.json), the episode's real-time factor
+    against that of stepping its world alone for as many steps (the physics' own
+    ceiling, measured after each run), the episode's wall time split."""
+    import statistics
     import tempfile
 
+    from server.bench.body import stepping_rates
+    from sim.scenario_file import load_scenario
+    from sim.world import PHYSICS_STEP_S
+
+    scenario = load_scenario("experiment1")
+    commands, summaries, alone = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        wall, _ = run_scenario("experiment1", tmp)
-        summary = read_summary(Path(tmp))
-    rtf = summary.robot_time_s / wall
-    rows = [Row("experiment", "make run-experiment1, command to exit", wall, "s wall", "<= 15",
-                None, wall <= 15),
-            Row("experiment", "real-time factor, command to exit", rtf, "x real time", ">= 20",
-                None, rtf >= 20),
-            Row("experiment", "start-up and pictures (outside the episode)",
-                wall - summary.wall_time_s, "s wall")]
+        for i in range(runs):
+            wall, _ = run_scenario("experiment1", f"{tmp}/{i}")
+            commands.append(wall)
+            summaries.append(read_summary(Path(tmp) / str(i)))
+            steps = round(summaries[-1].robot_time_s / PHYSICS_STEP_S)
+            alone.append(stepping_rates(scenario, steps)[0])
+    median = statistics.median
+    episode = median(s.wall_time_s for s in summaries)
+    command = median(commands)
+    robot_s = summaries[0].robot_time_s  # the same run every time (deterministic)
+    steps = round(robot_s / PHYSICS_STEP_S)
+    split = {name: median(s.wall_time_split_s[name] for s in summaries)
+             for name in summaries[0].wall_time_split_s}
+    ticks = split["physics"] + split["bookkeeping"]
+    ceiling_rtf = median(alone) * PHYSICS_STEP_S
+    rtf = robot_s / episode
+    rows = [Row("experiment", f"make run-experiment1, command to exit, median of {runs}",
+                command, "s wall", "<= 1.3 x the episode", command / episode,
+                command <= 1.3 * episode),
+            Row("experiment", "  its episode (summary.json's wall time)", episode, "s wall"),
+            Row("experiment", "  outside the episode: start-up, pictures, exit",
+                command - episode, "s wall"),
+            Row("experiment", "physics alone, the episode's world and steps", ceiling_rtf,
+                "x real time"),
+            Row("experiment", "the episode's real-time factor", rtf, "x real time",
+                ">= 40 and >= 0.8 of physics alone", rtf / ceiling_rtf,
+                rtf >= 40 and rtf / ceiling_rtf >= 0.8),
+            Row("experiment", "the episode's ticks against physics alone", ticks, "s wall",
+                "<= 1.05 x physics alone", ticks / (steps / median(alone)),
+                ticks <= 1.05 * steps / median(alone))]
     rows += [Row("experiment", f"  in the episode: {name.replace('_', ' ')}", seconds, "s wall",
-                 "", seconds / summary.wall_time_s)
-             for name, seconds in summary.wall_time_split_s.items()]
+                 "", seconds / episode)
+             for name, seconds in split.items()]
     return rows
 
 
