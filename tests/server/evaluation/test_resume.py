@@ -37,7 +37,8 @@ def test_killed_three_times_it_ends_as_one_that_never_stopped(tmp_path):
     whole = _eval(tmp_path / "whole")
     assert whole.returncode == 0, whole.stderr[-2000:]
     out = tmp_path / "killed"
-    moments = random.Random(41).sample([3.0, 5.0, 7.0, 9.0, 11.0], 3)
+    # seconds after the start: the whole plan takes about 8 (start-up, then runs ending)
+    moments = random.Random(41).sample([2.0, 3.0, 4.0, 5.0, 6.0], 3)
     said = []
     for moment in moments:
         started = subprocess.Popen([sys.executable, "-m", "server.cli", *PLAN, "--out",

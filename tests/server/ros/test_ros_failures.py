@@ -13,7 +13,6 @@ import pytest
 
 from tests.support.mcap_files import read_mcap
 from tests.support.ros_runs import (
-    PACE,
     QBO,
     REPO,
     ProcessWatch,
@@ -101,15 +100,16 @@ def test_a_node_that_dies_in_the_middle_of_a_run_leaves_a_whole_record(tmp_path)
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.xdist_group("ros")
 def test_a_master_lost_in_the_middle_of_a_run_leaves_a_whole_record(tmp_path):
     """Topics are peer to peer: with its master killed the run goes on (rospy warns
     that its registrations are out of sync) and ends as it would have, its record whole
     and its exit code its outcome's.  (A topic registered mid-run, the camera's at the
-    first look, hung it: rospy retries a registration for ever in the caller's thread.)"""
+    first look, hung it: rospy retries a registration for ever in the caller's thread.)
+    In lockstep, whose requests, replies and images are topics as a free run's are: no
+    load changes it, so it needs no turn of the "ros" group's (49 s paced at 2x)."""
     out = tmp_path / "run"
-    run = subprocess.Popen([*QBO, "run", "experiment1", "--robot", "ros", *PACE, "--out",
-                            str(out), "--no-pictures"], cwd=REPO, env=ros_env(),
+    run = subprocess.Popen([*QBO, "run", "experiment1", "--robot", "ros", "--lockstep",
+                            "--out", str(out), "--no-pictures"], cwd=REPO, env=ros_env(),
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     watch = ProcessWatch(run)
     try:
