@@ -43,6 +43,12 @@ from sim.qbo import CONTROL_PERIOD_S
 from sim.robot import Odometry
 from sim.truth import TruthLog
 
+PROBE_S = 0.5  # wall seconds the first `sense` waits for its reply before it is sent again
+
+
+class _NoReply(RobotLost):
+    """A request's reply did not come in time."""
+
 
 class LockstepChannel:
     """Requests to a lockstep node, each answered by one reply, one at a time."""
@@ -63,6 +69,21 @@ class LockstepChannel:
                 raise RobotLost(f"no lockstep node on this ROS master after {silence_s:g} s "
                                 f"(nothing on {SIM_LOCKSTEP_REPLY}): start it with --lockstep")
             time.sleep(0.005)
+        # Connected on this side is not yet connected on the node's: rospy counts a
+        # connection once its own end has the handshake, and a request or a reply sent
+        # before the other end has it is lost (CI, a loaded machine: the first `sense`
+        # went unanswered for 10 s).  So `sense`, which changes nothing on the node (no
+        # command, no tick), is asked until one is answered; the late replies dropped.
+        while True:
+            try:
+                self.ask("sense", (0.0, 0.0), None, False, wait_s=PROBE_S)
+                break
+            except _NoReply:
+                if time.monotonic() > give_up:
+                    raise RobotLost(f"the lockstep node did not answer within {silence_s:g} s"
+                                    " (it stopped?)") from None
+        with self._lock:
+            self._replies.clear()
 
     def _on_reply(self, message: String) -> None:
         reply = decode_reply(message.data)
@@ -71,22 +92,23 @@ class LockstepChannel:
             self._lock.notify_all()
 
     def ask(self, do: str, velocity: tuple[float, float], head: tuple[float, float] | None,
-            begin_action: bool) -> LockstepReply:
-        """Send one request and return the node's reply to it."""
+            begin_action: bool, wait_s: float | None = None) -> LockstepReply:
+        """Send one request and return the node's reply to it; RobotLost when none comes
+        within silence_s (_NoReply, a RobotLost, within `wait_s` when given)."""
         with self._lock:
             self._seq += 1
             seq = self._seq
         self._requests.publish(String(encode(LockstepRequest(seq, do, velocity, head,
                                                              begin_action))))
-        give_up = time.monotonic() + self.silence_s
+        give_up = time.monotonic() + (self.silence_s if wait_s is None else wait_s)
         with self._lock:
             while seq not in self._replies:
                 if rospy.is_shutdown():
                     raise RobotLost("ROS shut down")
                 if time.monotonic() > give_up:
-                    raise RobotLost(f"the lockstep node did not answer {do!r} "
-                                    f"within {self.silence_s:g} s (it stopped?)")
-                self._lock.wait(0.1)
+                    raise _NoReply(f"the lockstep node did not answer {do!r} "
+                                   f"within {self.silence_s:g} s (it stopped?)")
+                self._lock.wait(min(0.1, wait_s or 0.1))
             reply = self._replies.pop(seq)
         if reply.error is not None:
             raise RosError(f"the lockstep node refused a request: {reply.error}")
