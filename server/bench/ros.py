@@ -95,9 +95,11 @@ def bench_ros(seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> list[Row]:
     rows += [Row("ros", "lockstep runs with the decisions and events of --robot sim", exact,
                  f"of {len(seeds) * 2}", "all", None, exact == len(seeds) * 2),
              Row("ros", "lockstep, real-time factor in the episode (median, experiments 1-2)",
-                 rtf("lockstep", False, both), "x real time", ">= 10",
+                 rtf("lockstep", False, both), "x real time",
+                 ">= 10 and >= 0.7 of --robot sim",
                  rtf("lockstep", False, both) / rtf("sim", False, both),
-                 rtf("lockstep", False, both) >= 10)]
+                 rtf("lockstep", False, both) >= 10
+                 and rtf("lockstep", False, both) >= 0.7 * rtf("sim", False, both))]
     return rows
 
 
