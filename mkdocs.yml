@@ -37,6 +37,7 @@ nav:
       - Evaluate programs: tutorials/evaluate.md
       - Evaluate on a Dask cluster: tutorials/cluster.md
       - Look at a run in Foxglove: tutorials/foxglove.md
+      - Drive the worlds from Gymnasium: tutorials/gymnasium.md
       - The simulated Q.bo over ROS: tutorials/ros.md
       - Drive a real Q.bo: tutorials/real-qbo.md
   - Concepts:

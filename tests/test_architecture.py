@@ -21,6 +21,7 @@ ALLOWED = {
     "server.foxglove": {"server.foxglove", "server.actions", "sim", "classifier"},
     # the robot over ROS: a body for the actions' missions, made from the top level
     "server.ros": {"server.ros", "sim"},
+    "server.gym": {"server.gym", "server.actions", "sim", "classifier"},
     "classifier": {"classifier", "sim"},
     "sim": {"sim"},
     # the machine's helpers (atomic files, process lifetime, stops, quiet, cores, machine)

@@ -17,6 +17,7 @@ from pathlib import Path
 from server.bench.body import bench_body, bench_eye, bench_solver
 from server.bench.evaluation import bench_evaluation, bench_scaling, bench_suite
 from server.bench.experiment import bench_experiment, bench_mcap
+from server.bench.gym import bench_gym
 from server.bench.listener import bench_listener
 from server.bench.protocol import bench_protocol
 from server.bench.ros import bench_ros, bench_ros_attached, bench_ros_loaded, bench_ros_viewer
@@ -39,6 +40,7 @@ PARTS: dict[str, Callable[[], list[Row]]] = {
     "eval": bench_evaluation,
     "scaling": bench_scaling,
     "suite": bench_suite,
+    "gym": bench_gym,
 }
 
 

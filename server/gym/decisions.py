@@ -1,0 +1,107 @@
+"""`qbo/Decisions-v0`: the paper's level, one atomic action a step.
+
+A step is one operator of docs/reference/protocol.md from a fixed menu (MENU: looking_Qbo,
+none, and forward_Qbo / search_Qbo toward the last sighting or at fixed turns from the
+heading).  The observation is what the action server sends a decision program: the
+sensor block (direction, X, Y in the odometry frame, the obstacle flag) and the last
+look's two lines (found, the target's direction), as numbers.  Reward: REACHED_REWARD
+on reaching the target, COLLISION_COST for each thing the body begins to touch,
+STEP_COST a step.  Terminated once the executor ends the goal reached; truncated when
+its decision or robot-time budget is out (and by TimeLimit, server/gym/__init__.py).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from server.actions.executor import EndStatus, Operator, OperatorName, SensorBlock, act
+from server.gym.worlds import EpisodeWorld
+
+# (operator, direction): "sighting" is the last look's direction (the heading if it saw
+# nothing), a number the heading plus that many degrees
+TURNS_DEG = (-90.0, -45.0, -20.0, 0.0, 20.0, 45.0, 90.0)
+MENU: tuple[tuple[str, str | float | None], ...] = (
+    (OperatorName.LOOKING, None), (OperatorName.NONE, None),
+    (OperatorName.FORWARD, "sighting"), (OperatorName.SEARCH, "sighting"),
+    *((OperatorName.FORWARD, turn) for turn in TURNS_DEG),
+    *((OperatorName.SEARCH, turn) for turn in TURNS_DEG))
+REACHED_REWARD = 1.0
+COLLISION_COST = 0.5
+STEP_COST = 0.01
+# direction, X, Y, obstacle, found, target direction; the floor is 300 m across
+_LOW = np.array([-180.0, -150.0, -150.0, 0.0, 0.0, -180.0], dtype=np.float64)
+_HIGH = np.array([180.0, 150.0, 150.0, 1.0, 1.0, 180.0], dtype=np.float64)
+
+
+class DecisionsEnv(gym.Env):
+    """Decisions in the worlds of `suite` (static or dynamic) at disturbance `noise`."""
+
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, suite: str = "static", noise: float = 1.0,
+                 render_mode: str | None = None):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.render_mode = render_mode
+        self.action_space = spaces.Discrete(len(MENU))
+        self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float64)
+        self._world = EpisodeWorld(suite, noise)
+        self._block: SensorBlock | None = None
+        self._look = (0.0, 0.0)  # found, direction: the last look's (none yet: not found)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """The world `qbo eval --suite SUITE` builds for `seed` (without one, a seed drawn
+        from the environment's generator, itself seeded by the first seed given)."""
+        super().reset(seed=seed)
+        world_seed = seed if seed is not None else int(self.np_random.integers(1, 2**31))
+        self._block = self._world.start(world_seed).sense()
+        self._look = (0.0, 0.0)
+        self._collisions = 0
+        return self._observation(), {"seed": world_seed}
+
+    def step(self, action):
+        if self._block is None:
+            raise RuntimeError("step() before reset()")
+        operator, direction = MENU[int(action)]
+        executor = self._world.executor
+        if operator == OperatorName.LOOKING:
+            sighting = executor.looking_qbo()
+            self._look = (float(sighting.found), sighting.direction_deg)
+        else:
+            self._block = act(executor, Operator(operator, self._direction(direction)))
+            self._world.decisions += 1
+        collisions = self._world.collisions()
+        reward = -STEP_COST - COLLISION_COST * (collisions - self._collisions)
+        self._collisions = collisions
+        status = None if operator == OperatorName.LOOKING else executor.end_status()
+        if status is not None:
+            self._world.end(status)
+            reward += REACHED_REWARD if status == EndStatus.REACHED else 0.0
+        info = {"operator": operator, "status": status}
+        return (self._observation(), reward, status == EndStatus.REACHED,
+                status is not None and status != EndStatus.REACHED, info)
+
+    def render(self):
+        if self.render_mode == "rgb_array" and self._block is not None:
+            return self._world.eye_view()
+        return None
+
+    def close(self) -> None:
+        self._world.end(EndStatus.INTERRUPTED)
+
+    def _direction(self, direction: str | float | None) -> float | None:
+        if direction is None:
+            return None
+        heading = self._block.direction_deg
+        if direction == "sighting":
+            return self._look[1] if self._look[0] else heading
+        return heading + direction
+
+    def _observation(self) -> np.ndarray:
+        block = self._block
+        return np.clip(np.array([block.direction_deg, block.x_m, block.y_m,
+                                 float(block.obstacle), *self._look]), _LOW, _HIGH)

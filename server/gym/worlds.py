@@ -1,0 +1,51 @@
+"""What both environments share: the world of a seed, the executor on it, its end."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from server.actions.executor import EndStatus, EpisodeResult
+from server.actions.goal_executor import GoalExecutor
+from sim.generator import SUITES, random_scenario
+
+
+class EpisodeWorld:
+    """One environment's episodes: for each reset, a new world of the suite's seed and an
+    executor on it (no record written), finished when the next reset or close comes."""
+
+    def __init__(self, suite: str, noise: float):
+        if suite not in SUITES or suite == "mission":
+            raise ValueError(f"suite must be one of {[s for s in SUITES if s != 'mission']}, "
+                             f"not {suite!r}")
+        from classifier.recognizer import load_or_train
+
+        self.suite, self.noise = suite, noise
+        self.recognizer = load_or_train("svm")
+        self.executor: GoalExecutor | None = None
+        self.decisions = 0
+
+    def start(self, seed: int) -> GoalExecutor:
+        """The world `qbo eval` builds for `seed` of the suite, the robot settled on it."""
+        self.end(EndStatus.INTERRUPTED)
+        self.executor = GoalExecutor.start(random_scenario(seed, self.suite, self.noise),
+                                           self.recognizer, None)
+        self.decisions = 0
+        return self.executor
+
+    def end(self, status: EndStatus) -> None:
+        """Finish the executor of the present episode, if one runs (once)."""
+        if self.executor is not None and not self.executor.mission_over:
+            self.executor.finish(EpisodeResult(status, self.decisions))
+
+    def collisions(self) -> int:
+        """Things the body has begun to touch since the episode began (ground truth)."""
+        return len(self.executor.robot.truth.collisions)
+
+    def eye_view(self) -> np.ndarray:
+        """The left eye's view now, RGB, without the camera's noise (drawing none: a
+        render must not change the run)."""
+        from sim.robot import CAMERA_HEIGHT, CAMERA_WIDTH
+
+        robot = self.executor.robot
+        view, projection = robot.eye_matrices()
+        return self.executor.world.render(view, projection, CAMERA_WIDTH, CAMERA_HEIGHT)[0]
