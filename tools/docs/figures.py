@@ -47,6 +47,8 @@ PARAMETERS: dict[str, dict[str, str]] = {
     },
     "results/missions.md": {"(200 decisions": "sim/scenario.py: max_decisions, a goal's default"},
     "tutorials/evaluate.md": {"95 %": "server/evaluation/stats.py: wilson_interval's z"},
+    "tutorials/gymnasium.md": {"(200 decisions": "sim/scenario.py: max_decisions, a goal's "
+                               "default (server/gym/__init__.py: DECISION_STEPS)"},
     "results/ros.md": {"at 1×": "server/bench/ros.py: bench_ros_attached, a robot's own pace"},
 }
 
