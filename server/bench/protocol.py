@@ -1,6 +1,6 @@
 """`--part protocol`: decision cycles per second over the wire: decide.pl (through pyswip
 and swipl) against the least client that speaks the protocol as it does
-(prolog/minimal_client.pl, its ceiling), and a bare swipl ping-pong (the wire's).
+(prolog/bench_clients.pl's minimal_client/2, its ceiling), and a bare swipl ping-pong (the wire's).
 """
 
 from __future__ import annotations
@@ -17,8 +17,7 @@ from server.wire.replay import ReplayExecutor
 from server.wire.serving import EpisodeThread
 from sim.host.quiet import silenced
 
-PINGPONG_PL = REPO / "prolog" / "pingpong.pl"
-MINIMAL_CLIENT_PL = REPO / "prolog" / "minimal_client.pl"
+BENCH_CLIENTS_PL = REPO / "prolog" / "bench_clients.pl"  # pingpong/2, minimal_client/2
 
 
 # Fig. 4's first block, and a look that alternates so that both branches of
@@ -39,9 +38,9 @@ def _decision_cycles_per_s(run_client: Callable[[str, int], None], cycles: int) 
 
 
 def run_minimal(host: str, port: int) -> None:
-    """prolog/minimal_client.pl in a swipl child, to its end."""
+    """prolog/bench_clients.pl's minimal_client/2 in a swipl child, to its end."""
     subprocess.run(["swipl", "-q", "-g", f"minimal_client('{host}', {port})", "-t", "halt",
-                    str(MINIMAL_CLIENT_PL)], check=True, timeout=120)
+                    str(BENCH_CLIENTS_PL)], check=True, timeout=120)
 
 
 def _pingpong_round_trips_per_s(round_trips: int) -> float:
@@ -51,7 +50,7 @@ def _pingpong_round_trips_per_s(round_trips: int) -> float:
         listening.listen(1)
         host, port = listening.getsockname()
         child = subprocess.Popen(["swipl", "-q", "-g", f"pingpong('{host}', {port})",
-                                  "-t", "halt", str(PINGPONG_PL)])
+                                  "-t", "halt", str(BENCH_CLIENTS_PL)])
         conn, _ = listening.accept()
         with conn:
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
