@@ -89,6 +89,7 @@ class SimQbo:
                 str(URDF), [start.x, start.y, START_HEIGHT_M],
                 b.getQuaternionFromEuler([0, 0, math.radians(start.yaw_deg)]),
                 flags=p.URDF_USE_INERTIA_FROM_FILE)
+        world.robot_body = self.body
         joints = {b.getJointInfo(self.body, j)[1].decode(): j
                   for j in range(b.getNumJoints(self.body))}
         self.left_wheel, self.right_wheel = joints["left_wheel_joint"], joints["right_wheel_joint"]

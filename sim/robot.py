@@ -126,7 +126,8 @@ class MissionWorld(Protocol):
         """Put an obstacle into the world (an event's); its body (a PyBullet id, a name)."""
 
     def snapshot(self):
-        """A picture of the world for the record, or None where it renders elsewhere."""
+        """What a picture of the world now needs (sim/world.py's WorldPose, rendered by
+        the drawing process), or None where the world renders elsewhere (a ROS node)."""
 
     def close(self) -> None:
         """The world, and what it holds, released."""

@@ -86,6 +86,17 @@ class Light:
     specular: float = 0.05
 
 
+@dataclass(frozen=True)
+class WorldPose:
+    """The moving part of a world at one moment: its robot's base (PyBullet's centre of
+    mass pose) and joint positions (rad), and the obstacles events placed so far."""
+
+    base_position: tuple[float, float, float]
+    base_orientation: tuple[float, float, float, float]
+    joints: tuple[float, ...]
+    placed: tuple[Box, ...]
+
+
 class World:
     """A PyBullet world built from a scenario (headless unless `gui`)."""
 
@@ -105,6 +116,7 @@ class World:
         b.changeDynamics(self.floor, -1, lateralFriction=1.0)
         b.setCollisionFilterGroupMask(self.floor, -1, FLOOR_GROUP, -1)
         self.solid_ids: set[int] = set()  # solid_bodies() as a set, kept as bodies come
+        self.robot_body: int | None = None  # the robot's (sim/qbo.py sets it)
         # name -> body, in the scenario's order
         self.targets = {t.name: self._add_target(t) for t in scenario.targets}
         self.obstacles: list[tuple[int, Box, bool]] = []  # (body, box, placed by an event)
@@ -212,9 +224,22 @@ class World:
         mask = np.asarray(seg, dtype=np.int32).reshape(height, width) if segmentation else None
         return np.ascontiguousarray(rgb), mask
 
-    def snapshot(self, width: int = 480, height: int = 360,
-                 eye: tuple[float, float, float] | None = None,
-                 look_at: tuple[float, float, float] | None = None) -> np.ndarray:
+    def snapshot(self) -> WorldPose | None:
+        """What a third-person picture of the world now needs, to be rendered elsewhere
+        (sim/snapshots.py): the robot's pose and the obstacles placed so far; None
+        without a robot in it."""
+        if self.robot_body is None:
+            return None
+        b = self.bullet
+        position, orientation = b.getBasePositionAndOrientation(self.robot_body)
+        joints = tuple(state[0] for state in b.getJointStates(
+            self.robot_body, range(b.getNumJoints(self.robot_body))))
+        return WorldPose(position, orientation, joints,
+                         tuple(box for _, box, placed in self.obstacles if placed))
+
+    def picture(self, width: int = 480, height: int = 360,
+                eye: tuple[float, float, float] | None = None,
+                look_at: tuple[float, float, float] | None = None) -> np.ndarray:
         """A third-person picture: by default from behind and above the start, at the target."""
         start, target = self.scenario.robot, self.scenario.target
         if look_at is None:

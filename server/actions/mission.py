@@ -64,7 +64,7 @@ class Mission:
         self.recognition_s = 0.0
         self.goal_summaries: list[GoalSummary] = []  # one per goal ended
         self.final_summary: Summary | None = None  # set when the mission is over
-        self.snapshots: list[tuple[str, object]] = []
+        self.snapshots: list[str] = []  # the kinds of moment figure.png pictures, in order
         self.contacts_traced = 0  # robot.truth.contacts already written to the trace
         self.trace = None
         self._reserve: Reserve | None = None  # room kept for summary.json on its disk
@@ -142,7 +142,7 @@ class Mission:
                     path = list(self.robot.truth.path) if self.has_truth else []
                     self.pictures.draw(self.out_dir, self.scenario,
                                        [(box, placed) for _, box, placed in self.world.obstacles],
-                                       path, self.events, self.snapshots, status)
+                                       path, self.events, status)
         finally:
             if self._reserve is not None:
                 self._reserve.release()
@@ -178,12 +178,13 @@ class Mission:
         )
 
     def snapshot(self, key: str) -> None:
-        """A third-person picture for figure.png, once per kind of moment."""
-        if self.out_dir is not None and self.pictures is not None \
-                and key not in {k for k, _ in self.snapshots}:
-            picture = self.world.snapshot()
-            if picture is not None:  # None: the world renders elsewhere (a ROS node)
-                self.snapshots.append((key, picture))
+        """A third-person picture for figure.png, once per kind of moment: the world's
+        pose now, rendered by the drawing process while the run goes on."""
+        if self.out_dir is not None and self.pictures is not None and key not in self.snapshots:
+            pose = self.world.snapshot()
+            if pose is not None:  # None: the world renders elsewhere (a ROS node)
+                self.snapshots.append(key)
+                self.pictures.snapshot(self.out_dir, self.scenario, key, pose)
 
 
 

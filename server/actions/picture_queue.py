@@ -14,27 +14,50 @@ import tempfile
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sim.host.lifetime import children_ignore_ctrl_c, ignore_ctrl_c_and_end_with_parent
 from sim.scenario import Box, Scenario
 
+if TYPE_CHECKING:
+    from sim.world import WorldPose
+
 
 def _start_drawing(parent_pid: int) -> None:
     """The drawing process's start: it leaves Ctrl-C to its parent, ends with it, and
-    loads matplotlib while the first run goes on."""
+    loads matplotlib and PyBullet while the first run goes on."""
     ignore_ctrl_c_and_end_with_parent(parent_pid)
     # its end, once the pool lets it go: at once, not after the interpreter's teardown
     # of matplotlib (0.13-0.17 s the server waited for it): every picture it drew is
     # written whole and renamed into place by then (sim/host/files.py)
     atexit.register(os._exit, 0)
     import server.actions.pictures  # noqa: F401
+    import sim.snapshots  # noqa: F401
 
 
-def _draw_in_this_process(data_path: str) -> None:
-    """The drawing process's task."""
+# in the drawing process: each run's copy of its world and the snapshots rendered in it
+# so far, by the run's record folder, until its pictures are drawn
+_SNAPSHOTS: dict[str, tuple[object, list[tuple[str, object]]]] = {}
+
+
+def _render_in_this_process(run: str, scenario: Scenario, key: str, pose) -> None:
+    """A drawing process's task: one snapshot of a run (sim/snapshots.py)."""
+    from sim.snapshots import SnapshotWorld
+
+    if run not in _SNAPSHOTS:
+        _SNAPSHOTS[run] = (SnapshotWorld(scenario), [])
+    copy, taken = _SNAPSHOTS[run]
+    taken.append((key, copy.picture(pose)))
+
+
+def _draw_in_this_process(data_path: str, run: str) -> None:
+    """A drawing process's task: a run's pictures, with the snapshots rendered for it."""
     from server.actions.pictures import draw_record_from
 
-    draw_record_from(data_path)
+    copy, taken = _SNAPSHOTS.pop(run, (None, []))
+    if copy is not None:
+        copy.close()
+    draw_record_from(data_path, taken)
 
 
 class PictureQueue:
@@ -45,11 +68,13 @@ class PictureQueue:
     and the listener is free at once.  The process is started by `start` (or on the
     first picture) and stopped, by `close`, after every picture handed over is written.
 
-    The data goes through a file, and only its name through the pool's pipe: a snapshot
-    is 230 kB, and when the drawing process dies (killed, out of memory; a Ctrl-C no
-    longer can: it is born ignoring SIGINT) with the pipe full, Python 3.11's pool
-    never finishes shutting down (CPython gh-94777, fixed in 3.12): the server hung.
-    A pool whose process died is replaced at the next picture.
+    It renders the runs' snapshots too, each as it is taken (sim/snapshots.py), which
+    the run's own thread did at 50-60 ms each.  The data goes through a file and only
+    its name through the pool's pipe (a snapshot's pose is a few numbers): when the
+    drawing process dies (killed, out of memory; a Ctrl-C no longer can: it is born
+    ignoring SIGINT) with the pipe full, Python 3.11's pool never finishes shutting
+    down (CPython gh-94777, fixed in 3.12): the server hung.  A pool whose process died
+    is replaced at the next task; the snapshots it had rendered are lost with it.
     """
 
     def __init__(self):
@@ -67,23 +92,31 @@ class PictureQueue:
                     initializer=_start_drawing, initargs=(os.getpid(),))
                 self._pool.submit(int)  # a pool starts its process on the first task
 
+    def snapshot(self, out_dir: Path, scenario: Scenario, key: str, pose: WorldPose) -> None:
+        """Queue a snapshot of the run recorded in `out_dir` at one of its moments (`key`,
+        figure.png's caption), rendered from the world's `pose`; returns at once."""
+        self._submit(_render_in_this_process, str(out_dir), scenario, key, pose)
+
     def draw(self, out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
-             track: list, events: list[dict], snapshots: list[tuple[str, object]],
-             status: str) -> None:
-        """Queue one run's pictures (see draw_record); returns at once."""
-        self.start()
+             track: list, events: list[dict], status: str) -> None:
+        """Queue one run's pictures (see draw_record), with the snapshots queued for it
+        before; returns at once."""
         descriptor, data_path = tempfile.mkstemp(prefix="qbo-pictures-", suffix=".pickle")
         with os.fdopen(descriptor, "wb") as data:
-            pickle.dump((out_dir, scenario, obstacles, track, events, snapshots, str(status)),
+            pickle.dump((out_dir, scenario, obstacles, track, events, str(status)),
                         data, protocol=pickle.HIGHEST_PROTOCOL)
+        drawing = self._submit(_draw_in_this_process, data_path, str(out_dir))
+        self._pending.append((Path(data_path), out_dir, drawing))
+
+    def _submit(self, task, *args) -> Future:
+        self.start()
         try:
-            drawing = self._pool.submit(_draw_in_this_process, data_path)
-        except BrokenProcessPool:  # its process died (killed, out of memory): a new one
-            self._pool.shutdown(wait=True)
+            return self._pool.submit(task, *args)
+        except BrokenProcessPool:  # its process died (killed, out of memory): a new one,
+            self._pool.shutdown(wait=True)  # and the snapshots it had rendered are lost
             self._pool = None
             self.start()
-            drawing = self._pool.submit(_draw_in_this_process, data_path)
-        self._pending.append((Path(data_path), out_dir, drawing))
+            return self._pool.submit(task, *args)
 
     def wait(self) -> None:
         """Block until every queued picture is written; a failure is reported on stderr

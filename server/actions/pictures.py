@@ -165,11 +165,12 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
         draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
 
 
-def draw_record_from(data_path: str) -> None:
-    """In the drawing process: draw_record on the run's data as draw() saved it; the
-    file is removed, drawn or not."""
+def draw_record_from(data_path: str, snapshots: list[tuple[str, object]]) -> None:
+    """In the drawing process: draw_record on the run's data as PictureQueue.draw saved
+    it and the snapshots rendered for it; the file is removed, drawn or not."""
     try:
         with open(data_path, "rb") as data:
-            draw_record(*pickle.load(data))
+            out_dir, scenario, obstacles, track, events, status = pickle.load(data)
+        draw_record(out_dir, scenario, obstacles, track, events, snapshots, status)
     finally:
         os.unlink(data_path)
