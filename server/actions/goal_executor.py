@@ -122,11 +122,19 @@ class GoalExecutor:
                                "images": 0, "duration_s": 0.0}
             self._sighting = Sighting(False, 0.0)
             return self._sighting
-        sighting, outcome = looking_qbo(self.body, self._recognise)
+        sighting, outcome = looking_qbo(self.body, self.recognise)
+        self.sighted(sighting, outcome.detail["images"], outcome.duration_s)
+        return sighting
+
+    def sighted(self, sighting: Sighting, images: int = 1, duration_s: float = 0.0) -> None:
+        """What a look saw (looking_qbo's, or a decider's own eye on the body: `images`
+        shown to the recogniser over `duration_s` robot seconds): the events it begins
+        (target found or lost, and what an event places when the target is first seen),
+        and the sighting a sensed end and a drive toward it go by."""
         found = sighting.found
         self._last_look = {"found": found, "direction_deg": sighting.direction_deg,
-                           "range_m": sighting.range_m, "images": outcome.detail["images"],
-                           "duration_s": outcome.duration_s}
+                           "range_m": sighting.range_m, "images": images,
+                           "duration_s": duration_s}
         if found and not self._saw_target:
             self._targets_found += 1
             self._event("target_found",
@@ -138,7 +146,6 @@ class GoalExecutor:
         self._sighting = sighting
         odo = self.robot.odometry()
         self._sighted_at = (odo.x_m, odo.y_m)
-        return sighting
 
     def forward_qbo(self, direction_deg: float) -> SensorBlock:
         block = self.perform(f"forward_Qbo({direction_deg})",
@@ -211,7 +218,9 @@ class GoalExecutor:
         self._last_look = None
         return block
 
-    def _recognise(self, image):
+    def recognise(self, image):
+        """The eye on one camera image (the goal's target), timed for the summary and
+        shown to the observer."""
         started = time.perf_counter()
         detection = self.recognizer.detect(image, self.goal)
         self.mission.recognition_s += time.perf_counter() - started

@@ -1,5 +1,5 @@
-"""`--part gym`: `qbo/Decisions-v0`'s steps per second, and the robot seconds they move,
-against stepping its worlds' physics alone for as many steps (the ceiling).
+"""`--part gym`: `qbo/Decisions-v0`'s and `qbo/Control-v0`'s steps per second, and the
+robot seconds they move, against stepping the physics alone for as many steps (the ceiling).
 """
 
 from __future__ import annotations
@@ -41,8 +41,35 @@ def bench_gym(seeds: tuple[int, ...] = (1, 2, 3)) -> list[Row]:
     env.close()
     alone, _ = stepping_rates(load_scenario("experiment1"), round(robot_s / PHYSICS_STEP_S))
     rtf, ceiling = robot_s / wall, alone * PHYSICS_STEP_S
-    return [Row("gym", f"Decisions-v0, {len(seeds)} static episodes: steps", steps / wall,
+    rows = [Row("gym", f"Decisions-v0, {len(seeds)} static episodes: steps", steps / wall,
                 "steps/s"),
             Row("gym", "Decisions-v0: robot time per wall second", rtf, "x real time", "",
                 rtf / ceiling),
-            Row("gym", "physics alone, as many steps", ceiling, "x real time")]
+            Row("gym", "  physics alone, as many steps", ceiling, "x real time")]
+    return rows + _control_rows(ticks=1200)
+
+
+def _control_rows(ticks: int) -> list[Row]:
+    """Control-v0 turning in place on static seed 1 (its eye every EYE_EVERY ticks)."""
+    import gymnasium as gym
+    import numpy as np
+
+    from server.bench.body import stepping_rates
+    from sim.scenario_file import load_scenario
+    from sim.world import PHYSICS_STEP_S
+
+    env = gym.make("qbo/Control-v0")
+    env.reset(seed=1)
+    turn = np.array([0.0, 0.5, 0.0, 0.0], dtype=np.float32)
+    started = time.perf_counter()
+    for _ in range(ticks):
+        env.step(turn)
+    wall = time.perf_counter() - started
+    robot_s = env.unwrapped._world.executor.robot_time_s()
+    env.close()
+    alone, _ = stepping_rates(load_scenario("experiment1"), round(robot_s / PHYSICS_STEP_S))
+    rtf, ceiling = robot_s / wall, alone * PHYSICS_STEP_S
+    return [Row("gym", f"Control-v0, {ticks} ticks: steps", ticks / wall, "steps/s"),
+            Row("gym", "Control-v0: robot time per wall second", rtf, "x real time", "",
+                rtf / ceiling),
+            Row("gym", "  physics alone, as many steps", ceiling, "x real time")]
