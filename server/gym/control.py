@@ -15,13 +15,12 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from server.actions.executor import EndStatus, Sighting
 from server.gym.decisions import COLLISION_COST, REACHED_REWARD
-from server.gym.worlds import EpisodeWorld
+from server.gym.worlds import WorldEnv
 from sim.geometry import normalize_degrees
 from sim.robot import HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG, HEAD_TILT_MIN_DEG, SONAR_MAX_M
 
@@ -35,27 +34,22 @@ _HIGH = np.array([SONAR_MAX_M, SONAR_MAX_M, HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DE
                   150.0, 150.0, 180.0, 1.0, 180.0])
 
 
-class ControlEnv(gym.Env):
+class ControlEnv(WorldEnv):
     """Control ticks in the worlds of `suite` (static or dynamic) at disturbance `noise`."""
 
-    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 20}
+    metadata: ClassVar[dict] = {**WorldEnv.metadata, "render_fps": 20}
 
     def __init__(self, suite: str = "static", noise: float = 1.0,
                  render_mode: str | None = None):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
-        self.render_mode = render_mode
+        super().__init__(suite, noise, render_mode)
         self.action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
         self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float64)
-        self._world = EpisodeWorld(suite, noise)
         self._ticks = 0
         self._eye = (0.0, 0.0)  # found, direction: the eye's last answer
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """The world `qbo eval --suite SUITE` builds for `seed` (as Decisions-v0's)."""
-        super().reset(seed=seed)
-        world_seed = seed if seed is not None else int(self.np_random.integers(1, 2**31))
-        self._world.start(world_seed)
+        """The world `qbo eval --suite SUITE` builds for `seed` (WorldEnv._start)."""
+        _, world_seed = self._start(seed)
         self._ticks, self._eye, self._collisions = 0, (0.0, 0.0), 0
         return self._observation(), {"seed": world_seed}
 
@@ -82,14 +76,6 @@ class ControlEnv(gym.Env):
             reward += REACHED_REWARD if status == EndStatus.REACHED else 0.0
         return (observation, reward, status == EndStatus.REACHED,
                 status is not None and status != EndStatus.REACHED, {"status": status})
-
-    def render(self):
-        if self.render_mode == "rgb_array" and self._world.executor is not None:
-            return self._world.eye_view()
-        return None
-
-    def close(self) -> None:
-        self._world.end(EndStatus.INTERRUPTED)
 
     def _look(self) -> None:
         executor = self._world.executor

@@ -12,14 +12,11 @@ its decision or robot-time budget is out (and by TimeLimit, server/gym/__init__.
 
 from __future__ import annotations
 
-from typing import ClassVar
-
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from server.actions.executor import EndStatus, Operator, OperatorName, SensorBlock, act
-from server.gym.worlds import EpisodeWorld
+from server.gym.worlds import WorldEnv
 
 # (operator, direction): "sighting" is the last look's direction (the heading if it saw
 # nothing), a number the heading plus that many degrees
@@ -37,28 +34,21 @@ _LOW = np.array([-180.0, -150.0, -150.0, 0.0, 0.0, -180.0], dtype=np.float64)
 _HIGH = np.array([180.0, 150.0, 150.0, 1.0, 1.0, 180.0], dtype=np.float64)
 
 
-class DecisionsEnv(gym.Env):
+class DecisionsEnv(WorldEnv):
     """Decisions in the worlds of `suite` (static or dynamic) at disturbance `noise`."""
-
-    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, suite: str = "static", noise: float = 1.0,
                  render_mode: str | None = None):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
-        self.render_mode = render_mode
+        super().__init__(suite, noise, render_mode)
         self.action_space = spaces.Discrete(len(MENU))
         self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float64)
-        self._world = EpisodeWorld(suite, noise)
         self._block: SensorBlock | None = None
         self._look = (0.0, 0.0)  # found, direction: the last look's (none yet: not found)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """The world `qbo eval --suite SUITE` builds for `seed` (without one, a seed drawn
-        from the environment's generator, itself seeded by the first seed given)."""
-        super().reset(seed=seed)
-        world_seed = seed if seed is not None else int(self.np_random.integers(1, 2**31))
-        self._block = self._world.start(world_seed).sense()
+        """The world `qbo eval --suite SUITE` builds for `seed` (WorldEnv._start)."""
+        executor, world_seed = self._start(seed)
+        self._block = executor.sense()
         self._look = (0.0, 0.0)
         self._collisions = 0
         return self._observation(), {"seed": world_seed}
@@ -84,14 +74,6 @@ class DecisionsEnv(gym.Env):
         info = {"operator": operator, "status": status}
         return (self._observation(), reward, status == EndStatus.REACHED,
                 status is not None and status != EndStatus.REACHED, info)
-
-    def render(self):
-        if self.render_mode == "rgb_array" and self._block is not None:
-            return self._world.eye_view()
-        return None
-
-    def close(self) -> None:
-        self._world.end(EndStatus.INTERRUPTED)
 
     def _direction(self, direction: str | float | None) -> float | None:
         if direction is None:

@@ -1,7 +1,11 @@
-"""What both environments share: the world of a seed, the executor on it, its end."""
+"""What both environments share: the world of a seed, the executor on it, its end; the
+render mode and its picture."""
 
 from __future__ import annotations
 
+from typing import ClassVar
+
+import gymnasium as gym
 import numpy as np
 
 from server.actions.executor import EndStatus, EpisodeResult
@@ -49,3 +53,35 @@ class EpisodeWorld:
         robot = self.executor.robot
         view, projection = robot.eye_matrices()
         return self.executor.world.render(view, projection, CAMERA_WIDTH, CAMERA_HEIGHT)[0]
+
+
+class WorldEnv(gym.Env):
+    """A Gymnasium environment on the worlds of `suite` (static or dynamic) at disturbance
+    `noise`: its render mode, its episodes' world (EpisodeWorld), rendered and ended."""
+
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, suite: str = "static", noise: float = 1.0,
+                 render_mode: str | None = None):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.render_mode = render_mode
+        self._world = EpisodeWorld(suite, noise)
+
+    def _start(self, seed: int | None) -> tuple[GoalExecutor, int]:
+        """reset()'s world: `qbo eval --suite SUITE`'s for `seed` (without one, a seed drawn
+        from the environment's generator, itself seeded by the first seed given)."""
+        super().reset(seed=seed)
+        world_seed = seed if seed is not None else int(self.np_random.integers(1, 2**31))
+        return self._world.start(world_seed), world_seed
+
+    def render(self):
+        """The eye's view (`rgb_array`) while an episode runs; None otherwise."""
+        executor = self._world.executor
+        if self.render_mode == "rgb_array" and executor is not None \
+                and not executor.mission_over:
+            return self._world.eye_view()
+        return None
+
+    def close(self) -> None:
+        self._world.end(EndStatus.INTERRUPTED)
