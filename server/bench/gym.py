@@ -9,18 +9,24 @@ import time
 from server.bench.rows import Row
 
 
-def bench_gym(seeds: tuple[int, ...] = (1, 2, 3)) -> list[Row]:
-    """Episodes of Decisions-v0 on static seeds, a look before each drive toward the
-    sighting (the paper's rhythm): env steps/s, and its real-time factor against the
-    physics alone of experiment 1's world for the same robot time."""
+def bench_gym(seeds: tuple[int, ...] = (1, 2, 3), control_ticks: int = 1200) -> list[Row]:
+    """Each environment's steps/s, and its real-time factor against the physics alone of
+    experiment 1's world for the same robot time."""
+    import server.gym  # noqa: F401  (registers the environments)
+
+    return (_against_physics("Decisions-v0", f"{len(seeds)} static episodes",
+                             *_decisions_episodes(seeds))
+            + _against_physics("Control-v0", f"{control_ticks} ticks",
+                               *_control_ticks(control_ticks)))
+
+
+def _decisions_episodes(seeds: tuple[int, ...]) -> tuple[int, float, float]:
+    """Decisions-v0 on static seeds, a look before each drive toward the sighting (the
+    paper's rhythm): (steps, wall s, robot s)."""
     import gymnasium as gym
 
-    import server.gym  # noqa: F401  (registers the environments)
     from server.actions.executor import OperatorName
-    from server.bench.body import stepping_rates
     from server.gym.decisions import MENU
-    from sim.scenario_file import load_scenario
-    from sim.world import PHYSICS_STEP_S
 
     look = MENU.index((OperatorName.LOOKING, None))
     drive = MENU.index((OperatorName.FORWARD, "sighting"))
@@ -39,37 +45,40 @@ def bench_gym(seeds: tuple[int, ...] = (1, 2, 3)) -> list[Row]:
         wall += time.perf_counter() - started
         robot_s += executor.robot_time_s() - began
     env.close()
-    alone, _ = stepping_rates(load_scenario("experiment1"), round(robot_s / PHYSICS_STEP_S))
-    rtf, ceiling = robot_s / wall, alone * PHYSICS_STEP_S
-    rows = [Row("gym", f"Decisions-v0, {len(seeds)} static episodes: steps", steps / wall,
-                "steps/s"),
-            Row("gym", "Decisions-v0: robot time per wall second", rtf, "x real time", "",
-                rtf / ceiling),
-            Row("gym", "  physics alone, as many steps", ceiling, "x real time")]
-    return rows + _control_rows(ticks=1200)
+    return steps, wall, robot_s
 
 
-def _control_rows(ticks: int) -> list[Row]:
-    """Control-v0 turning in place on static seed 1 (its eye every EYE_EVERY ticks)."""
+def _control_ticks(ticks: int) -> tuple[int, float, float]:
+    """Control-v0 turning in place on static seed 1 (its eye every EYE_EVERY ticks):
+    (steps, wall s, robot s)."""
     import gymnasium as gym
     import numpy as np
 
-    from server.bench.body import stepping_rates
-    from sim.scenario_file import load_scenario
-    from sim.world import PHYSICS_STEP_S
-
     env = gym.make("qbo/Control-v0")
     env.reset(seed=1)
+    executor = env.unwrapped._world.executor
+    began = executor.robot_time_s()
     turn = np.array([0.0, 0.5, 0.0, 0.0], dtype=np.float32)
     started = time.perf_counter()
     for _ in range(ticks):
         env.step(turn)
     wall = time.perf_counter() - started
-    robot_s = env.unwrapped._world.executor.robot_time_s()
+    robot_s = executor.robot_time_s() - began
     env.close()
+    return ticks, wall, robot_s
+
+
+def _against_physics(env: str, what: str, steps: int, wall: float,
+                     robot_s: float) -> list[Row]:
+    """An environment's rows: steps/s, and robot time per wall second against stepping
+    experiment 1's world alone for as many physics steps (measured now)."""
+    from server.bench.body import stepping_rates
+    from sim.scenario_file import load_scenario
+    from sim.world import PHYSICS_STEP_S
+
     alone, _ = stepping_rates(load_scenario("experiment1"), round(robot_s / PHYSICS_STEP_S))
     rtf, ceiling = robot_s / wall, alone * PHYSICS_STEP_S
-    return [Row("gym", f"Control-v0, {ticks} ticks: steps", ticks / wall, "steps/s"),
-            Row("gym", "Control-v0: robot time per wall second", rtf, "x real time", "",
+    return [Row("gym", f"{env}, {what}: steps", steps / wall, "steps/s"),
+            Row("gym", f"{env}: robot time per wall second", rtf, "x real time", "",
                 rtf / ceiling),
             Row("gym", "  physics alone, as many steps", ceiling, "x real time")]
