@@ -123,6 +123,7 @@ class Mission:
         """The mission is over, with `status` (its last goal's, `interrupted` between
         goals, or `server_error` with its `reason` when it could not start): the record's
         last write, the pictures, and the world released.  Once."""
+        drawn = False
         try:
             if self.trace is not None:
                 try:
@@ -143,7 +144,10 @@ class Mission:
                     self.pictures.draw(self.out_dir, self.scenario,
                                        [(box, placed) for _, box, placed in self.world.obstacles],
                                        path, self.events, status)
+                    drawn = True
         finally:
+            if self.snapshots and not drawn:  # the drawing process's copy of the world goes
+                self.pictures.forget(self.out_dir)
             if self._reserve is not None:
                 self._reserve.release()
             if self.world is not None:

@@ -54,10 +54,21 @@ def _draw_in_this_process(data_path: str, run: str) -> None:
     """A drawing process's task: a run's pictures, with the snapshots rendered for it."""
     from server.actions.pictures import draw_record_from
 
+    draw_record_from(data_path, _release(run))
+
+
+def _forget_in_this_process(run: str) -> None:
+    """A drawing process's task: a run that is drawn no pictures lets its snapshots go
+    (returning nothing: its images stay out of the pool's pipe)."""
+    _release(run)
+
+
+def _release(run: str) -> list[tuple[str, object]]:
+    """A run's snapshots, its copy of the world closed."""
     copy, taken = _SNAPSHOTS.pop(run, (None, []))
     if copy is not None:
         copy.close()
-    draw_record_from(data_path, taken)
+    return taken
 
 
 class PictureQueue:
@@ -107,6 +118,11 @@ class PictureQueue:
                         data, protocol=pickle.HIGHEST_PROTOCOL)
         drawing = self._submit(_draw_in_this_process, data_path, str(out_dir))
         self._pending.append((Path(data_path), out_dir, drawing))
+
+    def forget(self, out_dir: Path) -> None:
+        """The run recorded in `out_dir` ended without its pictures (a full disk, an
+        error): the snapshots queued for it, and the copy of its world, are let go."""
+        self._submit(_forget_in_this_process, str(out_dir))
 
     def _submit(self, task, *args) -> Future:
         self.start()

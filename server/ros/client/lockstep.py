@@ -93,22 +93,23 @@ class LockstepChannel:
 
     def ask(self, do: str, velocity: tuple[float, float], head: tuple[float, float] | None,
             begin_action: bool, wait_s: float | None = None) -> LockstepReply:
-        """Send one request and return the node's reply to it; RobotLost when none comes
-        within silence_s (_NoReply, a RobotLost, within `wait_s` when given)."""
+        """Send one request and return the node's reply to it; _NoReply (a RobotLost)
+        when none comes within silence_s, or `wait_s` when given."""
         with self._lock:
             self._seq += 1
             seq = self._seq
         self._requests.publish(String(encode(LockstepRequest(seq, do, velocity, head,
                                                              begin_action))))
-        give_up = time.monotonic() + (self.silence_s if wait_s is None else wait_s)
+        waited = self.silence_s if wait_s is None else wait_s
+        give_up = time.monotonic() + waited
         with self._lock:
             while seq not in self._replies:
                 if rospy.is_shutdown():
                     raise RobotLost("ROS shut down")
                 if time.monotonic() > give_up:
                     raise _NoReply(f"the lockstep node did not answer {do!r} "
-                                   f"within {self.silence_s:g} s (it stopped?)")
-                self._lock.wait(min(0.1, wait_s or 0.1))
+                                   f"within {waited:g} s (it stopped?)")
+                self._lock.wait(min(0.1, waited))
             reply = self._replies.pop(seq)
         if reply.error is not None:
             raise RosError(f"the lockstep node refused a request: {reply.error}")

@@ -1,0 +1,55 @@
+"""A run's snapshots go to the drawing process as poses; the copy of the world that renders
+them there lives until the run's pictures are drawn, or until the run ends without them."""
+
+from __future__ import annotations
+
+from server.actions import mission as mission_module
+from server.actions import picture_queue
+from server.actions.executor import EndStatus, EpisodeResult
+from server.actions.goal_executor import GoalExecutor
+from sim.scenario_file import load_scenario
+
+
+class _Queue:
+    """What the mission hands the drawing process, as calls."""
+
+    def __init__(self):
+        self.calls: list[tuple] = []
+
+    def snapshot(self, out_dir, scenario, key, pose):
+        self.calls.append(("snapshot", key))
+
+    def draw(self, out_dir, scenario, obstacles, track, events, status):
+        self.calls.append(("draw",))
+
+    def forget(self, out_dir):
+        self.calls.append(("forget",))
+
+
+def _ended(tmp_path, recognizer) -> list[tuple]:
+    queue = _Queue()
+    executor = GoalExecutor.start(load_scenario("experiment1"), recognizer, tmp_path,
+                                  pictures=queue)
+    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0))
+    return queue.calls
+
+
+def test_a_run_drawn_hands_over_its_snapshots_then_its_pictures(tmp_path, recognizer):
+    assert _ended(tmp_path, recognizer) == [("snapshot", "start"), ("draw",)]
+
+
+def test_a_run_drawn_no_pictures_lets_its_snapshots_go(tmp_path, recognizer, monkeypatch):
+    monkeypatch.setattr(mission_module, "PICTURES_ROOM_BYTES", 1 << 62)  # no disk has it
+    assert _ended(tmp_path, recognizer) == [("snapshot", "start"), ("forget",)]
+
+
+def test_the_drawing_process_closes_a_forgotten_run_s_world(tmp_path, recognizer):
+    executor = GoalExecutor.start(load_scenario("experiment1"), recognizer, None)
+    pose = executor.world.snapshot()
+    run = str(tmp_path)
+    picture_queue._render_in_this_process(run, executor.scenario, "start", pose)
+    copy, taken = picture_queue._SNAPSHOTS[run]
+    assert [key for key, _ in taken] == ["start"] and taken[0][1].shape == (360, 480, 3)
+    picture_queue._forget_in_this_process(run)
+    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0))
+    assert run not in picture_queue._SNAPSHOTS and not copy.world.bullet.isConnected()
