@@ -18,8 +18,7 @@ from typing import ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from server.actions.executor import EndStatus, Sighting
-from server.gym.decisions import COLLISION_COST, REACHED_REWARD
+from server.actions.executor import Sighting
 from server.gym.worlds import WorldEnv
 from sim.geometry import normalize_degrees
 from sim.robot import HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG, HEAD_TILT_MIN_DEG, SONAR_MAX_M
@@ -50,7 +49,7 @@ class ControlEnv(WorldEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """The world `qbo eval --suite SUITE` builds for `seed` (WorldEnv._start)."""
         _, world_seed = self._start(seed)
-        self._ticks, self._eye, self._collisions = 0, (0.0, 0.0), 0
+        self._ticks, self._eye = 0, (0.0, 0.0)
         return self._observation(), {"seed": world_seed}
 
     def step(self, action):
@@ -66,16 +65,10 @@ class ControlEnv(WorldEnv):
         self._ticks += 1
         if self._ticks % EYE_EVERY == 0:
             self._look()
-        collisions = self._world.collisions()
-        reward = -TICK_COST - COLLISION_COST * (collisions - self._collisions)
-        self._collisions = collisions
         status = executor.end_status()
         observation = self._observation()  # before the end releases the world
-        if status is not None:
-            self._world.end(status)
-            reward += REACHED_REWARD if status == EndStatus.REACHED else 0.0
-        return (observation, reward, status == EndStatus.REACHED,
-                status is not None and status != EndStatus.REACHED, {"status": status})
+        reward, terminated, truncated = self._scored(TICK_COST, status)
+        return observation, reward, terminated, truncated, {"status": status}
 
     def _look(self) -> None:
         executor = self._world.executor

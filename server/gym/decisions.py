@@ -4,10 +4,11 @@ A step is one operator of docs/reference/protocol.md from a fixed menu (MENU: lo
 none, and forward_Qbo / search_Qbo toward the last sighting or at fixed turns from the
 heading).  The observation is what the action server sends a decision program: the
 sensor block (direction, X, Y in the odometry frame, the obstacle flag) and the last
-look's two lines (found, the target's direction), as numbers.  Reward: REACHED_REWARD
-on reaching the target, COLLISION_COST for each thing the body begins to touch,
-STEP_COST a step.  Terminated once the executor ends the goal reached; truncated when
-its decision or robot-time budget is out (and by TimeLimit, server/gym/__init__.py).
+look's two lines (found, the target's direction), as numbers.  Reward (worlds.py's
+WorldEnv._scored): REACHED_REWARD on reaching the target, COLLISION_COST for each thing
+the body begins to touch, STEP_COST a step.  Terminated once the executor ends the goal
+reached; truncated when its decision or robot-time budget is out (and by TimeLimit,
+server/gym/__init__.py).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from server.actions.executor import EndStatus, Operator, OperatorName, SensorBlock, act
+from server.actions.executor import Operator, OperatorName, SensorBlock, act
 from server.gym.worlds import WorldEnv
 
 # (operator, direction): "sighting" is the last look's direction (the heading if it saw
@@ -26,8 +27,6 @@ MENU: tuple[tuple[str, str | float | None], ...] = (
     (OperatorName.FORWARD, "sighting"), (OperatorName.SEARCH, "sighting"),
     *((OperatorName.FORWARD, turn) for turn in TURNS_DEG),
     *((OperatorName.SEARCH, turn) for turn in TURNS_DEG))
-REACHED_REWARD = 1.0
-COLLISION_COST = 0.5
 STEP_COST = 0.01
 # direction, X, Y, obstacle, found, target direction; the floor is 300 m across
 _LOW = np.array([-180.0, -150.0, -150.0, 0.0, 0.0, -180.0], dtype=np.float64)
@@ -50,7 +49,6 @@ class DecisionsEnv(WorldEnv):
         executor, world_seed = self._start(seed)
         self._block = executor.sense()
         self._look = (0.0, 0.0)
-        self._collisions = 0
         return self._observation(), {"seed": world_seed}
 
     def step(self, action):
@@ -64,16 +62,10 @@ class DecisionsEnv(WorldEnv):
         else:
             self._block = act(executor, Operator(operator, self._direction(direction)))
             self._world.decisions += 1
-        collisions = self._world.collisions()
-        reward = -STEP_COST - COLLISION_COST * (collisions - self._collisions)
-        self._collisions = collisions
         status = None if operator == OperatorName.LOOKING else executor.end_status()
-        if status is not None:
-            self._world.end(status)
-            reward += REACHED_REWARD if status == EndStatus.REACHED else 0.0
-        info = {"operator": operator, "status": status}
-        return (self._observation(), reward, status == EndStatus.REACHED,
-                status is not None and status != EndStatus.REACHED, info)
+        reward, terminated, truncated = self._scored(STEP_COST, status)
+        return (self._observation(), reward, terminated, truncated,
+                {"operator": operator, "status": status})
 
     def _direction(self, direction: str | float | None) -> float | None:
         if direction is None:

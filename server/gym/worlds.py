@@ -12,6 +12,9 @@ from server.actions.executor import EndStatus, EpisodeResult
 from server.actions.goal_executor import GoalExecutor
 from sim.generator import SUITES, random_scenario
 
+REACHED_REWARD = 1.0  # both environments' rewards: reaching the target,
+COLLISION_COST = 0.5  # and each thing the body begins to touch
+
 
 class EpisodeWorld:
     """One environment's episodes: for each reset, a new world of the suite's seed and an
@@ -73,7 +76,21 @@ class WorldEnv(gym.Env):
         from the environment's generator, itself seeded by the first seed given)."""
         super().reset(seed=seed)
         world_seed = seed if seed is not None else int(self.np_random.integers(1, 2**31))
+        self._collisions = 0
         return self._world.start(world_seed), world_seed
+
+    def _scored(self, step_cost: float, status: EndStatus | None) -> tuple[float, bool, bool]:
+        """A step's (reward, terminated, truncated): its cost, COLLISION_COST for each
+        thing newly touched, REACHED_REWARD on reaching; the episode finished when
+        `status` (the executor's end_status, or None) ends it."""
+        collisions = self._world.collisions()
+        reward = -step_cost - COLLISION_COST * (collisions - self._collisions)
+        self._collisions = collisions
+        if status is not None:
+            self._world.end(status)
+            reward += REACHED_REWARD if status == EndStatus.REACHED else 0.0
+        return (reward, status == EndStatus.REACHED,
+                status is not None and status != EndStatus.REACHED)
 
     def render(self):
         """The eye's view (`rgb_array`) while an episode runs; None otherwise."""
