@@ -27,7 +27,7 @@ from server.actions.mission import (
     rounded,
 )
 from server.actions.summary import GoalSummary
-from sim.errors import RecordError
+from sim.host.files import cannot_write
 from sim.host.stopping import deferred
 
 
@@ -89,8 +89,7 @@ class GoalRecord:
                 try:
                     mission.trace.write(json.dumps(line) + "\n")
                 except OSError as exc:  # a full disk: the run ends, the trace is cut
-                    raise RecordError(f"cannot write {mission.trace.name}: "
-                                      f"{exc.strerror or exc}") from exc
+                    raise cannot_write(mission.trace.name, exc) from exc
             if mission.observer is not None:
                 mission.observer.decision(self.robot.time_s(), line)
 

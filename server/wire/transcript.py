@@ -18,8 +18,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TextIO
 
-from sim.errors import RecordError
-from sim.host.files import cut_to_last_line
+from sim.host.files import cannot_write, cut_to_last_line
 
 SIDES = ("server", "client", "error", "end")
 TranscriptListener = Callable[[float, str, str], None]  # (sim_s, side, text)
@@ -66,7 +65,7 @@ class Transcript:
             self._file.close()
         self._file = None
         cut_to_last_line(Path(name))
-        raise RecordError(f"cannot write {name}: {exc.strerror or exc}") from exc
+        raise cannot_write(name, exc) from exc
 
     def close(self) -> None:
         if self._file is not None:

@@ -28,7 +28,13 @@ def write_atomically(path: Path, content: str | bytes) -> None:
     except OSError as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
-        raise RecordError(f"cannot write {path}: {exc.strerror or exc}") from exc
+        raise cannot_write(path, exc) from exc
+
+
+def cannot_write(path: Path | str, exc: OSError) -> RecordError:
+    """The RecordError of a record file that could not be written (a full disk), its
+    message naming the file and the system's reason."""
+    return RecordError(f"cannot write {path}: {exc.strerror or exc}")
 
 
 class Reserve:

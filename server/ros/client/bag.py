@@ -18,6 +18,7 @@ import rosbag
 import rospy
 
 from sim.errors import RecordError
+from sim.host.files import cannot_write
 
 
 class BagRecorder:
@@ -40,7 +41,7 @@ class BagRecorder:
                 try:
                     self._bag.write(topic, message, stamp)
                 except OSError as exc:
-                    self.failed = f"cannot write {self.path}: {exc.strerror or exc}"
+                    self.failed = str(cannot_write(self.path, exc))
                     raise RecordError(self.failed) from exc
                 self.messages += 1
 
