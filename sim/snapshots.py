@@ -31,7 +31,8 @@ class SnapshotWorld:
     def picture(self, pose: WorldPose) -> np.ndarray:
         """The world as it stood at `pose`, as World.picture renders it there."""
         b = self.world.bullet
-        for box in pose.placed[len([1 for _, _, placed in self.world.obstacles if placed]):]:
+        placed_here = sum(placed for _, _, placed in self.world.obstacles)
+        for box in pose.placed[placed_here:]:  # those placed since the last picture
             self.world.add_obstacle(box, placed=True)
         b.resetBasePositionAndOrientation(self._robot, pose.base_position,
                                           pose.base_orientation)

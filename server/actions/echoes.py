@@ -98,7 +98,7 @@ def _looked_through(points: np.ndarray, origins: np.ndarray, axes: np.ndarray,
     fourteenth: a cheap first cut by the cosine of the angle off the axis, widened by a
     microradian so that it keeps every pair the exact test (the angle itself) passes, and
     the exact test on those only; in blocks of points whose pairs stay in the cache.
-    The counts are those of testing every pair exactly (tests/actions/test_echoes.py);
+    The counts are those of testing every pair exactly (tests/server/actions/test_echoes.py);
     3-4 times faster on a scan's calls (2-core EPYC, 2026-12-18)."""
     counts = np.zeros(len(points), dtype=int)
     if len(points) == 0 or len(origins) == 0:
