@@ -124,14 +124,19 @@ def _eval(args: argparse.Namespace) -> int:
     )
     from server.evaluation.methods import get_method, method_names
     from server.evaluation.record import check_plan
+    from sim.graded import LEVELS
 
-    suites = ["static", "dynamic"] if args.suite == "all" else [args.suite]
+    suites = {"all": ["static", "dynamic"],
+              "graded": [f"graded-{level}" for level in sorted(set(args.level or LEVELS))]
+              }.get(args.suite, [args.suite])
+    if args.level and args.suite != "graded":
+        raise UsageError("--level selects graded worlds: give it with --suite graded")
     # without --method: every registered method (that runs missions, for the mission
     # suite), or only the --program files
     every = [m for m in method_names() if "mission" not in suites or get_method(m).missions]
-    methods = args.method or ([] if args.program else every)
+    methods = args.method or ([] if args.program or args.policy else every)
     jobs_list = plan_jobs(suites, args.n, args.seed, methods, args.noise or [1.0],
-                          programs=args.program, mcap=args.mcap)
+                          programs=args.program, mcap=args.mcap, policies=args.policy)
     check_engine(args.executor, args.address)
     if args.jobs < 1 or args.timeout <= 0:
         raise UsageError("--jobs must be at least 1 and --timeout positive")
@@ -155,6 +160,20 @@ def _eval(args: argparse.Namespace) -> int:
     print(f"{summary['runs']} runs in {summary['wall_time_s']:.0f} s wall; "
           f"record in {args.out}")
     return stopping.exit_code if summary["interrupted"] else 0
+
+
+def _learn(args: argparse.Namespace) -> int:
+    from server.gym.learning import learn
+
+    if args.jobs < 1:
+        raise UsageError("--jobs must be at least 1")
+    print(f"qbo learn: {args.episodes} episodes of qbo/Decisions-v0 on {args.jobs} "
+          f"workers; the model to {args.out}", file=sys.stderr)
+    record = learn(args.episodes, args.jobs, args.out)
+    print(f"{record['transitions']} transitions, {record['states_visited']} states seen, "
+          f"the behaviour reached {record['behaviour_reached']} of {record['episodes']}; "
+          f"{record['wall_s']:.0f} s; {args.out} ({record['model_bytes']} bytes)")
+    return 0
 
 
 def _scenarios(_args: argparse.Namespace) -> int:
@@ -253,10 +272,14 @@ def build_parser() -> argparse.ArgumentParser:
     train.set_defaults(handler=_train)
 
     evaluation = commands.add_parser("eval", help="every method on the same random worlds")
-    evaluation.add_argument("--suite", choices=("static", "dynamic", "mission", "all"),
-                            default="all", help="all: static and dynamic (missions apart)")
+    evaluation.add_argument("--suite", choices=("static", "dynamic", "mission", "graded", "all"),
+                            default="all", help="all: static and dynamic (missions apart); "
+                                                "graded: the levels of --level")
+    evaluation.add_argument("--level", type=int, nargs="+", action="extend", metavar="N",
+                            choices=range(1, 6),
+                            help="graded worlds' levels, 1 (easy) to 5 (default all five)")
     evaluation.add_argument("--n", type=values.count, default=20,
-                            help="worlds per suite (default 20)")
+                            help="worlds per suite, a graded level a suite (default 20)")
     evaluation.add_argument("--seed", type=values.seed, default=1, help="first world's seed")
     evaluation.add_argument("--jobs", type=values.count, default=2, help="worker processes")
     # the list flags take one or more values, and may be repeated: --method a b --method c
@@ -266,11 +289,14 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--method", type=values.name, nargs="+", action="extend",
                             metavar="NAME",
                             help="method(s) to compare; default: all of them (none when "
-                                 "--program is given)")
+                                 "--program or --policy is given)")
     evaluation.add_argument("--program", type=PROGRAM, nargs="+",
                             action="extend", metavar="FILE.pl",
                             help="decision program(s) defining top(+Host, +Port), each a "
                                  "method named after its file")
+    evaluation.add_argument("--policy", nargs="+", action="extend", metavar="SPEC",
+                            help="Gymnasium policies for qbo/Decisions-v0, each a method: "
+                                 "a learned model FILE.npz (qbo learn) or module:callable")
     evaluation.add_argument("--out", type=values.out_dir, default=Path("runs/eval"),
                             help="the evaluation's folder (default runs/eval)")
     evaluation.add_argument("--timeout", type=values.positive, default=300.0,
@@ -290,6 +316,18 @@ def build_parser() -> argparse.ArgumentParser:
                             help="also write each run's run.mcap (off: about 0.7 MB "
                                  "a run)")
     evaluation.set_defaults(handler=_eval)
+
+    learning = commands.add_parser(
+        "learn", help="train the learned baseline on qbo/Decisions-v0",
+        description="Fitted Q iteration over qbo/Decisions-v0's episodes on training "
+                    "worlds no evaluation uses (server/gym/learning.py); writes the model "
+                    "and its training record (FILE-training.json) beside it.")
+    learning.add_argument("--episodes", type=values.count, default=200,
+                          help="training episodes (default 200)")
+    learning.add_argument("--jobs", type=values.count, default=2, help="worker processes")
+    learning.add_argument("--out", type=values.out_file, default=Path("data/models/learned.npz"),
+                          help="the model (default data/models/learned.npz)")
+    learning.set_defaults(handler=_learn)
 
     node = commands.add_parser(
         "sim-node", help="the simulated Q.bo as a ROS node on its own, until stopped",

@@ -9,7 +9,7 @@ within +-80 deg of the way the robot arrived there (a look from there can see it
 then home; an obstacle on the way of every leg, home's included; up to two distractors
 of any target colour off the ways; the default budget a goal.  Nothing is placed on
 the robot's start or a target (the loader's own layout check is applied to every
-scenario made here).
+scenario made here).  The graded suites, graded-1 to graded-5, are sim/graded.py's.
 """
 
 from __future__ import annotations
@@ -18,9 +18,11 @@ import math
 
 import numpy as np
 
+from sim.graded import GRADED_SUITES, graded_scenario
 from sim.looks import HOME, TARGET_NAMES
 from sim.scenario import (
-    ROBOT_CLEARANCE_M,
+    START_KEEP_OUT_M,
+    TARGET_KEEP_OUT_M,
     Box,
     Distractor,
     Event,
@@ -32,9 +34,7 @@ from sim.scenario import (
 )
 from sim.scenario_file import dump_scenario, parse_scenario
 
-TARGET_KEEP_OUT_M = 0.45  # so that the reach distance (0.5 m) stays reachable
-START_KEEP_OUT_M = ROBOT_CLEARANCE_M + 0.15  # room to turn in place at the start
-SUITES = ("static", "dynamic", "mission")
+SUITES = ("static", "dynamic", "mission", *GRADED_SUITES)
 MISSION_LEG_M = (1.5, 3.0)  # from one goal to the next
 MISSION_TURN_DEG = 80.0  # the next target off the way the robot arrived, at most
 TARGET_SPACING_M = 1.2  # between two targets, and between a target and the start
@@ -43,6 +43,8 @@ TARGET_SPACING_M = 1.2  # between two targets, and between a target and the star
 def random_scenario(seed: int, suite: str, noise_scale: float = 1.0) -> Scenario:
     if suite not in SUITES:
         raise ValueError(f"unknown suite {suite!r}, expected one of {SUITES}")
+    if suite in GRADED_SUITES:
+        return graded_scenario(seed, int(suite.rsplit("-", 1)[1]), noise_scale)
     rng = np.random.default_rng([seed, SUITES.index(suite)])
     if suite == "mission":
         return _mission(seed, rng, noise_scale)

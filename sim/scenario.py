@@ -18,7 +18,14 @@ REPO = Path(__file__).resolve().parents[1]
 
 ROBOT_CLEARANCE_M = 0.20  # the body radius 0.13 m, the wheels' 0.15 m, and a margin
 TARGET_RADIUS_M = 0.10  # the striped post (sim/world.py)
-EVENT_KINDS = ("target_first_seen",)
+TARGET_KEEP_OUT_M = 0.45  # so that the reach distance (0.5 m) stays reachable
+START_KEEP_OUT_M = ROBOT_CLEARANCE_M + 0.15  # room to turn in place at the start
+# when an event's obstacle is placed: the first sighting of the target; each sighting
+# after the target was lost (the first such event at the first, the next at the next)
+EVENT_KINDS = ("target_first_seen", "target_seen_again")
+# a graded world's [difficulty]: its level and its layout's measures (sim/difficulty.py)
+DIFFICULTY_KEYS = ("level", "path_m", "path_ratio", "clearance_m", "mean_clearance_m",
+                   "visible", "sudden", "like_target")
 SHAPES = ("box", "cylinder")
 
 
@@ -99,6 +106,7 @@ class Scenario:
     noise_scale: float = 1.0
     limits: Limits = field(default_factory=Limits)
     description: str = ""
+    difficulty: tuple[tuple[str, float], ...] = ()  # a graded world's level and measures
 
     def __post_init__(self):
         if not self.goals:

@@ -4,14 +4,14 @@
     name = "experiment1"                                  and seed = 1
     [robot]        x, y (m), yaw_deg (CCW)              start pose, world frame
     [target]       x, y (m), name = "red"               the striped post to reach
-  or, for a mission of several goals (the protocol's Missions):
-    [[targets]]    name (its look: red, blue, green), x, y (m)
+    [[targets]]    name (red, blue, green), x, y (m)      instead, a mission's targets
     goals = ["red", "blue", "home"]                     in order; home: the start pose
     [[obstacles]]  x, y, size = [sx, sy, sz] (m), yaw_deg   static boxes
     [[distractors]] x, y, shape = "box" | "cylinder", size, colour (default "red")
-    [[events]]     when = "target_first_seen", ahead (m), size, lateral (m)
+    [[events]]     when = "target_first_seen" | "target_seen_again", ahead, size, lateral
     [noise]        scale (0 ideal robot, 1 default disturbances)
     [limits]       max_decisions, max_robot_time_s (or max_sim_time_s), reach_distance_m
+    [difficulty]   level and measures (numbers): a graded world's (sim/difficulty.py)
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from pathlib import Path
 
 from sim.looks import HOME, TARGET_NAMES
 from sim.scenario import (
+    DIFFICULTY_KEYS,
     EVENT_KINDS,
     REPO,
     ROBOT_CLEARANCE_M,
@@ -157,7 +158,8 @@ class _Reader:
 
     def scenario(self, data: dict) -> Scenario:
         self.table(data, "", {"name", "seed", "description", "robot", "target", "targets",
-                              "goals", "obstacles", "distractors", "events", "noise", "limits"},
+                              "goals", "obstacles", "distractors", "events", "noise", "limits",
+                              "difficulty"},
                    {"name"})
         name = self.string(data, "name", "name")
         seed = self.integer(data, "seed", "seed", 1, low=0)
@@ -193,7 +195,8 @@ class _Reader:
             name=name, seed=seed, robot=start, targets=targets, goals=goals, obstacles=obstacles,
             distractors=distractors, events=events,
             noise_scale=self.number(noise, "scale", "noise.scale", 1.0, low=0.0, high=10.0),
-            limits=limits, description=self.string(data, "description", "description", ""))
+            limits=limits, description=self.string(data, "description", "description", ""),
+            difficulty=self.difficulty(data.get("difficulty", {})))
         self.check_layout(scenario)
         return scenario
 
@@ -253,6 +256,11 @@ class _Reader:
                           self.size(item, path),
                           self.number(item, "yaw_deg", f"{path}.yaw_deg", 0.0),
                           self.string(item, "colour", f"{path}.colour", "red", TARGET_NAMES))
+
+    def difficulty(self, table: dict) -> tuple[tuple[str, float], ...]:
+        self.table(table, "difficulty", set(DIFFICULTY_KEYS))
+        return tuple((key, self.number(table, key, f"difficulty.{key}"))
+                     for key in DIFFICULTY_KEYS if key in table)
 
     def event(self, item: dict, path: str) -> Event:
         self.table(item, path, {"when", "ahead", "size", "lateral"}, {"when", "ahead", "size"})
@@ -320,6 +328,9 @@ def dump_scenario(scenario: Scenario) -> str:
               f"max_decisions = {lim.max_decisions}",
               f"max_robot_time_s = {num(lim.max_robot_time_s)}",
               f"reach_distance_m = {num(lim.reach_distance_m)}"]
+    if scenario.difficulty:
+        lines += ["", "[difficulty]", *(f"{key} = {num(value)}"
+                                        for key, value in scenario.difficulty)]
     return "\n".join(lines) + "\n"
 
 

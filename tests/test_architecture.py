@@ -17,11 +17,12 @@ ALLOWED = {
     "server.wire": {"server.wire", "server.actions", "sim"},
     "server.baselines": {"server.baselines", "server.actions", "sim", "classifier"},
     "server.evaluation": {"server.evaluation", "server.baselines", "server.actions",
-                          "server.wire", "server.foxglove", "sim", "classifier"},
+                          "server.wire", "server.foxglove", "server.gym", "sim",
+                          "classifier"},
     "server.foxglove": {"server.foxglove", "server.actions", "sim", "classifier"},
     # the robot over ROS: a body for the actions' missions, made from the top level
     "server.ros": {"server.ros", "sim"},
-    "server.gym": {"server.gym", "server.actions", "sim", "classifier"},
+    "server.gym": {"server.gym", "server.actions", "server.wire", "sim", "classifier"},
     "classifier": {"classifier", "sim"},
     "sim": {"sim"},
     # the machine's helpers (atomic files, process lifetime, stops, quiet, cores, machine)

@@ -139,7 +139,10 @@ class GoalExecutor:
             self._targets_found += 1
             self._event("target_found",
                         "target_found" if self._targets_found == 1 else "target_found_again")
-            self._fire("target_first_seen")
+            if self._targets_found == 1:
+                self._fire("target_first_seen")
+            else:  # one of these a sighting, so that each falls ahead of the robot anew
+                self._fire("target_seen_again", at_most=1)
         elif not found and self._saw_target:
             self._event("target_lost")
         self._saw_target = found
@@ -231,13 +234,13 @@ class GoalExecutor:
     def _event(self, kind: str, picture: str | None = None) -> None:
         self.record.event(kind, self.decisions, picture)
 
-    def _fire(self, when: str) -> None:
+    def _fire(self, when: str, at_most: int | None = None) -> None:
         """Place the obstacles of the events that happen now, `ahead` and `lateral` of
         where the robot is (its true pose) on the line to the target.  In a real world
         the operator places it: the request is printed, and sent to the world (which a
         simulated Q.bo standing on its own honours, at the robot's believed pose)."""
         pending = self.mission.pending_events
-        for event in [e for e in pending if e.when == when]:
+        for event in [e for e in pending if e.when == when][:at_most]:
             pending.remove(event)
             x, y = self.robot.true_pose()[:2] if self.mission.has_truth else self._believed_xy()
             tx, ty = self.record.goal_position

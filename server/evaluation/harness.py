@@ -26,7 +26,8 @@ from pathlib import Path
 from server.actions.summary import MissionSummary
 from server.evaluation.cluster import check_engine, run_tasks
 from server.evaluation.goals import NOT_TRIED, goal_success
-from server.evaluation.methods import get_method, method_names, program_method
+from server.evaluation.grades import graded_rows, graded_success
+from server.evaluation.methods import get_method, method_names, policy_method, program_method
 from server.evaluation.record import EvalRecord, write_rows
 from server.evaluation.stats import median, wilson_interval
 from server.evaluation.workers import TaskEnd
@@ -34,11 +35,12 @@ from sim.errors import UsageError
 from sim.generator import SUITES
 from sim.host.files import write_atomically
 from sim.host.machine import describe_machine, source_commit
+from sim.scenario import DIFFICULTY_KEYS
 
 COLUMNS = ("suite", "seed", "method", "noise", "status", "reached", "decisions",
            "sim_time_s", "wall_time_s", "path_length_m", "collisions", "start_distance_m",
            "final_distance_m", "odometry_heading_error_deg", "goals", "goals_reached",
-           "goal_statuses", "operators_sha1", "error")
+           "goal_statuses", "operators_sha1", "error", *DIFFICULTY_KEYS)
 RUN_TIMEOUT_S = 300.0  # wall seconds; a run that takes longer has hung
 
 
@@ -49,6 +51,7 @@ class Job:
     method: str
     noise: float
     program: str = ""  # a user's decision program (its path); `method` is then its name
+    policy: str = ""  # or a Gymnasium policy (policies.py's SPEC), `method` its name
     mcap: bool = False  # also write the run's run.mcap (qbo eval --mcap)
 
     @property
@@ -58,10 +61,10 @@ class Job:
 
 def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
               noises: list[float], programs: list[str] | None = None,
-              mcap: bool = False) -> list[Job]:
+              mcap: bool = False, policies: list[str] | None = None) -> list[Job]:
     """Every (world, method) pair: the registered `methods`, then each decision program
-    of `programs` (paths; a method named after its file); each also writing its
-    run.mcap when `mcap`."""
+    of `programs` (paths; a method named after its file), then each Gymnasium policy of
+    `policies` (policies.py); each also writing its run.mcap when `mcap`."""
     named: dict[str, str] = {}
     for path in programs or []:
         method = program_method(path)  # raises for a bad file or a name already taken
@@ -69,6 +72,12 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
             raise UsageError(f"two --program files are both named {method.name!r}: "
                              f"{named[method.name]} and {path}")
         named[method.name] = str(Path(path).resolve())
+    acting: dict[str, str] = {}
+    for spec in policies or []:
+        method = policy_method(spec)  # raises for what loads no policy or a taken name
+        if method.name in named or method.name in acting:
+            raise UsageError(f"two --program or --policy are both named {method.name!r}")
+        acting[method.name] = str(Path(spec).resolve()) if spec.endswith(".npz") else spec
     for suite in suites:
         if suite not in SUITES:
             raise UsageError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
@@ -85,9 +94,14 @@ def plan_jobs(suites: list[str], n: int, seed: int, methods: list[str],
     for noise in noises:
         if not (math.isfinite(noise) and noise >= 0):
             raise UsageError(f"--noise must be a finite scale >= 0, not {noise}")
-    pairs = [(method, "") for method in methods] + list(named.items())
-    return [Job(suite, seed + i, method, noise, program, mcap) for noise in noises
-            for suite in suites for i in range(n) for method, program in pairs]
+    if "mission" in suites and acting:
+        raise UsageError("a --policy navigates to one target: the mission suite is the "
+                         "decision programs'")
+    pairs = [(method, "", "") for method in methods] + \
+        [(name, path, "") for name, path in named.items()] + \
+        [(name, "", spec) for name, spec in acting.items()]
+    return [Job(suite, seed + i, method, noise, program, mcap, policy) for noise in noises
+            for suite in suites for i in range(n) for method, program, policy in pairs]
 
 
 # ------------------------------------------------------------------ in a worker
@@ -112,7 +126,7 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
     scenario = random_scenario(job.seed, job.suite, job.noise)
     folder = Path(out) / "runs" / job.key
     run = run_method(job.method, scenario, recognizer, folder, program=job.program,
-                     mcap=job.mcap)
+                     mcap=job.mcap, policy=job.policy)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
     s = run.summary
     goals = s.per_goal if isinstance(s, MissionSummary) else [s]  # a single target: one
@@ -127,7 +141,8 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
                f"{goal}:{goals[i].status if i < len(goals) else NOT_TRIED}"
                for i, goal in enumerate(scenario.goals)),
            "operators_sha1": hashlib.sha1("\n".join(run.operators).encode()).hexdigest()[:12],
-           "error": run.error.splitlines()[0] if run.error else ""}
+           "error": run.error.splitlines()[0] if run.error else "",
+           **dict(scenario.difficulty)}  # a graded world's level and measures
     return {"row": row, "path": run.path,
             "goals": [list(scenario.goal_position(goal)) for goal in scenario.goals]}
 
@@ -225,9 +240,9 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
 
 def method_order(jobs_list: list[Job]) -> list[str]:
     """The methods of a plan in the order of tables and plots: registered ones in
-    registration order, then the users' programs in the order given."""
+    registration order, then the users' programs and policies in the order given."""
     planned = {job.method for job in jobs_list}
-    programs = [job.method for job in jobs_list if job.program]
+    programs = [job.method for job in jobs_list if job.program or job.policy]
     return [m for m in method_names() if m in planned] + list(dict.fromkeys(programs))
 
 
@@ -266,6 +281,7 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
         })
         if suite == "mission":
             table[-1]["goal_success"] = goal_success(members)
+    graded = {"graded": graded_success(rows, order)} if graded_rows(rows) else {}
     return {"runs": len(rows), "planned": len(jobs_list), "interrupted": interrupted,
             "jobs": jobs, "wall_time_s": round(wall_s, 1),
             # when, where and on what code, so that a page showing the table can say so
@@ -276,8 +292,10 @@ def summarize(rows: list[dict], jobs_list: list[Job], wall_s: float, jobs: int,
                      "methods": order,
                      "noises": sorted({j.noise for j in jobs_list}),
                      "programs": {j.method: _shown_path(j.program)
-                                  for j in jobs_list if j.program}},
-            "paper_vs_paper_python": _agreement(rows)}
+                                  for j in jobs_list if j.program},
+                     "policies": {j.method: _shown_path(j.policy)
+                                  for j in jobs_list if j.policy}},
+            "paper_vs_paper_python": _agreement(rows), **graded}
 
 
 def _shown_path(path: str) -> str:

@@ -7,8 +7,9 @@ name registered twice is an error.  `paper` is prolog/decide.pl and `beliefs`
 prolog/beliefs.pl (the swipl executable, over TCP), as is any user's program (`qbo eval
 --program FILE.pl`, named after its file); `paper-python` is decide.pl's rules in Python,
 in process; `planner-strict`, `planner-replan` and `bug2` are the baselines (server/
-baselines/).  A mission (several goals) is run by the decision programs only, one
-connection a goal (`Method.missions`); the others navigate to one target.
+baselines/); a Gymnasium policy (`qbo eval --policy SPEC`, policies.py) is one too.
+A mission (several goals) is run by the decision programs only, one connection a goal
+(`Method.missions`); the others navigate to one target.
 """
 
 from __future__ import annotations
@@ -115,13 +116,30 @@ class RunResult:
     error: str = ""
 
 
+def policy_method(spec: str) -> Method:
+    """The method that runs the Gymnasium policy `spec` (policies.py), named after it; a
+    name a registered method has is an error."""
+    from server.evaluation.policies import policy_factory, policy_name, run_policy
+
+    name, make = policy_name(spec), policy_factory(spec)
+    if name in _REGISTRY:
+        raise UsageError(f"the policy {spec!r} would be named {name!r}, which is already a "
+                         f"method ({_REGISTRY[name].description}): rename it")
+
+    def run(executor: GoalExecutor, max_decisions: int, out_dir: Path | None) -> Decided:
+        return Decided(run_policy(make, executor, max_decisions, out_dir))
+    return Method(name, run, f"the Gymnasium policy {spec}")
+
+
 def run_method(name: str, scenario: Scenario, recognizer: Recognizer,
-               out_dir: Path | None = None, program: str = "", mcap: bool = False) \
-        -> RunResult:
-    """One run of method `name` (or of the decision program at `program`) in
-    `scenario`'s world; the record goes to out_dir if given (summary.json, trace.jsonl;
-    for a decision program also transcript.txt and log.txt; with `mcap` run.mcap)."""
-    method = program_method(program) if program else get_method(name)
+               out_dir: Path | None = None, program: str = "", mcap: bool = False,
+               policy: str = "") -> RunResult:
+    """One run of method `name` (or of the decision program at `program`, or of the
+    policy `policy`) in `scenario`'s world; the record goes to out_dir if given
+    (summary.json, trace.jsonl; for a decision program or a policy also transcript.txt,
+    for a program log.txt; with `mcap` run.mcap)."""
+    method = program_method(program) if program else \
+        policy_method(policy) if policy else get_method(name)
     if scenario.is_mission and not method.missions:
         raise UsageError(f"method {method.name!r} does not run missions of several goals "
                          f"({scenario.name}: {', '.join(scenario.goals)}); the decision "

@@ -1,6 +1,7 @@
 """The evaluation's pictures: success rate per method and suite, the time-to-goal
-distribution, every trajectory of a suite overlaid (one panel per method), and for
-missions the success of each goal by its place in the mission."""
+distribution, every trajectory of a suite overlaid (one panel per method), for missions
+the success of each goal by its place in the mission, and for graded worlds success
+against the level and each measure of the layout (grades.py)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import matplotlib.pyplot as plt
 
 from server.actions.pictures import save_figure
 from server.evaluation.goals import goal_success
+from server.evaluation.grades import graded_rows, graded_success
 from server.evaluation.stats import wilson_interval
 
 
@@ -27,6 +29,8 @@ def draw_all(out: Path, rows: list[dict], paths: list[dict]) -> None:
     missions = [r for r in rows if r["suite"] == "mission"]
     if missions:
         _goal_success(out / "goal_success.png", missions, methods)
+    if graded_rows(rows):
+        _graded(out / "graded.png", graded_success(rows, methods))
 
 
 def _success(path: Path, rows, methods, groups) -> None:
@@ -70,8 +74,8 @@ def _time_to_goal(path: Path, rows, methods, groups) -> None:
 def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
     figure, panels = plt.subplots(1, len(methods), figsize=(3.2 * len(methods), 3.4),
                                   squeeze=False, sharex=True, sharey=True)
-    # a mission's panels frame its goals, 2 m round them: a lost program drives on
-    # for tens of metres, off the panel
+    # a mission's or graded suite's panels frame its goals, 2 m round them: a lost
+    # program drives on for tens of metres, off the panel
     places = [place for run in paths for place in run["goals"]] or [(0.0, 0.0)]
     frame = (min(x for x, _ in places) - 2, max(x for x, _ in places) + 2,
              min(y for _, y in places) - 2, max(y for _, y in places) + 2)
@@ -86,7 +90,7 @@ def _trajectories(path: Path, suite: str, paths: list[dict], methods) -> None:
         panel.plot(0, 0, marker="o", color="black", ms=4)
         panel.set_title(method, fontsize=9)
         panel.set_aspect("equal")
-        if suite == "mission":
+        if suite not in ("static", "dynamic"):
             panel.set_xlim(*frame[:2])
             panel.set_ylim(*frame[2:])
         else:
@@ -112,3 +116,29 @@ def _goal_success(path: Path, rows, methods) -> None:
     axes.legend(fontsize=7, loc="lower left")
     save_figure(figure, path, dpi=110, bbox_inches="tight")
 
+
+
+def _graded(path: Path, graded: dict) -> None:
+    """Success (95 % CI) against the level, then against each measure's bins."""
+    panels = [("level", [str(level) for level in graded["levels"]], "by_level"),
+              *((measure, labels, measure) for measure, labels in graded["bins"].items())]
+    figure, axes = plt.subplots(1, len(panels), figsize=(3.0 * len(panels), 3.6), sharey=True)
+    count = len(graded["methods"])
+    for axis, (name, labels, key) in zip(axes, panels, strict=True):
+        for m, (method, counts) in enumerate(graded["methods"].items()):
+            cells = [counts["by_level"][label] for label in labels] if key == "by_level" \
+                else counts["by_measure"][key]
+            xs = [i + (m - (count - 1) / 2) * 0.08 for i, c in enumerate(cells) if c["runs"]]
+            rates = [100 * c["success_rate"] for c in cells if c["runs"]]
+            errors = [[100 * max(0.0, c["success_rate"] - c["success_95ci"][0])
+                       for c in cells if c["runs"]],
+                      [100 * max(0.0, c["success_95ci"][1] - c["success_rate"])
+                       for c in cells if c["runs"]]]
+            axis.errorbar(xs, rates, yerr=errors, marker="o", ms=3, capsize=2, lw=1,
+                          label=method)
+        axis.set_xticks(range(len(labels)), labels, fontsize=7)
+        axis.set_xlabel(name)
+        axis.set_ylim(-3, 103)
+    axes[0].set_ylabel("target reached (% of runs, 95 % CI)")
+    axes[0].legend(fontsize=7, loc="lower left")
+    save_figure(figure, path, dpi=110, bbox_inches="tight")

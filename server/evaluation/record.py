@@ -27,16 +27,20 @@ RECORD_FILES = (PLAN, JOURNAL, "results.csv", "paths.jsonl", "summary.json", "wo
 
 
 def describe_plan(jobs_list) -> dict:
-    """What makes two evaluations the same: every run's key, its program, its mcap."""
+    """What makes two evaluations the same: every run's key, its program or policy, its
+    mcap."""
+    policies = sorted({f"{job.method}={job.policy}" for job in jobs_list if job.policy})
     return {"runs": [job.key for job in jobs_list],
             "programs": sorted({f"{job.method}={job.program}" for job in jobs_list
                                 if job.program}),
-            "mcap": sorted({job.mcap for job in jobs_list})}
+            "mcap": sorted({job.mcap for job in jobs_list}),
+            **({"policies": policies} if policies else {})}
 
 
 def _difference(there: dict, here: dict) -> str:
     """How two plans differ, in a few words."""
-    for what, name in (("programs", "--program files"), ("mcap", "--mcap")):
+    for what, name in (("programs", "--program files"), ("policies", "--policy"),
+                       ("mcap", "--mcap")):
         if there.get(what) != here.get(what):
             return f"{name}: {there.get(what)} there, {here.get(what)} here"
     gone = [key for key in there["runs"] if key not in set(here["runs"])]

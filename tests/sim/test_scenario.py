@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from sim.generator import START_KEEP_OUT_M, TARGET_KEEP_OUT_M, random_scenario
-from sim.scenario import ScenarioError, footprint_distance
+from sim.generator import random_scenario
+from sim.scenario import START_KEEP_OUT_M, TARGET_KEEP_OUT_M, ScenarioError, footprint_distance
 from sim.scenario_file import SCENARIO_DIR, dump_scenario, load_scenario, parse_scenario
 
 GOOD = """

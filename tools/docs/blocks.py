@@ -44,10 +44,12 @@ def eval_command(summary: dict) -> str:
     """The `qbo eval` command that reproduces a summary (the worlds come from the seeds)."""
     plan = summary["plan"]
     seeds, programs = plan["seeds"], plan.get("programs", {})
-    methods = [m for m in plan["methods"] if m not in programs]
+    policies = plan.get("policies", {})
+    methods = [m for m in plan["methods"] if m not in programs and m not in policies]
     return (f"qbo eval --suite {_suite(plan['suites'])} --n {len(seeds)} --seed {seeds[0]}"
             + (f" --method {' '.join(methods)}" if methods else "")
             + (f" --program {' '.join(programs.values())}" if programs else "")
+            + (f" --policy {' '.join(policies.values())}" if policies else "")
             + f" --noise {' '.join(f'{n:g}' for n in plan['noises'])}")
 
 
@@ -66,6 +68,9 @@ def where(record: dict) -> str:
 
 
 def _suite(suites: list[str]) -> str:
+    levels = [s.rsplit("-", 1)[1] for s in suites if s.startswith("graded-")]
+    if levels:
+        return "graded --level " + " ".join(levels)
     return "all" if sorted(suites) == ["dynamic", "static"] else " ".join(suites)
 
 
