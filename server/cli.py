@@ -294,7 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
                             action="extend", metavar="FILE.pl",
                             help="decision program(s) defining top(+Host, +Port), each a "
                                  "method named after its file")
-    evaluation.add_argument("--policy", nargs="+", action="extend", metavar="SPEC",
+    evaluation.add_argument("--policy", type=values.name, nargs="+", action="extend",
+                            metavar="SPEC",
                             help="Gymnasium policies for qbo/Decisions-v0, each a method: "
                                  "a learned model FILE.npz (qbo learn) or module:callable")
     evaluation.add_argument("--out", type=values.out_dir, default=Path("runs/eval"),

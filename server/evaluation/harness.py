@@ -51,8 +51,8 @@ class Job:
     method: str
     noise: float
     program: str = ""  # a user's decision program (its path); `method` is then its name
-    policy: str = ""  # or a Gymnasium policy (policies.py's SPEC), `method` its name
     mcap: bool = False  # also write the run's run.mcap (qbo eval --mcap)
+    policy: str = ""  # or a Gymnasium policy (policies.py's SPEC), `method` its name
 
     @property
     def key(self) -> str:
@@ -120,6 +120,7 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
     """One run (in a worker process): its results.csv row, path and operators."""
     from server.evaluation.methods import run_method
     from sim.generator import random_scenario
+    from sim.scenario_file import dump_scenario
 
     job, out = job_and_out
     recognizer = _worker_recognizer(out)
@@ -128,6 +129,8 @@ def run_job(job_and_out: tuple[Job, str]) -> dict:
     run = run_method(job.method, scenario, recognizer, folder, program=job.program,
                      mcap=job.mcap, policy=job.policy)
     write_atomically(folder / "operators.txt", "".join(f"{op}\n" for op in run.operators))
+    # the world itself, so that `qbo run FOLDER/scenario.toml` runs it again
+    write_atomically(folder / "scenario.toml", dump_scenario(scenario))
     s = run.summary
     goals = s.per_goal if isinstance(s, MissionSummary) else [s]  # a single target: one
     row = {**_job_fields(job), "status": s.status, "reached": s.reached,

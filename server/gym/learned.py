@@ -4,10 +4,11 @@ Fitted Q iteration (Ernst, Geurts, Wehenkel 2005) with a table as the regressor:
 observation is cut into STATES (the obstacle flag, whether the last look found the
 target, the way to aim — toward the target when it was found, else toward the start
 heading — in AIM_BINS sectors, and whether the last action was a look: the policy's one
-bit of memory), and Q(s, a) is fitted again and again to the mean of r + GAMMA max Q(s')
-over the transitions that left s by a.  A state-action never tried is never chosen.
-The model is the table (a few kB, data/models/learned.npz); `qbo learn` (learning.py)
-gathers the transitions and fits it.
+bit of memory), and Q(s, a) is fitted again and again to r + GAMMA max Q(s') over the
+transitions that left s by a: their mean less PESSIMISM standard errors, since a random
+action that once got lucky must not outbid the many tries of the behaviour's (offline
+RL's pessimism); one tried fewer than MIN_TRIES times is never chosen.  The model is the
+table (a few kB, data/models/learned.npz); `qbo learn` (learning.py) fits it.
 """
 
 from __future__ import annotations
@@ -24,7 +25,9 @@ AIM_BINS = 8  # sectors of the way to aim, 45 deg each, the first centred straig
 STATES = 2 * 2 * AIM_BINS * 2  # obstacle, found, aim sector, the last action a look
 GAMMA = 0.97  # per step: a reward 30 steps away is worth 0.4 of one now
 ITERATIONS = 80  # of the fit: enough for a reward to reach back 80 steps
-UNTRIED = -1e9  # Q of an action never taken in a state: never chosen
+MIN_TRIES = 8  # of an action in a state, for the table to choose it
+PESSIMISM = 1.0  # standard errors of the mean taken off each value
+UNTRIED = -1e9  # Q of an action not tried MIN_TRIES times in a state: never chosen
 
 
 def state_of(observation: np.ndarray, looked: bool) -> int:
@@ -39,18 +42,21 @@ def fit(transitions: np.ndarray) -> np.ndarray:
     """Q (STATES x len(MENU)) from transitions, rows (s, a, r, s', terminal)."""
     s, a = transitions[:, 0].astype(int), transitions[:, 1].astype(int)
     r, s2, done = transitions[:, 2], transitions[:, 3].astype(int), transitions[:, 4] > 0
-    tried = np.zeros((STATES, len(MENU)), dtype=bool)
-    tried[s, a] = True
     counts = np.zeros((STATES, len(MENU)))
     np.add.at(counts, (s, a), 1.0)
+    tried = counts >= MIN_TRIES
     q = np.where(tried, 0.0, UNTRIED)
     for _ in range(ITERATIONS):
         best = q.max(axis=1)
         best = np.where(best <= UNTRIED / 2, 0.0, best)  # a state never left: no future
         target = r + GAMMA * np.where(done, 0.0, best[s2])
-        sums = np.zeros_like(counts)
+        sums, squares = np.zeros_like(counts), np.zeros_like(counts)
         np.add.at(sums, (s, a), target)
-        q = np.where(tried, sums / np.maximum(counts, 1.0), UNTRIED)
+        np.add.at(squares, (s, a), target ** 2)
+        n = np.maximum(counts, 1.0)
+        mean = sums / n
+        error = np.sqrt(np.maximum(squares / n - mean ** 2, 0.0) / n)
+        q = np.where(tried, mean - PESSIMISM * error, UNTRIED)
     return q
 
 

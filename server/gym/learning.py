@@ -1,19 +1,19 @@
 """`qbo learn`: gather qbo/Decisions-v0 episodes, fit the learned baseline (learned.py).
 
-The transitions come from a behaviour policy that looks and then goes toward what it saw
-(or its heading), around an obstacle by search_Qbo — the paper's shape — with a random
-menu entry instead at rate EPSILONS (one rate an episode, in turn), on training worlds
+The transitions come from a behaviour policy, the paper's rhythm (rhythm.py), with a
+random menu entry instead at rate EPSILONS (one rate an episode, in turn), on training worlds
 whose seeds (TRAIN_SEED and on) no evaluation uses, of the suites TRAIN_SUITES in turn.
-Episodes run in worker processes (each with its environments, made once) and are put in
-the order of their seeds, so that the same command fits the same table.  The model
+Episodes run in worker processes (each with its environments, made once) and are taken
+in the order of their seeds, so that the same command fits the same table.  The model
 (data/models/learned.npz) and its training record (learned-training.json beside it) are
-written together.
+written together, the transitions (learned-transitions.npz) beside them.
 """
 
 from __future__ import annotations
 
 import functools
 import json
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from server.actions.executor import OperatorName
 from server.gym.decisions import MENU
 from server.gym.learned import fit, state_of
+from server.gym.rhythm import LOOK, PaperRhythm
 from sim.host.files import write_atomically
 from sim.host.machine import describe_machine, source_commit
 
@@ -31,10 +31,6 @@ TRAIN_SEED = 100_000  # the first training world's seed; evaluations use 1 to a 
 TRAIN_SUITES = ("static", "dynamic", "graded-1", "graded-2", "graded-3")
 EPSILONS = (0.1, 0.3, 0.5)  # the behaviour's rate of random actions, one an episode
 EPISODE_STEPS = 90  # a training episode's steps at most (looks included)
-# the behaviour's three entries of the menu
-LOOK = MENU.index((OperatorName.LOOKING, None))
-FORWARD_TO_SIGHTING = MENU.index((OperatorName.FORWARD, "sighting"))
-SEARCH_TO_SIGHTING = MENU.index((OperatorName.SEARCH, "sighting"))
 
 
 @functools.cache
@@ -56,19 +52,16 @@ def episode(index: int) -> dict:
     rng = np.random.default_rng(seed)
     env = _env(suite)
     observation, _ = env.reset(seed=seed)
-    looked, rows, reached = False, [], False
+    rhythm, rows, reached = PaperRhythm(), [], False
     while True:
-        if rng.random() < epsilon:
-            action = int(rng.integers(len(MENU)))
-        elif not looked:
-            action = LOOK
-        else:
-            action = SEARCH_TO_SIGHTING if observation[3] else FORWARD_TO_SIGHTING
+        looked = rhythm.looked
+        action = int(rng.integers(len(MENU))) if rng.random() < epsilon \
+            else rhythm.next_action(observation)
+        rhythm.looked = action == LOOK
         after, reward, terminated, truncated, _ = env.step(action)
-        now_looked = action == LOOK
         rows.append((state_of(observation, looked), action, reward,
-                     state_of(after, now_looked), float(terminated)))
-        observation, looked = after, now_looked
+                     state_of(after, rhythm.looked), float(terminated)))
+        observation = after
         if terminated or truncated:
             reached = bool(terminated)
             break
@@ -76,14 +69,23 @@ def episode(index: int) -> dict:
             "rows": rows, "reached": reached}
 
 
-def learn(episodes: int, jobs: int, out: Path) -> dict:
-    """Gather `episodes` episodes on `jobs` workers, fit, write the model and its record."""
+def learn(episodes: int, jobs: int, out: Path, progress=sys.stderr) -> dict:
+    """Gather `episodes` episodes on `jobs` workers, fit, write the model and its record;
+    a line on `progress` every tenth of the episodes."""
     started = time.perf_counter()
+    ran = []
     with ProcessPoolExecutor(jobs) as pool:
-        ran = sorted(pool.map(episode, range(episodes)), key=lambda e: e["index"])
+        for ended in pool.map(episode, range(episodes)):  # in the order of their seeds
+            ran.append(ended)
+            if progress is not None and len(ran) % max(1, episodes // 10) == 0:
+                print(f"qbo learn: {len(ran)}/{episodes} episodes, "
+                      f"{sum(e['reached'] for e in ran)} reached, "
+                      f"{time.perf_counter() - started:.0f} s", file=progress, flush=True)
     transitions = np.array([row for e in ran for row in e["rows"]], dtype=np.float64)
     q = fit(transitions)
     out.parent.mkdir(parents=True, exist_ok=True)
+    # the data beside the model (not committed), for a fit of one's own without the episodes
+    np.savez_compressed(out.with_name(out.stem + "-transitions.npz"), transitions=transitions)
     buffer = out.with_suffix(".tmp.npz")
     np.savez_compressed(buffer, q=q)
     record = {

@@ -97,6 +97,32 @@ def goal_table(files: list[str]) -> str:
     return format_goal_table(_read(name)) + "\n"
 
 
+def graded_table(files: list[str]) -> str:
+    """A committed graded evaluation: its command, success by level, by each measure."""
+    from server.evaluation.grades import format_graded_table, format_measure_table
+
+    (name,) = files
+    summary = _read(name)
+    return (f"`{eval_command(summary)}`: `{name}`, {summary['runs']} runs in "
+            f"{summary['wall_time_s']:,.0f} s wall with {summary['jobs']} "
+            f"{summary['engine']} workers; {where(summary)}.\n\n"
+            f"{format_graded_table(summary['graded'])}\n\n"
+            f"{format_measure_table(summary['graded'])}\n")
+
+
+def training_record(files: list[str]) -> str:
+    """`qbo learn`'s record of the committed model: what it was trained on, how long."""
+    (name,) = files
+    r = _read(name)
+    return (f"`{r['command']}`: {where(r)}; {r['episodes']} episodes on the suites "
+            f"{', '.join(r['suites'])} (seeds {r['seeds'][0]}-{r['seeds'][1]}, at most "
+            f"{r['episode_steps']} steps each, random actions at rates "
+            f"{', '.join(f'{e:g}' for e in r['epsilons'])}), {r['transitions']:,} "
+            f"transitions over {r['states_visited']} states; the behaviour reached the "
+            f"target in {r['behaviour_reached']} episodes.  Trained in {r['wall_s']:,.0f} s "
+            f"wall; the model is {r['model_bytes']:,} bytes.\n")
+
+
 # ---------------------------------------------------------------- the eye
 
 def recogniser_report(files: list[str]) -> str:
@@ -186,6 +212,8 @@ def bench_parts(_files: list[str]) -> str:
 BLOCKS: dict[str, tuple[str, Callable[[list[str]], str]]] = {
     "table": ("table", eval_table),
     "goal table": ("table", goal_table),
+    "graded table": ("table", graded_table),
+    "training record": ("training record", training_record),
     "recogniser report": ("recogniser report", recogniser_report),
     "test records": ("test records", test_records),
     "test summary": ("test summary", test_summary),

@@ -82,3 +82,30 @@ def test_search_when_boxed_in_ends_without_moving_and_reports_the_obstacle():
     assert outcome.moved_m == 0.0
     assert math.dist(before[:2], after[:2]) < 0.03, (before, after)
     world.close()
+
+
+def test_each_sighting_after_a_loss_places_the_next_sudden_obstacle(recognizer):
+    """target_first_seen's obstacles fall at the first sighting; one target_seen_again
+    obstacle at each sighting after the target was lost (graded level 5 has two)."""
+    from server.actions.executor import EndStatus, EpisodeResult, Sighting
+    from server.actions.goal_executor import GoalExecutor
+    from sim.scenario import Event, Pose, Scenario, Target
+
+    size = (0.3, 0.6, 0.8)
+    scenario = Scenario(name="t", seed=1, robot=Pose(), targets=(Target("red", 4.0, 0.0),),
+                        events=(Event("target_first_seen", 0.6, size),
+                                Event("target_seen_again", 0.8, size),
+                                Event("target_seen_again", 1.0, size)))
+    executor = GoalExecutor.start(scenario, recognizer, None)
+
+    def placed():
+        return [round(box.x, 2) for _, box, was_placed in executor.world.obstacles
+                if was_placed]
+
+    seen = []
+    for found in (True, True, False, True, True, False, True, False, True):
+        executor.sighted(Sighting(found, 0.0))
+        seen.append(len(placed()))
+    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0))
+    assert seen == [1, 1, 1, 2, 2, 2, 3, 3, 3], seen
+    assert placed() == [0.6, 0.8, 1.0]  # ahead of the robot, which has not moved

@@ -46,7 +46,7 @@ def test_the_module_form_of_its_id_makes_it_without_an_import():
     env.close()
 
 
-@pytest.mark.parametrize("suite, seed", [("static", 3), ("dynamic", 4)])
+@pytest.mark.parametrize("suite, seed", [("static", 3), ("dynamic", 4), ("graded-4", 2)])
 def test_seed_s_is_the_world_and_first_block_of_qbo_eval_s_seed_s(tmp_path, suite, seed,
                                                                    recognizer):
     control = gym.make("qbo/Control-v0", suite=suite)
