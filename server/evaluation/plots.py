@@ -118,6 +118,11 @@ def _goal_success(path: Path, rows, methods) -> None:
 
 
 
+AXES = {"path_ratio": "path_ratio: shortest free path / straight line",
+        "clearance_m": "clearance_m: the way's bottleneck (m)",
+        "visible": "visible: the target in the start view", "sudden": "sudden obstacles"}
+
+
 def _graded(path: Path, graded: dict) -> None:
     """Success (95 % CI) against the level, then against each measure's bins."""
     panels = [("level", [str(level) for level in graded["levels"]], "by_level"),
@@ -137,7 +142,7 @@ def _graded(path: Path, graded: dict) -> None:
             axis.errorbar(xs, rates, yerr=errors, marker="o", ms=3, capsize=2, lw=1,
                           label=method)
         axis.set_xticks(range(len(labels)), labels, fontsize=7)
-        axis.set_xlabel(name)
+        axis.set_xlabel(AXES.get(name, name), fontsize=8)
         axis.set_ylim(-3, 103)
     axes[0].set_ylabel("target reached (% of runs, 95 % CI)")
     axes[0].legend(fontsize=7, loc="lower left")

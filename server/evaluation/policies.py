@@ -58,8 +58,10 @@ def run_policy(make: Callable[[], Policy], executor: Executor, max_decisions: in
                out_dir: Path | None) -> list[str]:
     """One run of a fresh policy on `executor`; the operators it sent, in order."""
     policy, operators = make(), []
+    observer = getattr(executor, "observer", None)  # run.mcap's recorder (--mcap)
     transcript = Transcript(None if out_dir is None else out_dir / "transcript.txt",
-                            executor.robot.time_s)
+                            executor.robot.time_s,
+                            listener=None if observer is None else observer.wire)
 
     def decide(budgeted: Executor) -> EndStatus:
         steps = DecisionSteps(budgeted, transcript.record)
