@@ -7,7 +7,8 @@ heading — in AIM_BINS sectors, and whether the last action was a look: the pol
 bit of memory), and Q(s, a) is fitted again and again to r + GAMMA max Q(s') over the
 transitions that left s by a: their mean less PESSIMISM standard errors, since a random
 action that once got lucky must not outbid the many tries of the behaviour's (offline
-RL's pessimism); one tried fewer than MIN_TRIES times is never chosen.  The model is the
+RL's pessimism); one tried fewer than MIN_TRIES times is never chosen, and in a state with
+no such action the policy does what the behaviour would (rhythm.py).  The model is the
 table (a few kB, data/models/learned.npz); `qbo learn` (learning.py) fits it.
 """
 
@@ -17,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from server.actions.executor import OperatorName
 from server.gym.decisions import MENU
+from server.gym.rhythm import LOOK, PaperRhythm
 from sim.geometry import normalize_degrees
 
 AIM_BINS = 8  # sectors of the way to aim, 45 deg each, the first centred straight ahead
@@ -68,7 +69,7 @@ class LearnedPolicy:
         if q.shape != (STATES, len(MENU)):
             raise ValueError(f"a learned table is {STATES} x {len(MENU)}, not {q.shape}")
         self.q = q
-        self._looked = False
+        self._rhythm = PaperRhythm()  # where the table knows nothing (else: look forever)
 
     @classmethod
     def load(cls, path: Path) -> LearnedPolicy:
@@ -76,6 +77,8 @@ class LearnedPolicy:
             return cls(model["q"])
 
     def __call__(self, observation: np.ndarray) -> int:
-        action = int(np.argmax(self.q[state_of(observation, self._looked)]))
-        self._looked = MENU[action][0] == OperatorName.LOOKING
+        values = self.q[state_of(observation, self._rhythm.looked)]
+        action = int(np.argmax(values)) if values.max() > UNTRIED / 2 \
+            else self._rhythm.next_action(observation)
+        self._rhythm.looked = action == LOOK
         return action

@@ -11,7 +11,16 @@ import pytest
 from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from server.evaluation.methods import run_method
 from server.gym.decisions import MENU
-from server.gym.learned import AIM_BINS, MIN_TRIES, STATES, LearnedPolicy, fit, state_of
+from server.gym.learned import (
+    AIM_BINS,
+    MIN_TRIES,
+    STATES,
+    UNTRIED,
+    LearnedPolicy,
+    fit,
+    state_of,
+)
+from server.gym.rhythm import FORWARD_TO_SIGHTING, LOOK, SEARCH_TO_SIGHTING
 from server.wire.transcript import read_transcript
 from sim.errors import UsageError
 from sim.generator import random_scenario
@@ -95,3 +104,12 @@ def test_the_way_to_aim_falls_in_the_sector_round_it():
     assert ahead == (1 * AIM_BINS + 0) * 2 + 1
     assert left == (1 * AIM_BINS + 2) * 2 + 1
     assert lost == (2 * AIM_BINS + 6) * 2 + 0
+
+
+def test_where_the_table_knows_nothing_the_policy_keeps_the_rhythm():
+    """A state no action of which was tried enough (all UNTRIED): looking there forever
+    was the first table's failure; the behaviour's rhythm goes on instead."""
+    policy = LearnedPolicy(np.full((STATES, len(MENU)), UNTRIED))
+    free, blocked = np.array([0.0, 0, 0, 0, 1, 10.0]), np.array([0.0, 0, 0, 1, 1, 10.0])
+    assert [policy(free), policy(free), policy(blocked), policy(blocked)] == \
+        [LOOK, FORWARD_TO_SIGHTING, LOOK, SEARCH_TO_SIGHTING]
