@@ -25,6 +25,7 @@ REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / "docs"
 # the hand-written pages that hold generated blocks
 BLOCK_PAGES = ("results/evaluation.md", "results/missions.md", "benchmarks.md",
+               "tutorials/gymnasium.md",
                "reference/tests.md", "concepts/eye.md", "../README.md")
 TEST_RECORDS = DOCS / "tests"  # `make test`'s runs/test-record.json files, kept (--record)
 
@@ -74,16 +75,20 @@ def _suite(suites: list[str]) -> str:
     return "all" if sorted(suites) == ["dynamic", "static"] else " ".join(suites)
 
 
+def _provenance(name: str, summary: dict) -> str:
+    """A committed summary's command, size and where it ran, as a line above its table."""
+    return (f"`{eval_command(summary)}`: `{name}`, {summary['runs']} runs in "
+            f"{summary['wall_time_s']:,.0f} s wall with {summary['jobs']} "
+            f"{summary['engine']} workers; {where(summary)}.")
+
+
 def eval_table(files: list[str]) -> str:
     """The committed summaries `files` as one `qbo eval` table, their rows merged by
     noise and suite, each file's command and provenance above it."""
     from server.evaluation.harness import format_table
 
     summaries = [_read(name) for name in files]
-    lines = [f"`{eval_command(summary)}`: `{name}`, {summary['runs']} runs in "
-             f"{summary['wall_time_s']:,.0f} s wall with {summary['jobs']} "
-             f"{summary['engine']} workers; {where(summary)}."
-             for name, summary in zip(files, summaries, strict=True)]
+    lines = [_provenance(name, summary) for name, summary in zip(files, summaries, strict=True)]
     merged = sorted((row for summary in summaries for row in summary["table"]),
                     key=lambda row: (row["noise"], row["suite"]))
     return "\n\n".join(["\n\n".join(lines), format_table({"table": merged})]) + "\n"
@@ -103,10 +108,7 @@ def graded_table(files: list[str]) -> str:
 
     (name,) = files
     summary = _read(name)
-    return (f"`{eval_command(summary)}`: `{name}`, {summary['runs']} runs in "
-            f"{summary['wall_time_s']:,.0f} s wall with {summary['jobs']} "
-            f"{summary['engine']} workers; {where(summary)}.\n\n"
-            f"{format_graded_table(summary['graded'])}\n\n"
+    return (f"{_provenance(name, summary)}\n\n{format_graded_table(summary['graded'])}\n\n"
             f"{format_measure_table(summary['graded'])}\n")
 
 
