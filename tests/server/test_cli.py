@@ -45,3 +45,15 @@ def test_version_and_the_list_of_scenarios():
     names = [line.split()[0] for line in listed.stdout.splitlines()]
     assert names == sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")), listed.stdout
     assert all(len(line.split(maxsplit=1)) == 2 for line in listed.stdout.splitlines())
+
+
+def test_a_level_without_the_graded_suite_and_a_policy_on_missions_are_refused(tmp_path):
+    for argv, said in (
+            (["--suite", "static", "--level", "2"], "--level selects graded worlds"),
+            (["--suite", "mission", "--policy", "data/models/learned.npz"], "mission suite"),
+            (["--policy", "tests/support/policies.py"], "expected a model FILE.npz")):
+        done = subprocess.run([*QBO, "eval", *argv, "--out", str(tmp_path / "eval")],
+                              cwd=REPO, capture_output=True, text=True, timeout=60)
+        err = done.stderr.strip()
+        assert done.returncode == 2 and said in err and len(err.splitlines()) == 1, done
+    assert not (tmp_path / "eval").exists()  # refused before anything was written
