@@ -124,10 +124,10 @@ def _eval(args: argparse.Namespace) -> int:
     )
     from server.evaluation.methods import get_method, method_names
     from server.evaluation.record import check_plan
-    from sim.graded import LEVELS
+    from sim.graded import LEVELS, graded_suite
 
     suites = {"all": ["static", "dynamic"],
-              "graded": [f"graded-{level}" for level in sorted(set(args.level or LEVELS))]
+              "graded": [graded_suite(level) for level in sorted(set(args.level or LEVELS))]
               }.get(args.suite, [args.suite])
     if args.level and args.suite != "graded":
         raise UsageError("--level selects graded worlds: give it with --suite graded")

@@ -48,7 +48,7 @@ def measure(scenario: Scenario) -> dict[str, float]:
     return {name: round(value, 3) for name, value in found.items()}
 
 
-def _grid(scenario: Scenario, start, goal, things):
+def _grid(start, goal, things):
     points = [start, goal, *((t.x, t.y) for t in things)]
     low = np.min(points, axis=0) - MARGIN_M
     high = np.max(points, axis=0) + MARGIN_M
@@ -58,9 +58,9 @@ def _grid(scenario: Scenario, start, goal, things):
     return low, np.meshgrid(xs, ys, indexing="ij")
 
 
-def _occupied(things, target, cx, cy) -> np.ndarray:
-    """Cells under a footprint (a box or a distractor, rotated) or the target's post."""
-    solid = np.hypot(cx - target[0], cy - target[1]) <= TARGET_RADIUS_M
+def _footprints(things, cx, cy) -> np.ndarray:
+    """The points (cx, cy) under a footprint of `things` (boxes or distractors, rotated)."""
+    solid = np.zeros(np.shape(cx), dtype=bool)
     for thing in things:
         yaw = math.radians(thing.yaw_deg)
         dx, dy = cx - thing.x, cy - thing.y
@@ -71,14 +71,16 @@ def _occupied(things, target, cx, cy) -> np.ndarray:
 
 
 def _shortest(scenario, start, goal, things) -> tuple[float, float, list[float], float]:
-    low, (cx, cy) = _grid(scenario, start, goal, things)
-    free = ndimage.distance_transform_edt(~_occupied(things, goal, cx, cy)) * GRID_M \
-        >= TURN_RADIUS_M
+    low, (cx, cy) = _grid(start, goal, things)
+    occupied = _footprints(things, cx, cy)
+    to_goal = np.hypot(cx - goal[0], cy - goal[1])
+    free = ndimage.distance_transform_edt(~(occupied | (to_goal <= TARGET_RADIUS_M))) \
+        * GRID_M >= TURN_RADIUS_M
     # clearances are the things' alone: the post is what the robot goes to, not round
-    clearance = ndimage.distance_transform_edt(
-        ~_occupied(things, (math.inf, math.inf), cx, cy)) * GRID_M
+    clearance = ndimage.distance_transform_edt(~occupied) * GRID_M
     reach = scenario.limits.reach_distance_m
-    goal_cells = free & (np.hypot(cx - goal[0], cy - goal[1]) <= reach)
+    in_reach = to_goal <= reach
+    goal_cells = free & in_reach
     straight_m = max(math.dist(start, goal) - reach, GRID_M)
     begin = tuple(int(v) for v in (np.asarray(start) - low) // GRID_M)
     if not free[begin] or not goal_cells.any():
@@ -93,8 +95,7 @@ def _shortest(scenario, start, goal, things) -> tuple[float, float, list[float],
     while predecessors[cells[-1]] >= 0:  # scipy marks the start's with -9999
         cells.append(predecessors[cells[-1]])
     return float(distances[end]) * GRID_M, straight_m, \
-        [float(clearance.ravel()[c]) for c in cells], \
-        _bottleneck(clearance, begin, np.hypot(cx - goal[0], cy - goal[1]) <= reach)
+        [float(clearance.ravel()[c]) for c in cells], _bottleneck(clearance, begin, in_reach)
 
 
 def _bottleneck(clearance: np.ndarray, begin: tuple[int, int], goal: np.ndarray) -> float:
@@ -136,4 +137,4 @@ def _visible(scenario: Scenario, start, goal, things) -> bool:
     xs = start[0] + samples * (goal[0] - start[0])
     ys = start[1] + samples * (goal[1] - start[1])
     tall = [t for t in things if t.size[2] > TARGET_POLE_TOP_M]
-    return not _occupied(tall, (math.inf, math.inf), xs, ys).any()
+    return not _footprints(tall, xs, ys).any()

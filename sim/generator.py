@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from sim.graded import GRADED_SUITES, graded_scenario
+from sim.graded import GRADED_SUITES, graded_scenario, suite_level
 from sim.looks import HOME, TARGET_NAMES
 from sim.scenario import (
     START_KEEP_OUT_M,
@@ -43,8 +43,8 @@ TARGET_SPACING_M = 1.2  # between two targets, and between a target and the star
 def random_scenario(seed: int, suite: str, noise_scale: float = 1.0) -> Scenario:
     if suite not in SUITES:
         raise ValueError(f"unknown suite {suite!r}, expected one of {SUITES}")
-    if suite in GRADED_SUITES:
-        return graded_scenario(seed, int(suite.rsplit("-", 1)[1]), noise_scale)
+    if (level := suite_level(suite)) is not None:
+        return graded_scenario(seed, level, noise_scale)
     rng = np.random.default_rng([seed, SUITES.index(suite)])
     if suite == "mission":
         return _mission(seed, rng, noise_scale)

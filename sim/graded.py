@@ -13,7 +13,7 @@ has a free path for the body (sim/difficulty.py); its measures are written into 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -58,7 +58,19 @@ LEVELS = {
     4: Level((2.0, 3.5), (40, 100), (2, 3), 0.5, "", 1, (1, 2), 250),
     5: Level((4.0, 5.5), (90, 160), (1, 2), 0.5, "trap", 2, (2, 2), 300),
 }
-GRADED_SUITES = tuple(f"graded-{level}" for level in LEVELS)
+
+
+def graded_suite(level: int) -> str:
+    """The suite name of a level's worlds (what `qbo eval --suite graded` runs)."""
+    return f"graded-{level}"
+
+
+GRADED_SUITES = tuple(graded_suite(level) for level in LEVELS)
+
+
+def suite_level(suite: str) -> int | None:
+    """The level of a graded suite's name; None for any other suite."""
+    return int(suite.rsplit("-", 1)[1]) if suite in GRADED_SUITES else None
 
 
 def graded_scenario(seed: int, level: int, noise_scale: float = 1.0) -> Scenario:
@@ -74,8 +86,7 @@ def graded_scenario(seed: int, level: int, noise_scale: float = 1.0) -> Scenario
             break
     else:
         raise RuntimeError(f"graded level {level} seed {seed}: no world with a free path")
-    scenario = Scenario(**{**scenario.__dict__, "difficulty": (("level", float(level)),
-                                                               *measures.items())})
+    scenario = replace(scenario, difficulty=(("level", float(level)), *measures.items()))
     return parse_scenario(dump_scenario(scenario), f"<generated {scenario.name}>")
 
 
@@ -116,7 +127,7 @@ def _draw(rng, seed: int, level: int, spec: Level, noise_scale: float) -> Scenar
                          float(rng.uniform(0.5, 0.8)), (0.3, float(rng.uniform(0.5, 0.7)), 0.8),
                          float(rng.normal(0.0, 0.05))) for i in range(spec.sudden))
     return Scenario(
-        name=f"graded-{level}-{seed}", seed=seed, robot=Pose(),
+        name=f"{graded_suite(level)}-{seed}", seed=seed, robot=Pose(),
         targets=(Target(colour, *target),), obstacles=tuple(obstacles),
         distractors=tuple(distractors), events=events, noise_scale=noise_scale,
         limits=Limits(max_decisions=spec.decisions, max_robot_time_s=2.7 * spec.decisions),

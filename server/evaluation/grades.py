@@ -9,6 +9,7 @@ that two evaluations' tables compare), with Wilson 95 % intervals: summary.json'
 from __future__ import annotations
 
 from server.evaluation.stats import wilson_interval
+from sim.graded import suite_level
 
 # the bins of each measure: [low, high) edges, in the measure's unit
 BINS = {
@@ -21,11 +22,11 @@ BINS = {
 
 def graded_rows(rows: list[dict]) -> list[dict]:
     """The rows of graded worlds (a run that crashed has no level: its suite says it)."""
-    return [r for r in rows if r["suite"].startswith("graded-")]
+    return [r for r in rows if suite_level(r["suite"]) is not None]
 
 
 def level_of(row: dict) -> int:
-    return int(row["suite"].rsplit("-", 1)[1])
+    return suite_level(row["suite"])
 
 
 def _count(members: list[dict]) -> dict:

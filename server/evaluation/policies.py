@@ -7,7 +7,7 @@ arguments (named `name`); either way one fresh policy a run.  The run drives the
 executor through the same DecisionSteps the environment steps, within the decision
 budget, and writes the wire lines a decision program would have exchanged to
 transcript.txt, so that a policy's run is recorded as a program's is.  A policy that
-only looks is stopped after LOOKS_A_DECISION looks a decision, as TimeLimit stops it.
+only looks is stopped after STEPS_A_DECISION steps a decision, as TimeLimit stops it.
 """
 
 from __future__ import annotations
@@ -19,12 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from server.actions.executor import EndStatus, Executor
+from server.actions.goal_executor import GoalExecutor
 from server.baselines.decider import run_decider
+from server.gym import STEPS_A_DECISION
 from server.gym.decisions import DecisionSteps
 from server.wire.transcript import Transcript
 from sim.errors import UsageError
 
-LOOKS_A_DECISION = 2  # server/gym/__init__.py's DECISION_STEPS: two steps a decision
 Policy = Callable[[np.ndarray], int]
 
 
@@ -38,12 +39,11 @@ def policy_factory(spec: str) -> Callable[[], Policy]:
     if spec.endswith(".npz"):
         from server.gym.learned import LearnedPolicy
 
-        path = Path(spec)
         try:
-            LearnedPolicy.load(path)
+            table = LearnedPolicy.load(Path(spec)).q  # read once: each run's policy is new
         except (OSError, ValueError, KeyError) as error:
             raise UsageError(f"--policy {spec}: not a learned model ({error})") from None
-        return lambda: LearnedPolicy.load(path)
+        return lambda: LearnedPolicy(table)
     module, _, name = spec.partition(":")
     try:
         found = getattr(importlib.import_module(module), name) if name else None
@@ -54,18 +54,18 @@ def policy_factory(spec: str) -> Callable[[], Policy]:
     return found if isinstance(found, type) else lambda: found
 
 
-def run_policy(make: Callable[[], Policy], executor: Executor, max_decisions: int,
+def run_policy(make: Callable[[], Policy], executor: GoalExecutor, max_decisions: int,
                out_dir: Path | None) -> list[str]:
     """One run of a fresh policy on `executor`; the operators it sent, in order."""
     policy, operators = make(), []
-    observer = getattr(executor, "observer", None)  # run.mcap's recorder (--mcap)
+    observer = executor.observer  # run.mcap's recorder (--mcap), or None
     transcript = Transcript(None if out_dir is None else out_dir / "transcript.txt",
                             executor.robot.time_s,
                             listener=None if observer is None else observer.wire)
 
     def decide(budgeted: Executor) -> EndStatus:
         steps = DecisionSteps(budgeted, transcript.record)
-        for _ in range(LOOKS_A_DECISION * max_decisions):
+        for _ in range(STEPS_A_DECISION * max_decisions):
             operator, status = steps.step(policy(steps.observation()))
             operators.append(str(operator))
             if status is not None:

@@ -20,7 +20,8 @@ from sim.scenario import Limits
 
 # TimeLimit's bounds on steps: a decision budget's worth of actions, each with one look;
 # a goal's robot-time budget in control ticks
-DECISION_STEPS = 2 * Limits().max_decisions
+STEPS_A_DECISION = 2  # an action and its look
+DECISION_STEPS = STEPS_A_DECISION * Limits().max_decisions
 CONTROL_TICKS = round(Limits().max_robot_time_s / CONTROL_PERIOD_S)
 
 register(id="qbo/Decisions-v0", entry_point="server.gym.decisions:DecisionsEnv",

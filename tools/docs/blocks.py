@@ -69,7 +69,9 @@ def where(record: dict) -> str:
 
 
 def _suite(suites: list[str]) -> str:
-    levels = [s.rsplit("-", 1)[1] for s in suites if s.startswith("graded-")]
+    from sim.graded import suite_level
+
+    levels = [str(suite_level(s)) for s in suites if suite_level(s) is not None]
     if levels:
         return "graded --level " + " ".join(levels)
     return "all" if sorted(suites) == ["dynamic", "static"] else " ".join(suites)

@@ -4,6 +4,7 @@ method runs on, recorded as a decision program's run is; the learned baseline's 
 from __future__ import annotations
 
 import csv
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -53,7 +54,7 @@ def test_a_policy_that_only_looks_is_stopped_by_the_budget(recognizer):
     from server.evaluation.methods import policy_method
 
     scenario = random_scenario(2, "static")
-    scenario = type(scenario)(**{**scenario.__dict__, "limits": Limits(max_decisions=5)})
+    scenario = replace(scenario, limits=Limits(max_decisions=5))
     method = policy_method("tests.support.policies:only_looks")
     assert method.name == "only_looks"
     run = run_method("only_looks", scenario, recognizer, policy="tests.support.policies:only_looks")
