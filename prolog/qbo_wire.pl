@@ -149,9 +149,8 @@ qbo_close(I, O) :-
 %
 %   Read one line as a string, without its `\n` and without a `\r` before it
 %   (docs/reference/protocol.md: a reader also accepts CR-LF).  Line is end_of_file at
-%   the end of the stream.  read_line_to_string/2 strips both (its read_string/5
-%   pads with "\r"): checking for a `\r` again cost some 6 % of decide.pl's CPU a
-%   cycle (`qbo bench --part protocol`).
+%   the end of the stream.  read_line_to_string/2 strips both: its read_string/5
+%   pads with "\r".
 read_protocol_line(In, Line) :-
     read_line_to_string(In, Line).
 

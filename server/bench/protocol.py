@@ -30,19 +30,23 @@ BENCH_BLOCK = SensorBlock(-0.56674860676, 0.421715378761, 0.365578144789, False)
 BENCH_LOOKS = (Sighting(False), Sighting(True, -18.9268259345))
 
 
-def _decision_cycles(run_client: Callable[[str, int], None], cycles: int) -> tuple[float, float]:
+def _decision_cycles(run_client: Callable[[str, int], None], cycles: int, *,
+                     in_this_thread: bool) -> tuple[float, float]:
     """`cycles` decisions against a replay whose actions take no time: cycles per second,
-    and the client's CPU microseconds a cycle.  The CPU is the swipl child's (its
-    start-up included, some 1.5 us a cycle at 20,000) or, for pyswip, this thread's, where
-    the embedded Prolog runs: a quieter measure than the rate on a shared machine."""
+    and the client's CPU microseconds a cycle, a quieter measure than the rate on a
+    shared machine.  The CPU is this thread's for a client that runs in it (pyswip's
+    embedded Prolog), else the swipl child's, its start-up included (about 105 ms, 5 us
+    a cycle at 20,000)."""
     executor = ReplayExecutor([BENCH_BLOCK], BENCH_LOOKS, cycle=True)
     children, thread = resource.getrusage(resource.RUSAGE_CHILDREN), time.thread_time()
     with EpisodeThread([executor], max_decisions=cycles, join_timeout_s=60) as served, \
             silenced(1):
         run_client(*served.address)  # decide.pl logs six lines a cycle (swipl inherits)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu_s = (after.ru_utime - children.ru_utime + after.ru_stime - children.ru_stime) \
-        or time.thread_time() - thread  # no child: the client ran in this thread
+    if in_this_thread:
+        cpu_s = time.thread_time() - thread
+    else:
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu_s = after.ru_utime - children.ru_utime + after.ru_stime - children.ru_stime
     return cycles / (executor.finished_s - executor.first_sensed_s), cpu_s / cycles * 1e6
 
 
@@ -87,7 +91,8 @@ def bench_protocol(cycles: int = 20000, rounds: int = 5) -> list[Row]:
     runs: dict[str, list[tuple[float, float]]] = {name: [] for name in clients}
     for i in range(rounds):
         for name in list(clients) if i % 2 == 0 else reversed(clients):
-            runs[name].append(_decision_cycles(clients[name], cycles))
+            runs[name].append(_decision_cycles(clients[name], cycles,
+                                               in_this_thread=clients[name] is run_pyswip))
     rates = {name: statistics.median(rate for rate, _ in done) for name, done in runs.items()}
     cpus = {name: statistics.median(cpu for _, cpu in done) for name, done in runs.items()}
     minimal = "minimal client (swipl)"

@@ -13,4 +13,4 @@ def test_every_client_gets_a_rate_and_a_cpu_cost_a_cycle():
         assert rate.unit == "cycles/s" and rate.value > 0, rows
         assert cpu.unit == "us" and cpu.value > 0 and cpu.ratio > 0, rows
     assert by_what["minimal client (swipl): client CPU a cycle"].ratio == 1.0, rows
-    assert [row.met is not None for row in rows].count(True) == 2, rows  # the two goals
+    assert sum(row.met is not None for row in rows) == 2, rows  # the two goals
