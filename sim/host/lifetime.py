@@ -1,4 +1,5 @@
-"""A child process that ends with its parent, even when the parent is killed outright.
+"""A child process that ends with its parent, even when the parent is killed outright,
+and a helper process born leaving Ctrl-C to its parent.
 
 The ROS processes a run starts (the master, the simulated Q.bo) are stopped by their pid
 when the run ends, on SIGINT and SIGTERM (server/ros/client/session.py); when the run itself is
@@ -12,10 +13,13 @@ import contextlib
 import ctypes
 import os
 import signal
-import threading
 from collections.abc import Iterator
+from multiprocessing import spawn
+from pathlib import Path
 
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+_IGNORING_CTRL_C = Path(__file__).with_name("ignoring_ctrl_c.sh")
+_HELPER_PYTHON = "QBO_HELPER_PYTHON"  # the interpreter ignoring_ctrl_c.sh starts
 
 
 def end_with_parent(parent_pid: int, death_signal: int = signal.SIGTERM) -> None:
@@ -43,20 +47,20 @@ def ignore_ctrl_c_and_end_with_parent(parent_pid: int) -> None:
 
 @contextlib.contextmanager
 def children_ignore_ctrl_c() -> Iterator[None]:
-    """Start helper processes inside: they are born with SIGINT ignored, so a Ctrl-C
-    that comes while one imports, before its initializer could ignore it, does not end
-    it.  A terminal's Ctrl-C went to a drawing process half started, which died with a
-    KeyboardInterrupt traceback and left its pool broken (make test, Ctrl-C at the start
-    of a run).  An ignored signal stays ignored through exec, and Python then installs
-    no KeyboardInterrupt of its own; a blocked one did not stay blocked in the spawned
-    interpreter (measured: SigBlk clear in its initializer).  This process ignores
-    Ctrl-C only while it forks and execs (milliseconds); outside the main thread, where
-    Python cannot change handlers, nothing changes."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """Start helper processes (multiprocessing's spawn) inside: they are born with SIGINT
+    ignored, so a Ctrl-C that comes while one imports, before its initializer could ignore
+    it, does not end it.  A terminal's Ctrl-C went to a drawing process half started,
+    which died with a KeyboardInterrupt traceback and left its pool broken.  They start
+    through ignoring_ctrl_c.sh, which ignores SIGINT and execs this interpreter; an
+    ignored signal stays ignored through exec, and Python then installs no
+    KeyboardInterrupt of its own.  This process keeps its own handler: ignoring Ctrl-C
+    here while the child started, as was done before, lost a Ctrl-C sent in those
+    milliseconds (the server went on listening; make test, 1 of about 10 runs)."""
+    python = spawn.get_executable()
+    os.environ[_HELPER_PYTHON] = os.fsdecode(python)
+    spawn.set_executable(str(_IGNORING_CTRL_C))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        spawn.set_executable(python)
+        del os.environ[_HELPER_PYTHON]

@@ -96,13 +96,15 @@ def _assert_whole_interrupted_record(out: Path, log: Path) -> dict:
     return summary
 
 
-@pytest.mark.parametrize("after_s", [0.05, 0.1])
+@pytest.mark.parametrize("after_s", [0, 0.05, 0.1])
 def test_ctrl_c_while_the_drawing_process_starts_ends_the_server_without_a_traceback(
         tmp_path, after_s):
     """The server starts its drawing process as it begins to listen; a Ctrl-C while that
     process imports (within about 0.2 s here) killed it with a KeyboardInterrupt
     traceback and broke its pool (4 of 8 such stops, before it was born ignoring
-    SIGINT: sim/host/lifetime.py's children_ignore_ctrl_c)."""
+    SIGINT: sim/host/lifetime.py's children_ignore_ctrl_c); the server itself never ignores
+    one (a Ctrl-C in the milliseconds the process was started in was lost, the server went
+    on listening: `after_s` 0, 3 of 3 stops before, and 1 of 2 CI runs at 0.1)."""
     log = tmp_path / "serve.log"
     server = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "experiment1",
                                "--port", "0", "--out", str(tmp_path / "rec"), "--runs", "1"],
