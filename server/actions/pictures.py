@@ -39,6 +39,11 @@ CAPTIONS = {
 
 
 EVENTS_PER_COLUMN = 38  # lines of the events' legend a column holds at 7 points
+# an event's number joined to its marker (5 points across) by a line from the marker's
+# edge to 5 points short of the number's centre: matplotlib's default clips the line at
+# the text's box instead, by a bisection in Python: 0.07-0.12 s of the 0.5 s a map took
+# (9 events, experiment 1)
+LEADER = {"arrowstyle": "-", "linewidth": 0.5, "patchA": None, "shrinkA": 5, "shrinkB": 2.5}
 
 
 def _corners(box: Box) -> list[tuple[float, float]]:
@@ -98,7 +103,7 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
         axes.annotate(str(number), (event["x_m"], event["y_m"]),
                       xytext=(12 * math.cos(angle), 12 * math.sin(angle)),
                       textcoords="offset points", ha="center", va="center", fontsize=7,
-                      arrowprops={"arrowstyle": "-", "linewidth": 0.5})
+                      arrowprops=LEADER)
     lines = [f"{n}. {e['kind']} ({e['goal'] + ', ' if scenario.is_mission else ''}"
              f"decision {e['decision']})" for n, e in enumerate(events, 1)]
     for c, panel in enumerate(panels):
@@ -122,7 +127,7 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     axes.set_xlabel("x (m, world)")
     axes.set_ylabel("y (m, world)")
     axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}")
-    figure.tight_layout()
+    _lay_out(figure)
     save_figure(figure, path)
 
 
@@ -132,20 +137,27 @@ def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, ob
     count = max(len(snapshots), 1)
     columns = min(count, 4)
     rows = math.ceil(count / columns)
-    figure, grid = plt.subplots(rows, columns, figsize=(3.2 * columns, 2.8 * rows),
-                                dpi=100, squeeze=False)
-    for axes in grid.ravel():
+    figure = plt.figure(figsize=(3.2 * columns, 2.8 * rows), dpi=100)
+    for number, (key, image) in enumerate(snapshots, 1):  # no axes for the empty places
+        axes = figure.add_subplot(rows, columns, number)
         axes.axis("off")
         # no ticks either: hidden, matplotlib would still lay out ~40 per axes to place the
         # title (1 of its 1.5 s for eight snapshots)
         axes.set_xticks([])
         axes.set_yticks([])
-    for number, ((key, image), axes) in enumerate(zip(snapshots, grid.ravel(), strict=False), 1):
         axes.imshow(image)
         axes.set_title(f"({number}) {CAPTIONS.get(key, key)}", fontsize=8)
     figure.suptitle(f"{scenario.name}, seed {scenario.seed}: {status}", fontsize=10)
-    figure.tight_layout()
+    _lay_out(figure)
     save_figure(figure, path)
+
+
+def _lay_out(figure) -> None:
+    """tight_layout, once: the placeholder engine tight_layout leaves behind would make
+    savefig draw the whole figure twice (once unrendered, to lay it out again): 0.06-0.14 s
+    a picture."""
+    figure.tight_layout()
+    figure.set_layout_engine(None)
 
 
 def save_figure(figure, path: Path, **savefig_options) -> None:
