@@ -25,14 +25,16 @@ if TYPE_CHECKING:
 
 def _start_drawing(parent_pid: int) -> None:
     """The drawing process's start: it leaves Ctrl-C to its parent, ends with it, and
-    loads matplotlib and PyBullet while the first run goes on."""
+    loads matplotlib (its fonts too) and PyBullet while the first run goes on."""
     ignore_ctrl_c_and_end_with_parent(parent_pid)
     # its end, once the pool lets it go: at once, not after the interpreter's teardown
     # of matplotlib (0.13-0.17 s the server waited for it): every picture it drew is
     # written whole and renamed into place by then (sim/host/files.py)
     atexit.register(os._exit, 0)
-    import server.actions.pictures  # noqa: F401
+    import server.actions.pictures
     import sim.snapshots  # noqa: F401
+
+    server.actions.pictures.warm_up()
 
 
 # in the drawing process: each run's copy of its world and the snapshots rendered in it

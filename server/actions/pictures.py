@@ -186,3 +186,19 @@ def draw_record_from(data_path: str, snapshots: list[tuple[str, object]]) -> Non
         draw_record(out_dir, scenario, obstacles, track, events, snapshots, status)
     finally:
         os.unlink(data_path)
+
+
+def warm_up() -> None:
+    """Draw a throwaway figure like a record's: matplotlib loads its fonts and fills its
+    caches now, as the drawing process starts, and not in the first record's drawing,
+    which the server's exit waits for (experiment 1's: 0.76 s cold, 0.60 s so, this
+    taking 0.12 s)."""
+    figure, axes = plt.subplots(figsize=(2, 2), dpi=50)
+    axes.plot([0, 1], [0, 1], "o-")
+    axes.annotate("1", (0, 0), xytext=(5, 5), textcoords="offset points", arrowprops=LEADER)
+    axes.imshow([[[0, 0, 0]]], extent=(0, 1, 0, 1))
+    axes.set_title("warm", fontsize=8)
+    axes.legend(["path"], fontsize=7)
+    _lay_out(figure)
+    figure.savefig(io.BytesIO(), format="png")
+    plt.close(figure)
