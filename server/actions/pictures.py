@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import io
 import math
+import multiprocessing
 import os
 import pickle
+import signal
 from pathlib import Path
 
 import matplotlib
@@ -23,6 +25,7 @@ from matplotlib.patches import Circle, Polygon
 
 from sim.geometry import world_from_odometry
 from sim.host.files import write_atomically
+from sim.host.lifetime import end_with_parent
 from sim.looks import HOME, TARGET_COLOURS
 from sim.scenario import Box, Scenario
 
@@ -171,10 +174,29 @@ def save_figure(figure, path: Path, **savefig_options) -> None:
 def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
                 track: list, events: list[dict], snapshots: list[tuple[str, object]],
                 status: str) -> None:
-    """trajectory.png and figure.png of one run, into its record folder."""
-    draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
+    """trajectory.png and figure.png of one run, into its record folder, at once: the
+    snapshots in a child forked from this process (matplotlib loaded, the snapshots in
+    memory), the map here.  A server's exit waits for both, and its other core is
+    idle by then: experiment 1's 0.6 s one after the other."""
+    drawing = None
     if snapshots:  # none when the world renders in another process (a ROS node)
-        draw_snapshots(out_dir / "figure.png", scenario, snapshots, status)
+        drawing = multiprocessing.get_context("fork").Process(
+            target=_draw_snapshots_in_child, name="qbo-snapshots",
+            args=(out_dir / "figure.png", scenario, snapshots, status))
+        drawing.start()
+    try:
+        draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
+    finally:
+        if drawing is not None:
+            drawing.join()
+    if drawing is not None and drawing.exitcode != 0:  # its traceback is on stderr
+        raise RuntimeError(f"figure.png was not drawn (exit code {drawing.exitcode})")
+
+
+def _draw_snapshots_in_child(path: Path, scenario: Scenario,
+                             snapshots: list[tuple[str, object]], status: str) -> None:
+    end_with_parent(os.getppid(), signal.SIGKILL)  # nothing to save if the drawing process dies
+    draw_snapshots(path, scenario, snapshots, status)
 
 
 def draw_record_from(data_path: str, snapshots: list[tuple[str, object]]) -> None:

@@ -53,3 +53,30 @@ def test_the_drawing_process_closes_a_forgotten_run_s_world(tmp_path, recognizer
     picture_queue._forget_in_this_process(run)
     executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0))
     assert run not in picture_queue._SNAPSHOTS and not copy.world.bullet.isConnected()
+
+
+def test_pictures_drawn_at_once_each_fails_alone_and_says_so(tmp_path, recognizer, capfd):
+    """The map is drawn in the drawing process and the snapshots, meanwhile, in a child of
+    it (server/actions/pictures.py's draw_record): figure.png that cannot be written
+    (a folder stands in its place) leaves trajectory.png whole and is reported."""
+    scenario = load_scenario("experiment1")
+    executor = GoalExecutor.start(scenario, recognizer, None)
+    pose = executor.world.snapshot()
+    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0))
+    drawn, blocked = tmp_path / "drawn", tmp_path / "blocked"
+    (blocked / "figure.png").mkdir(parents=True)
+    drawn.mkdir()
+    track = [(0.0, scenario.robot.x, scenario.robot.y, 0.0, 0.0)]
+    queue = picture_queue.PictureQueue()
+    try:
+        for out_dir in (drawn, blocked):
+            queue.snapshot(out_dir, scenario, "start", pose)
+            queue.draw(out_dir, scenario, [], track, [], "interrupted")
+    finally:
+        queue.close()
+    said = capfd.readouterr().err
+    assert {path.name for path in drawn.iterdir()} == {"trajectory.png", "figure.png"}, said
+    assert (blocked / "trajectory.png").stat().st_size > 0, said
+    assert f"the pictures of {blocked} were not drawn" in said, said
+    assert "figure.png was not drawn (exit code 1)" in said, said
+    assert f"the pictures of {drawn} were not drawn" not in said, said
