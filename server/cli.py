@@ -37,6 +37,19 @@ PROGRAM = values.existing_file(".pl", "decision program", "a Prolog .pl file")
 SCENARIO_HELP = "a name under data/scenarios/ (qbo scenarios lists them) or a TOML file"
 
 
+class _SayVersion(argparse.Action):
+    """argparse's "version" action, the version looked up only when asked for (not on
+    every command's start: sim/version.py)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the program's version number and exit"):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"qbo {version()}")  # on stdout, as argparse's own
+        parser.exit()
+
+
 def _stop_on_signals() -> Stopping:
     """SIGINT and SIGTERM stop the command once, never while it writes its record
     (sim/host/stopping.py); the command then exits with the Stopping's exit_code."""
@@ -195,7 +208,7 @@ def _train(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="qbo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--version", action="version", version=f"qbo {version()}")
+    parser.add_argument("--version", action=_SayVersion)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     scenarios = commands.add_parser("scenarios", help="list the scenarios qbo run NAME takes",

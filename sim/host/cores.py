@@ -11,6 +11,7 @@ any engine) keeps its numerical libraries to one thread.
 from __future__ import annotations
 
 import os
+import sys
 
 # Read by OpenBLAS, OpenMP and MKL when they load: this process's later imports and
 # every child process (spawned workers) inherit them.
@@ -21,6 +22,7 @@ def limit_to_one_core() -> None:
     """One thread for the numerical libraries of this process and of its children."""
     for name in THREAD_VARIABLES:
         os.environ[name] = "1"
-    from threadpoolctl import threadpool_limits
+    if "numpy" in sys.modules:  # loaded already (a remote worker's): limit its libraries
+        from threadpoolctl import threadpool_limits  # (20 ms a start, when they are not)
 
-    threadpool_limits(limits=1)  # the libraries already loaded (a remote worker's numpy)
+        threadpool_limits(limits=1)
