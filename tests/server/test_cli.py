@@ -35,6 +35,16 @@ def test_every_command_has_a_help_line():
     assert helped == set(_commands(parser)), set(_commands(parser)) - helped
 
 
+def test_the_version_read_from_the_tree_is_the_installed_one():
+    """sim/version.py reads the tree's pyproject.toml (quicker than importlib.metadata);
+    `make setup` installs the tree, so the two agree (a stale install would not)."""
+    from importlib.metadata import version as installed
+
+    from sim.version import version
+
+    assert version() == installed("qbo-prolog")
+
+
 def test_version_and_the_list_of_scenarios():
     version = subprocess.run([*QBO, "--version"], cwd=REPO, capture_output=True, text=True,
                              timeout=60)
