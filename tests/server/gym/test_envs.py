@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -58,11 +59,15 @@ def test_seed_s_is_the_world_and_first_block_of_qbo_eval_s_seed_s(tmp_path, suit
     scenario = env.unwrapped._world.executor.scenario
     env.close()
     assert scenario == random_scenario(seed, suite, 1.0)
-    run = run_method("paper", random_scenario(seed, suite, 1.0), recognizer, tmp_path)
+    # qbo eval's run of that seed, stopped after its first decision: the first block is
+    # sensed before any (a whole run of graded-4 seed 2 took 64 s, the suite's slowest)
+    world = random_scenario(seed, suite, 1.0)
+    run = run_method("paper", replace(world, limits=replace(world.limits, max_decisions=1)),
+                     recognizer, tmp_path)
     # the transcript's lines: wall s, robot s, side, text; the first four the first block
     first = (tmp_path / "transcript.txt").read_text().splitlines()[:4]
     said = [float(line.split("\t")[3]) for line in first]
-    assert run.summary is not None
+    assert run.summary is not None and run.summary.decisions == 1, run.summary
     assert np.allclose(observation[:4], said, atol=1e-9), (observation, first)
 
 
