@@ -5,6 +5,7 @@ costs.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from server.actions.summary import read_summary
@@ -14,9 +15,10 @@ from server.bench.runs import run_scenario
 
 def bench_experiment(runs: int = 5) -> list[Row]:
     """`qbo run experiment1` from the command to exit, `runs` times (medians): its wall
-    time against its episode's own (summary.json), the episode's real-time factor
-    against that of stepping its world alone for as many steps (the physics' own
-    ceiling, measured after each run), the episode's wall time split."""
+    time against its episode's own (summary.json), the time outside the episode split
+    (start-up, pictures, exits), the episode's real-time factor against that of
+    stepping its world alone for as many steps (the physics' own ceiling, measured
+    after each run), the episode's wall time split."""
     import statistics
     import tempfile
 
@@ -25,12 +27,15 @@ def bench_experiment(runs: int = 5) -> list[Row]:
     from sim.world import PHYSICS_STEP_S
 
     scenario = load_scenario("experiment1")
-    commands, summaries, alone = [], [], []
+    commands, summaries, alone, phases = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(runs):
+            started = time.time()
             wall, _ = run_scenario("experiment1", f"{tmp}/{i}")
             commands.append(wall)
             summaries.append(read_summary(Path(tmp) / str(i)))
+            phases.append(_outside_the_episode(Path(tmp) / str(i), summaries[-1], started,
+                                               started + wall))
             steps = round(summaries[-1].robot_time_s / PHYSICS_STEP_S)
             alone.append(stepping_rates(scenario, steps)[0])
     median = statistics.median
@@ -49,6 +54,8 @@ def bench_experiment(runs: int = 5) -> list[Row]:
             Row("experiment", "  its episode (summary.json's wall time)", episode, "s wall"),
             Row("experiment", "  outside the episode: start-up, pictures, exit",
                 command - episode, "s wall"),
+            *(Row("experiment", f"    {name}", median(run[name] for run in phases), "s wall")
+              for name in phases[0]),
             Row("experiment", "physics alone, the episode's world and steps", ceiling_rtf,
                 "x real time"),
             Row("experiment", "the episode's real-time factor", rtf, "x real time",
@@ -61,6 +68,20 @@ def bench_experiment(runs: int = 5) -> list[Row]:
                  "", seconds / episode)
              for name, seconds in split.items()]
     return rows
+
+
+def _outside_the_episode(record: Path, summary, started: float, ended: float) \
+        -> dict[str, float]:
+    """A run's wall seconds outside its episode, from the clock times of the command's
+    start and exit and of its record's files: summary.json is written as the episode
+    ends (its wall time before that), the pictures after it."""
+    episode_end = (record / "summary.json").stat().st_mtime
+    pictures = max((record / name).stat().st_mtime
+                   for name in ("trajectory.png", "figure.png"))
+    return {"start-up: the command to the episode's start":
+            episode_end - summary.wall_time_s - started,
+            "the pictures: the episode's end to the last written": pictures - episode_end,
+            "the exits: the last picture to the command's": ended - pictures}
 
 
 def bench_mcap(pairs: int = 6) -> list[Row]:
