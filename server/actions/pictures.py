@@ -41,6 +41,7 @@ CAPTIONS = {
 }
 
 
+CHILD_DRAWS_WITHIN_S = 120  # figure.png in a child of the drawing process: 0.3 s for 8 snapshots
 EVENTS_PER_COLUMN = 38  # lines of the events' legend a column holds at 7 points
 # an event's number joined to its marker (5 points across) by a line from the marker's
 # edge to 5 points short of the number's centre: matplotlib's default clips the line at
@@ -187,10 +188,17 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
     try:
         draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
     finally:
+        stuck = False
         if drawing is not None:
-            drawing.join()
-    if drawing is not None and drawing.exitcode != 0:  # its traceback is on stderr
-        raise RuntimeError(f"figure.png was not drawn (exit code {drawing.exitcode})")
+            drawing.join(CHILD_DRAWS_WITHIN_S)
+            stuck = drawing.is_alive()
+            if stuck:  # the server's exit would wait for it
+                drawing.kill()
+                drawing.join()
+    if drawing is not None and drawing.exitcode != 0:  # a traceback of its own on stderr
+        why = f"stuck for {CHILD_DRAWS_WITHIN_S} s: killed" if stuck \
+            else f"exit code {drawing.exitcode}"
+        raise RuntimeError(f"figure.png was not drawn ({why})")
 
 
 def _draw_snapshots_in_child(path: Path, scenario: Scenario,

@@ -3,8 +3,12 @@ them there lives until the run's pictures are drawn, or until the run ends witho
 
 from __future__ import annotations
 
+import time
+
+import pytest
+
 from server.actions import mission as mission_module
-from server.actions import picture_queue
+from server.actions import picture_queue, pictures
 from server.actions.executor import EndStatus, EpisodeResult
 from server.actions.goal_executor import GoalExecutor
 from sim.scenario_file import load_scenario
@@ -80,3 +84,16 @@ def test_pictures_drawn_at_once_each_fails_alone_and_says_so(tmp_path, recognize
     assert f"the pictures of {blocked} were not drawn" in said, said
     assert "figure.png was not drawn (exit code 1)" in said, said
     assert f"the pictures of {drawn} were not drawn" not in said, said
+
+
+def test_a_stuck_snapshot_drawing_is_killed_and_said(tmp_path, monkeypatch):
+    """The child that draws figure.png is waited for a bounded time: one stuck (here, by
+    a sleep) is killed, trajectory.png is whole and the failure names figure.png."""
+    monkeypatch.setattr(pictures, "CHILD_DRAWS_WITHIN_S", 1)
+    monkeypatch.setattr(pictures, "draw_snapshots", lambda *args: time.sleep(600))
+    scenario = load_scenario("experiment1")
+    track = [(0.0, scenario.robot.x, scenario.robot.y, 0.0, 0.0)]
+    with pytest.raises(RuntimeError, match=r"figure.png was not drawn \(stuck for 1 s"):
+        pictures.draw_record(tmp_path, scenario, [], track, [], [("start", None)], "reached")
+    assert (tmp_path / "trajectory.png").stat().st_size > 0
+    assert not (tmp_path / "figure.png").exists()
