@@ -35,7 +35,7 @@ def bench_experiment(runs: int = 5) -> list[Row]:
             commands.append(wall)
             summaries.append(read_summary(Path(tmp) / str(i)))
             phases.append(_outside_the_episode(Path(tmp) / str(i), summaries[-1], started,
-                                               started + wall))
+                                               time.time()))
             steps = round(summaries[-1].robot_time_s / PHYSICS_STEP_S)
             alone.append(stepping_rates(scenario, steps)[0])
     median = statistics.median
