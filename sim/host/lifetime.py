@@ -53,9 +53,9 @@ def children_ignore_ctrl_c() -> Iterator[None]:
     which died with a KeyboardInterrupt traceback and left its pool broken.  They start
     through ignoring_ctrl_c.sh, which ignores SIGINT and execs this interpreter; an
     ignored signal stays ignored through exec, and Python then installs no
-    KeyboardInterrupt of its own.  This process keeps its own handler: ignoring Ctrl-C
-    here while the child started, as was done before, lost a Ctrl-C sent in those
-    milliseconds (the server went on listening; make test, 1 of about 10 runs)."""
+    KeyboardInterrupt of its own.  This process keeps its own handler: were it to ignore
+    Ctrl-C while the child starts, one sent in those milliseconds would be lost and the
+    server would go on listening (tests/server/test_stopping.py, `after_s` 0)."""
     python = spawn.get_executable()
     os.environ[_HELPER_PYTHON] = os.fsdecode(python)
     spawn.set_executable(str(_IGNORING_CTRL_C))

@@ -4,11 +4,11 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.support.paths import REPO
+
 PROGRAM = """
 import json, sys
 if sys.argv[1] == "numpy first":
@@ -27,7 +27,7 @@ def test_numerical_libraries_run_one_thread(order):
     environment = {name: value for name, value in os.environ.items()
                    if not name.endswith("_NUM_THREADS")}
     done = subprocess.run([sys.executable, "-c", PROGRAM, order], capture_output=True,
-                          text=True, timeout=60, cwd=ROOT, env=environment)
+                          text=True, timeout=60, cwd=REPO, env=environment)
     assert done.returncode == 0, done.stderr
     pools = json.loads(done.stdout)
     assert pools and all(threads == 1 for _, threads in pools), pools

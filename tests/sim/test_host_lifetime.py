@@ -5,9 +5,8 @@ import os
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.support.paths import REPO
 
 # a program of its own: it installs a SIGINT handler, which pytest's process must keep
 PROGRAM = textwrap.dedent("""
@@ -43,7 +42,7 @@ def test_a_helper_is_born_ignoring_ctrl_c_and_its_parent_still_gets_one(tmp_path
     program = tmp_path / "program.py"
     program.write_text(PROGRAM)
     done = subprocess.run([sys.executable, str(program)], capture_output=True, text=True,
-                          timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})
+                          timeout=60, env={**os.environ, "PYTHONPATH": str(REPO)})
     assert done.returncode == 0, done.stderr
     seen = json.loads(done.stdout)
     child, parent, later = seen["child"], seen["parent"], seen["started later"]
