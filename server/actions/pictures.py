@@ -15,6 +15,7 @@ import multiprocessing
 import os
 import pickle
 import signal
+import threading
 from pathlib import Path
 
 import matplotlib
@@ -179,22 +180,27 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
     snapshots in a child forked from this process (matplotlib loaded, the snapshots in
     memory), the map here.  A server's exit waits for both, and its other core is
     idle by then: experiment 1's 0.6 s one after the other."""
-    drawing = None
+    drawing = reaper = None
     if snapshots:  # none when the world renders in another process (a ROS node)
         drawing = multiprocessing.get_context("fork").Process(
             target=_draw_snapshots_in_child, name="qbo-snapshots",
             args=(out_dir / "figure.png", scenario, snapshots, status))
         drawing.start()
+        # waited for as soon as it ends, not once the map is drawn: it was seen a zombie
+        # for more than 0.5 s meanwhile (make test-loaded); only this thread waits for it
+        reaper = threading.Thread(target=drawing.join, name="qbo-snapshots-reaper",
+                                  daemon=True)
+        reaper.start()
     try:
         draw_trajectory(out_dir / "trajectory.png", scenario, obstacles, track, events, status)
     finally:
         stuck = False
-        if drawing is not None:
-            drawing.join(CHILD_DRAWS_WITHIN_S)
-            stuck = drawing.is_alive()
+        if reaper is not None:
+            reaper.join(CHILD_DRAWS_WITHIN_S)
+            stuck = reaper.is_alive()
             if stuck:  # the server's exit would wait for it
                 drawing.kill()
-                drawing.join()
+                reaper.join()
     if drawing is not None and drawing.exitcode != 0:  # a traceback of its own on stderr
         why = f"stuck for {CHILD_DRAWS_WITHIN_S} s: killed" if stuck \
             else f"exit code {drawing.exitcode}"
