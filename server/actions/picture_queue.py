@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sim.host.lifetime import children_ignore_ctrl_c, ignore_ctrl_c_and_end_with_parent
+from sim.host.stopping import deferred
 from sim.scenario import Box, Scenario
 
 if TYPE_CHECKING:
@@ -99,7 +100,9 @@ class PictureQueue:
         matplotlib (about as long as drawing) overlaps the first run instead of
         following it.  Once; later calls do nothing."""
         if self._pool is None:
-            with children_ignore_ctrl_c():  # a Ctrl-C must not end it while it imports
+            # a Ctrl-C must not end it while it imports, nor stop this process halfway
+            # through starting it (the child then read a cut start: EOFError, a traceback)
+            with deferred(), children_ignore_ctrl_c():
                 self._pool = ProcessPoolExecutor(
                     1, mp_context=multiprocessing.get_context("spawn"),
                     initializer=_start_drawing, initargs=(os.getpid(),))
