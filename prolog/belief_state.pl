@@ -39,12 +39,14 @@ kept in the state too (note/4), until the loop prints it (notes/3).
 %     - last_seen: the turn of the latest sighting, or none;
 %     - contradicted: looks in a row that missed the belief;
 %     - turned_round: the turn of the latest look-behind, or none;
+%     - echoes: N-Points, the obstacle the sonars found in front on turn
+%       N of this goal (obstacles.pl's echo_points/4), the latest first;
 %     - notes: what the program has to say, the latest first (notes/3).
 initial_beliefs(beliefs{turn: 0, goal: none, initial: none, goal_started: none,
                         home: none, filed: [], posts: [],
                         track: track(0.0, 0.0, 0.0, 0.0, 0.0), path: [], rays: [],
                         drift: none, waypoint: none, sightings: [], last_seen: none,
-                        contradicted: 0, turned_round: none, notes: []}).
+                        contradicted: 0, turned_round: none, echoes: [], notes: []}).
 
 %!  note(+Format, +Args, +Beliefs0, -Beliefs) is det.
 %

@@ -13,9 +13,9 @@ keeps between turns and reasons over:
     disagrees with the others, say a red distractor seen once, is left
     out), kept on the latest ray at the range they agree on;
   - how many turns ago the target was last seen, and how many looks in a
-    row failed where the believed target should have been in view.
-Obstacles are not remembered: search_Qbo chooses its way round them in
-the server, from what the sonars see.
+    row failed where the believed target should have been in view;
+  - the obstacles the sonars found in this goal, as points where each
+    block with an obstacle in front had it (obstacles.pl).
 
 The rules, in the order they are tried (choose/7):
 
@@ -31,6 +31,14 @@ The rules, in the order they are tried (choose/7):
   4. never seen: the initial direction, as the paper does;
   and before 2-4, out of sight for five turns (about 1.5 m): turn round, so
   that the next look covers what the robot has passed.
+Then, but for a look-behind (which goes back the way the robot came), a
+heading whose next steps run into obstacles met on earlier turns is
+turned onto a way planned round them (way_round/7), so that a U-shaped
+obstacle left once is not walked into again; that step is a search_Qbo,
+whose scan picks the free corridor nearest the plan's heading and whose
+move watches the whole body (a forward_Qbo past a remembered obstacle
+scrapes its corners, which the sonars' beams miss).  The obstacle in
+front now is search_Qbo's alone: its scan sees it whole.
 
 A believed target more than 95 degrees off the heading cannot come into
 view (looking_Qbo moves the head +-66 degrees, the camera sees +-31): the
@@ -89,6 +97,7 @@ Run it as decide.pl runs, or on a mission:
 :- use_module(rays).
 :- use_module(mission_memory).
 :- use_module(ways).
+:- use_module(obstacles).
 :- use_module(library(lists)).
 :- use_module(library(apply)).
 :- use_module(library(yall)).
@@ -187,11 +196,17 @@ decide(Block, Answer, S0, S, Operator) :-
 
 %!  begin_turn(+Block, +Beliefs0, -Beliefs) is det.
 %
-%   The next turn, and the track extended by the block's odometry step,
-%   turned back by the drift accumulated over the path so far (the
-%   odometry and the truth agree where the mission starts).
-begin_turn(sensors(_, X, Y, _), S0, S) :-
+%   The next turn, the obstacle the block found in front remembered, and
+%   the track extended by the block's odometry step, turned back by the
+%   drift accumulated over the path so far (the odometry and the truth
+%   agree where the mission starts).
+begin_turn(sensors(D, X, Y, Obj), S0, S) :-
     N is S0.turn + 1,
+    (   Obj == 1
+    ->  echo_points(D, X, Y, Found),
+        Echoes = [N-Found|S0.echoes]
+    ;   Echoes = S0.echoes
+    ),
     track(X0, Y0, S0m, CX0, CY0) = S0.track,
     drift(S0, K, _),
     DX is X - X0, DY is Y - Y0,
@@ -200,7 +215,8 @@ begin_turn(sensors(_, X, Y, _), S0, S) :-
     Back is -K * Sm * pi / 180,
     CX is CX0 + DX * cos(Back) - DY * sin(Back),
     CY is CY0 + DX * sin(Back) + DY * cos(Back),
-    S = S0.put(_{turn: N, track: track(X, Y, Sm, CX, CY), path: [Sm-X-Y|S0.path]}).
+    S = S0.put(_{turn: N, track: track(X, Y, Sm, CX, CY), path: [Sm-X-Y|S0.path],
+                 echoes: Echoes}).
 
 %!  before_look(+Block, +Beliefs0, -Beliefs, -Next) is det.
 %
@@ -252,7 +268,8 @@ before_look(sensors(D, X, Y, _), S0, S, Next) :-
 %!  after_look(+Block, +Looked, +Beliefs0, -Beliefs, -Operator) is det.
 %
 %   Perceive what the look saw (Looked = looked(Found, Dir)), or nothing
-%   (not_looked(Bearing)), then choose (choose/7) and say why.
+%   (not_looked(Bearing)), then choose (choose/7), say why, and go round
+%   the obstacles met before (go_round_echoes/8): a search_Qbo then.
 after_look(sensors(D, X, Y, Obj), Looked, S0, S, Operator) :-
     N = S0.turn,
     (   Looked = looked(Found, Seen)
@@ -265,8 +282,37 @@ after_look(sensors(D, X, Y, Obj), Looked, S0, S, Operator) :-
     ;   S2 = S1
     ),
     log_belief(N, Chosen, Why, S2, S3),
-    steer_clear_of_posts(X, Y, Chosen, Heading, S3, S),
-    operator(Obj, Heading, Operator).
+    go_round_echoes(X, Y, Chosen, Why, Way, How, S3, S4),
+    steer_clear_of_posts(X, Y, Way, Heading, S4, S),
+    (   How == planned
+    ->  Operator = search_Qbo(Heading)
+    ;   operator(Obj, Heading, Operator)
+    ).
+
+%!  go_round_echoes(+X, +Y, +Chosen, +Why, -Heading, -How, +Beliefs0, -Beliefs) is det.
+%
+%   way_round/7 (obstacles.pl) from (X, Y) past the obstacles met on the
+%   goal's earlier turns, toward the fix when the choice was the fix's,
+%   else along Chosen; How is `planned` when they are in the way (noted),
+%   else `clear`.  Not past the obstacle in front now: search_Qbo's scan
+%   sees it whole.  A look-behind goes back the way the robot came, which
+%   it knows is free.
+go_round_echoes(_X, _Y, Chosen, look_behind, Chosen, clear, S, S) :- !.
+go_round_echoes(X, Y, Chosen, Why, Heading, How, S0, S) :-
+    (   memberchk(Why, [triangulated, behind]),
+        believed_target(S0, at(TX, TY, _))
+    ->  Goal = point(TX, TY)
+    ;   Goal = none
+    ),
+    N = S0.turn,
+    findall(P, ( member(M-Found, S0.echoes), M < N, member(P, Found) ), Points),
+    way_round(X, Y, Chosen, Goal, Points, Heading, How),
+    (   How == planned
+    ->  length(Points, Count),
+        note("belief: obstacles met before are in the way (~w points): \c
+              heading ~1f -> ~1f, round them~n", [Count, Chosen, Heading], S0, S)
+    ;   S = S0
+    ).
 
 %!  end_turn(+Block, +Looked, +Beliefs0, -Beliefs, -Operator) is det.
 %

@@ -261,3 +261,44 @@ test(four_turns_are_not_yet_too_long, Op == forward_Qbo(40.0)) :-
     turn_with(looked(false, 0.0), 6, sensors(30.0, 1.0, 0.5, 0), S, Op).
 
 :- end_tests(looking_behind).
+
+:- begin_tests(obstacles_met).
+
+%   wall_met(-Beliefs): last seen straight ahead on turn 2, when the
+%   sonars found a wall 0.42 m ahead of the origin.
+wall_met(S) :-
+    sightings([ray(2, 0.0, 0.0, 0.0)], S0),
+    obstacles:echo_points(0.0, 0.0, 0.0, Wall),
+    S = S0.put(echoes, [2-Wall]).
+
+test(a_block_with_an_obstacle_is_remembered, Turns == [3]) :-
+    sightings([], S0),
+    turn_with(looked(false, 0.0), 3, sensors(0.0, 0.0, 0.0, 1), S0, S, _, _),
+    pairs_keys(S.echoes, Turns).
+
+test(a_way_into_an_obstacle_met_before_is_searched_round_it, Round == true) :-
+    wall_met(S),
+    turn_with(looked(false, 0.0), 3, sensors(0.0, -0.1, 0.0, 0), S, _, search_Qbo(H),
+              Printed),
+    (   abs(H) > 20,
+        sub_string(Printed, _, _, _, "obstacles met before are in the way (3 points)")
+    ->  Round = true
+    ;   Round = H-Printed
+    ).
+
+test(the_obstacle_in_front_now_is_left_to_search_Qbo, Op == search_Qbo(0.0)) :-
+    % the same wall found only now: the server's scan sees it whole
+    sightings([ray(2, 0.0, 0.0, 0.0)], S),
+    turn_with(looked(false, 0.0), 3, sensors(0.0, 0.0, 0.0, 1), S, Op).
+
+test(a_look_behind_goes_back_past_what_it_met, Op == forward_Qbo(180.0)) :-
+    wall_met(S0),
+    S = S0.put(_{last_seen: 1}),
+    turn_with(looked(false, 0.0), 7, sensors(0.0, -0.1, 0.0, 0), S, Op).
+
+test(a_new_goal_forgets_the_obstacles, Echoes == []) :-
+    wall_met(S0),
+    mission_memory:begin_goal(blue, S0, S),
+    Echoes = S.echoes.
+
+:- end_tests(obstacles_met).

@@ -96,7 +96,8 @@ def scenarios_reference() -> str:
 
 PROLOG_FILES = ("prolog/qbo_wire.pl", "prolog/decide.pl", "prolog/beliefs.pl",
                 "prolog/belief_state.pl", "prolog/perception.pl", "prolog/rays.pl",
-                "prolog/drift.pl", "prolog/ways.pl", "prolog/examples/last_seen.pl")
+                "prolog/drift.pl", "prolog/ways.pl", "prolog/obstacles.pl",
+                "prolog/examples/last_seen.pl")
 
 
 def prolog_reference() -> str:
