@@ -13,7 +13,9 @@ HARD_CASES = {
     # scenario: the line of beliefs.pl's log that decide.pl has no counterpart for
     "hidden_after_one_look": "lost sight, in the direction it was last seen",
     "passed_beside": "not looking: the believed target is behind, turn toward it first",
-    "red_distractor": "a distractor? toward their fix",
+    # its way round the first box, planned round the box, passes where the eye is not fooled
+    "red_distractor": "obstacles met before are in the way",
+    "trap": "obstacles met before are in the way",
 }
 
 
