@@ -16,8 +16,7 @@ state, no I/O).
 
 :- module(obstacles,
           [ echo_points/4,          % +D, +X, +Y, -Points
-            way_round/7,            % +X, +Y, +Wanted, +Goal, +Points, -Heading, -How
-            runs_into/4             % +X, +Y, +Heading, +Points
+            way_round/7             % +X, +Y, +Wanted, +Goal, +Points, -Heading, -How
           ]).
 
 :- use_module(library(lists)).
