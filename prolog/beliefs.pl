@@ -31,14 +31,8 @@ The rules, in the order they are tried (choose/7):
   4. never seen: the initial direction, as the paper does;
   and before 2-4, out of sight for five turns (about 1.5 m): turn round, so
   that the next look covers what the robot has passed.
-Then, but for a look-behind (which goes back the way the robot came), a
-heading whose next steps run into obstacles met on earlier turns is
-turned onto a way planned round them (way_round/7), so that a U-shaped
-obstacle left once is not walked into again; that step is a search_Qbo,
-whose scan picks the free corridor nearest the plan's heading and whose
-move watches the whole body (a forward_Qbo past a remembered obstacle
-scrapes its corners, which the sonars' beams miss).  The obstacle in
-front now is search_Qbo's alone: its scan sees it whole.
+Then a heading (but a look-behind's) that runs into obstacles met before
+is turned onto a way round them, a search_Qbo (go_round_echoes/8).
 
 A believed target more than 95 degrees off the heading cannot come into
 view (looking_Qbo moves the head +-66 degrees, the camera sees +-31): the
@@ -61,8 +55,7 @@ each, and keeps across them what one goal cannot know by itself:
     whose way passes within 0.4 m of one is turned to pass beside it.
   - how fast its odometry heading drifts as it drives (degrees a metre),
     fitted when home is the goal to where each target's rays meet
-    (drift.pl, mission_memory.pl), so that the track it keeps of where it is can be turned
-    back by the drift accumulated so far.
+    (drift.pl), so that its track can be turned back by the drift so far.
 A goal `home` has nothing to look at (looking_Qbo answers false there):
 the program does not look, and heads for home along that corrected
 track, round obstacles as the paper goes round them, and searches round
@@ -73,11 +66,7 @@ or prints) over pure predicates on a belief state (a `beliefs` dict,
 initial_beliefs/1): each turn begins (begin_turn/3), perceives and
 decides whether to look (before_look/4), then chooses (after_look/5);
 what they have to say is kept in the state's `notes` until the loop
-prints it.  The geometry of sightings is rays.pl's.
-
-The log is decide.pl's (the Fig. 4 lines) plus one line a turn saying what
-the program believes and why it chose its operator ("belief: target at
-(2.03, 0.41) from 3 sightings, ...; heading 11.4: lost sight, ...").
+prints it: the Fig. 4 lines and belief_log.pl's line a turn.
 
 Run it as decide.pl runs, or on a mission:
 
@@ -98,6 +87,7 @@ Run it as decide.pl runs, or on a mission:
 :- use_module(mission_memory).
 :- use_module(ways).
 :- use_module(obstacles).
+:- use_module(belief_log).
 :- use_module(library(lists)).
 :- use_module(library(apply)).
 :- use_module(library(yall)).
@@ -292,11 +282,11 @@ after_look(sensors(D, X, Y, Obj), Looked, S0, S, Operator) :-
 %!  go_round_echoes(+X, +Y, +Chosen, +Why, -Heading, -How, +Beliefs0, -Beliefs) is det.
 %
 %   way_round/7 (obstacles.pl) from (X, Y) past the obstacles met on the
-%   goal's earlier turns, toward the fix when the choice was the fix's,
-%   else along Chosen; How is `planned` when they are in the way (noted),
-%   else `clear`.  Not past the obstacle in front now: search_Qbo's scan
-%   sees it whole.  A look-behind goes back the way the robot came, which
-%   it knows is free.
+%   goal's earlier turns (search_Qbo's scan sees the one in front whole),
+%   toward the fix when the choice was the fix's, else along Chosen.  How
+%   is `planned` (noted) when they are in the way: a search_Qbo then, as
+%   a forward_Qbo's sonars miss a remembered box's corners.  A look-behind
+%   goes back the way the robot came, which it knows is free.
 go_round_echoes(_X, _Y, Chosen, look_behind, Chosen, clear, S, S) :- !.
 go_round_echoes(X, Y, Chosen, Why, Heading, How, S0, S) :-
     (   memberchk(Why, [triangulated, behind]),
@@ -408,39 +398,3 @@ out_of_view(D, Bearing) :-
     angle_diff(Bearing, D, Off),
     parameter(view_half_width_deg, Half),
     abs(Off) > Half.
-
-
-                 /*******************************
-                 *              LOG             *
-                 *******************************/
-
-%!  log_belief(+N, +Heading, +Why, +Beliefs0, -Beliefs) is det.
-%
-%   Note one line: what is believed of the target, and why Heading was
-%   chosen on turn N.
-log_belief(N, Heading, Why, S0, S) :-
-    (   believed_target(S0, at(TX, TY, Turns))
-    ->  length(Turns, Count),
-        format(string(Target), "target at (~2f, ~2f) from ~w sightings",
-               [TX, TY, Count])
-    ;   believed_target(S0, along(Dir))
-    ->  format(string(Target), "target along ~1f (no fix yet)", [Dir])
-    ;   Target = "target never seen"
-    ),
-    (   S0.last_seen \== none
-    ->  Ago is N - S0.last_seen,
-        format(string(Seen), ", last seen ~w turns ago", [Ago])
-    ;   Seen = ""
-    ),
-    reason(Why, Reason),
-    note("belief: ~w~w; heading ~1f: ~w~n", [Target, Seen, Heading, Reason], S0, S).
-
-%!  reason(+Why, -Text) is det.
-reason(in_sight, "in sight, toward it").
-reason(suspect, "in sight, but not where the earlier sightings agree it is: \c
-                 a distractor? toward their fix").
-reason(behind, "not looking: the believed target is behind, turn toward it first").
-reason(triangulated, "lost sight, toward the triangulated target").
-reason(last_seen_direction, "lost sight, in the direction it was last seen").
-reason(initial_direction, "never seen, the initial direction").
-reason(look_behind, "out of sight too long: turn round, the next look covers what is behind").

@@ -96,7 +96,7 @@ def scenarios_reference() -> str:
 
 PROLOG_FILES = ("prolog/qbo_wire.pl", "prolog/decide.pl", "prolog/beliefs.pl",
                 "prolog/belief_state.pl", "prolog/perception.pl", "prolog/rays.pl",
-                "prolog/drift.pl", "prolog/ways.pl", "prolog/obstacles.pl",
+                "prolog/drift.pl", "prolog/ways.pl", "prolog/obstacles.pl", "prolog/belief_log.pl",
                 "prolog/examples/last_seen.pl")
 
 
