@@ -3,9 +3,9 @@
 beliefs.pl learns of an obstacle only from a sensor block's obstacle
 field: something within 0.3 m of a front sonar.  echo_points/4 gives
 such a block's find as a short wall across the robot's front (three
-points, odometry metres), for the program to remember.  A program that heads for the target every turn walks
-back into a U-shaped obstacle it has just left: the trap of graded level
-5, a reactive program's local minimum.  way_round/7 keeps the wanted
+points, odometry metres), for the program to remember.  A program that
+heads for the target every turn walks back into a U-shaped obstacle it
+has just left: graded level 5's trap, a reactive program's local minimum.  way_round/7 keeps the wanted
 heading unless its next steps run into remembered points; then it plans
 on a grid round them (A*, every point widened by the body's clearance)
 to where the wanted heading leads, and gives the heading of the plan's
@@ -24,7 +24,7 @@ state, no I/O).
 :- use_module(library(assoc)).
 :- use_module(library(heaps)).
 :- use_module(library(yall)).
-:- use_module(rays, [ray_offset/7]).
+:- use_module(rays, [passes_near/7]).
 
 %!  parameter(?Name, ?Value) is nondet.
 %
@@ -67,10 +67,7 @@ runs_into(X, Y, Heading, Points) :-
     parameter(clearance_m, Clear),
     parameter(lookahead_m, Ahead),
     member(point(PX, PY), Points),
-    ray_offset(X, Y, Heading, PX, PY, Along, Across),
-    Along > 0,
-    Along < Ahead + Clear,
-    abs(Across) < Clear,
+    passes_near(X, Y, Heading, PX, PY, Ahead, Clear),
     !.
 
 %!  way_round(+X, +Y, +Wanted, +Goal, +Points, -Heading, -How) is det.

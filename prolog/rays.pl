@@ -19,6 +19,7 @@ the direction just seen is worth more than where older rays cross).
             fix_on_latest_ray/4,    % +Rays, -TX, -TY, -Turns
             least_squares/3,        % +Rays, -TX, -TY
             ray_offset/7,           % +X, +Y, +D, +PX, +PY, -Along, -Across
+            passes_near/7,          % +X, +Y, +D, +PX, +PY, +Reach, +Clear
             bearing_to/4,           % +Belief, +X, +Y, -Bearing
             angle_diff/3            % +A, +B, -Diff
           ]).
@@ -126,6 +127,16 @@ ray_offset(X, Y, D, PX, PY, Along, Across) :-
     Dx is PX - X, Dy is PY - Y,
     Along is Dx * cos(A) + Dy * sin(A),
     Across is -Dx * sin(A) + Dy * cos(A).
+
+%!  passes_near(+X, +Y, +D, +PX, +PY, +Reach, +Clear) is semidet.
+%
+%   A way of Reach metres from (X, Y) along D passes within Clear of the
+%   point (PX, PY) ahead (a way away from a point behind cannot).
+passes_near(X, Y, D, PX, PY, Reach, Clear) :-
+    ray_offset(X, Y, D, PX, PY, Along, Across),
+    abs(Across) < Clear,
+    Along > 0,
+    Along < Reach + Clear.
 
 %!  least_squares(+Rays, -TX, -TY) is semidet.
 %

@@ -22,7 +22,7 @@ Positions are odometry metres, headings degrees counter-clockwise.
           ]).
 
 :- use_module(library(lists)).
-:- use_module(rays, [ray_offset/7, angle_diff/3]).
+:- use_module(rays, [passes_near/7, angle_diff/3]).
 
 %!  parameter(?Name, ?Value) is nondet.
 %
@@ -76,12 +76,9 @@ steer_clear(X, Y, Posts, Heading0, Heading, Passing) :-
 %   A step from (X, Y) along Heading would pass within post_clearance_m
 %   of the point (PX, PY) ahead (a step away from a post behind cannot).
 in_the_way(X, Y, Heading, PX, PY) :-
-    ray_offset(X, Y, Heading, PX, PY, Along, Across),
     parameter(post_clearance_m, Clear),
     parameter(step_m, Step),
-    abs(Across) < Clear,
-    Along > 0,
-    Along < Step + Clear.
+    passes_near(X, Y, Heading, PX, PY, Step, Clear).
 
 %!  home_aim(+HX, +HY, +CX, +CY, +Waypoint0, -AX, -AY, -Waypoint) is det.
 %
