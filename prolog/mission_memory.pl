@@ -36,7 +36,8 @@ parameter(post_range_m, 0.65).          % a post from its last sighting: the rea
 %!  begin_goal(+Goal, +Beliefs0, -Beliefs) is det.
 %
 %   Forget what belonged to the goal before (its initial state, its
-%   looks, the obstacles it met), take up the sightings filed under Goal's name, if any.
+%   looks, the obstacles it met), take up the sightings filed under
+%   Goal's name, if any.
 begin_goal(Goal, S0, S) :-
     (   selectchk(Goal-filed(Sightings, LastSeen), S0.filed, Filed)
     ->  true
