@@ -138,11 +138,10 @@ play_goal(Host, Port, Goal, S0, S) :-
 %   the server or prints.  The server may end the episode in the middle of
 %   a look (qbo_end_of_episode): Beliefs are then the turn's so far.
 turns(S0, S, In, Out) :-
-    qbo_read_block(In, Block),
+    qbo_read_logged_block(In, Block),
     (   Block == end_of_file
     ->  S = S0
-    ;   qbo_log_block(Block),
-        begin_turn(Block, S0, S1),
+    ;   begin_turn(Block, S0, S1),
         before_look(Block, S1, S2, Next),
         (   Next == look
         ->  catch(( qbo_look(In, Out, Found, Seen), Looked = looked(Found, Seen) ),

@@ -34,6 +34,7 @@ is qbo_end_of_episode, which qbo_episode/3 turns into success.
             qbo_connect/4,          % +Host, +Port, -In, -Out
             qbo_close/2,            % +In, +Out
             qbo_read_block/2,       % +In, -Block
+            qbo_read_logged_block/2, % +In, -Block
             qbo_look/4,             % +In, +Out, -Found, -Direction
             qbo_send/2,             % +Out, +Operator
             qbo_log_block/1,        % +Block
@@ -55,9 +56,8 @@ is qbo_end_of_episode, which qbo_episode/3 turns into success.
 %!  connect_attempts(-Count, -PauseSeconds) is det.
 %
 %   How hard qbo_connect/4 tries a refused connection, or a server busy
-%   with another client: 10 tries 0.5 s apart, about 5 s in all, so that a
-%   client started just before its server (or just as the previous
-%   client leaves) still finds it.
+%   with another client: 10 tries 0.5 s apart, so that a client started
+%   just before its server, or as the previous client leaves, finds it.
 connect_attempts(10, 0.5).
 
 
@@ -71,9 +71,10 @@ connect_attempts(10, 0.5).
 %   connection's streams, which are closed however Goal ends.  Succeeds
 %   when Goal succeeds or the server ends the episode in the middle of a
 %   looking_Qbo reply (qbo_end_of_episode).
-%   The log (user_output) is fully buffered meanwhile, flushed as the
-%   program waits (qbo_look/4) or acts (qbo_send/2): a system call a log
-%   line was a third of decide.pl's cost (`qbo bench --part protocol`).
+%   The log (user_output) is fully buffered meanwhile, flushed after each
+%   line to the server (qbo_look/4, qbo_send/2), while the server works: a
+%   system call a log line was a third of decide.pl's cost (`qbo bench
+%   --part protocol`).
 qbo_episode(Host, Port, Goal) :-
     qbo_connect(Host, Port, In, Out),
     prompt(_, ''),
@@ -145,28 +146,37 @@ qbo_close(I, O) :-
                  *     WHAT THE SERVER SENDS    *
                  *******************************/
 
-%!  read_protocol_line(+In, -Line) is det.
-%
-%   Read one line as a string, without its `\n` and without a `\r` before it
-%   (docs/reference/protocol.md: a reader also accepts CR-LF).  Line is end_of_file at
-%   the end of the stream.  read_line_to_string/2 strips both: its read_string/5
-%   pads with "\r".
-read_protocol_line(In, Line) :-
-    read_line_to_string(In, Line).
-
 %!  qbo_read_block(+In, -Block) is det.
 %
 %   Block is sensors(Direction, X, Y, Obstacle) from the four lines of a
 %   sensor block, or end_of_file when the server closed the connection
 %   before the block (the end of the episode).  A block cut short or a
 %   line that is not the expected number is an error(qbo_protocol(_), _).
+%   read_line_to_string/2 strips a line's `\n`, and the `\r` before it
+%   (docs/reference/protocol.md: a reader also accepts CR-LF).
 qbo_read_block(In, Block) :-
-    read_protocol_line(In, T1),
+    read_block(In, Block, _Lines).
+
+%!  qbo_read_logged_block(+In, -Block) is det.
+%
+%   qbo_read_block/2, and the block printed by qbo_log_block/1 from the
+%   server's lines: writing a float again costs more than reading it, and
+%   the server's numbers are the shortest that read back, as write/1's.
+qbo_read_logged_block(In, Block) :-
+    read_block(In, Block, Lines),
+    (   Block == end_of_file
+    ->  true
+    ;   qbo_log_block(Lines)
+    ).
+
+%   read_block(+In, -Block, -Lines): Lines are sensors(T1, T2, T3, T4).
+read_block(In, Block, sensors(T1, T2, T3, T4)) :-
+    read_line_to_string(In, T1),
     (   T1 == end_of_file
     ->  Block = end_of_file
-    ;   read_protocol_line(In, T2),
-        read_protocol_line(In, T3),
-        read_protocol_line(In, T4),
+    ;   read_line_to_string(In, T2),
+        read_line_to_string(In, T3),
+        read_line_to_string(In, T4),
         sensor_value(1, 'Current_Direction', T1, D),
         sensor_value(2, 'Current_Xcoodination', T2, X),
         sensor_value(3, 'Current_Ycoodination', T3, Y),
@@ -190,7 +200,7 @@ sensor_value(N, Label, Line, Value) :-
 %   that says where the line came from (Where: sensor_line(N, Label) or
 %   look_direction) and quotes it.
 number_line(Where, Line, Value) :-
-    (   text_number(Line, Value),
+    (   atom_number(Line, Value),       % fails, not throws, on other text
         finite(Value)
     ->  true
     ;   protocol_error(not_a_number(Where, Line))
@@ -199,11 +209,13 @@ number_line(Where, Line, Value) :-
 %!  finite(+Number) is semidet.
 %
 %   True for an integer or a float that is neither NaN nor infinite
-%   (SWI-Prolog reads `1.5NaN` and `1.0Inf` as numbers).
+%   (SWI-Prolog reads `1.5NaN` and `1.0Inf` as numbers, and `1r3` as a
+%   rational, which is not one of the protocol's).
 finite(Number) :-
     integer(Number),
     !.
 finite(Number) :-
+    float(Number),
     float_class(Number, Class),
     Class \== nan,
     Class \== infinite.
@@ -217,13 +229,6 @@ obstacle_flag(_Line, Obj) :-
 obstacle_flag(Line, _Obj) :-
     protocol_error(not_an_obstacle_flag(Line)).
 
-%!  text_number(+Text, -Number) is semidet.
-%
-%   Number read from Text as number_codes/2 reads it; fails on anything
-%   that is not a number.
-text_number(Text, Number) :-
-    catch(number_string(Number, Text), error(syntax_error(_), _), fail).
-
 
                  /*******************************
                  *      WHAT THE CLIENT SENDS   *
@@ -235,10 +240,10 @@ text_number(Text, Number) :-
 %   and read the reply: Found is `true` or `false`, Direction the
 %   target's absolute direction in degrees (0.0 when not found).
 qbo_look(In, Out, Found, Direction) :-
-    flush_output(user_output),
     write(Out, looking_Qbo), nl(Out), flush_output(Out),
-    read_protocol_line(In, T1),
-    read_protocol_line(In, T2),
+    flush_output(user_output),          % while the server looks
+    read_line_to_string(In, T1),
+    read_line_to_string(In, T2),
     look_answer(T1, T2, Found, Direction).
 
 %!  look_answer(+T1, +T2, -Found, -Direction) is det.
@@ -264,22 +269,24 @@ look_answer(T1, T2, Found, Direction) :-
 %!  qbo_send(+Out, +Operator) is det.
 %
 %   Send one operator line: none, forward_Qbo(D) or search_Qbo(D) (D a
-%   number, degrees).  The operator is also printed on standard output,
-%   as the paper's Fig. 4 log does.
+%   number, degrees); then print it on standard output, as the paper's
+%   Fig. 4 log does, while the server acts.
 qbo_send(Out, Operator) :-
     must_be(ground, Operator),
-    write(Operator), nl, flush_output,
     write(Out, Operator), nl(Out),
-    flush_output(Out).
+    flush_output(Out),
+    write(Operator), nl,
+    flush_output(user_output).
 
 %!  qbo_log_block(+Block) is det.
 %
-%   Print a sensor block as the paper's Fig. 4 does (its spelling kept).
-qbo_log_block(sensors(D, X, Y, Obj)) :-   % write/1, not format/2: the hot path
-    write('Current_Direction '), write(D), nl,
-    write('Current_Xcoodination '), write(X), nl,
-    write('Current_Ycoodination '), write(Y), nl,
-    write('Object_exists:0none,1exist '), write(Obj), nl.
+%   Print a sensor block as the paper's Fig. 4 does (its spelling kept),
+%   its values numbers or the text of the server's lines.
+qbo_log_block(sensors(D, X, Y, Obj)) :-  % one write, not format/2: the hot path
+    atomics_to_string(['Current_Direction ', D, '\nCurrent_Xcoodination ', X,
+                       '\nCurrent_Ycoodination ', Y,
+                       '\nObject_exists:0none,1exist ', Obj, '\n'], Lines),
+    write(Lines).
 
 
                  /*******************************

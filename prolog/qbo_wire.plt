@@ -29,12 +29,31 @@ test(sensor_block_crlf, B == sensors(1.0, 2, 0.0035, 1)) :-
 test(end_of_stream_ends_the_goal, B == end_of_file) :-
     read_block("", B).
 
+test(logged_block_prints_the_servers_text,
+     Log-B == "Current_Direction 1.0e-05\nCurrent_Xcoodination 2\n\c
+               Current_Ycoodination -0.365578144789\nObject_exists:0none,1exist 1\n"-
+              sensors(1.0e-5, 2, -0.365578144789, 1)) :-
+    with_output_to(string(Log),
+                   setup_call_cleanup(open_string("1.0e-05\n2\n-0.365578144789\n1\n", In),
+                                      qbo_wire:qbo_read_logged_block(In, B),
+                                      close(In))).
+
+test(logged_end_of_stream_prints_nothing, Log-B == ""-end_of_file) :-
+    with_output_to(string(Log),
+                   setup_call_cleanup(open_string("", In),
+                                      qbo_wire:qbo_read_logged_block(In, B),
+                                      close(In))).
+
 test(not_a_number,
      Msg == "sensor block line 1 (Current_Direction) is not a finite number: \"abc\"") :-
     error_message(read_block("abc\n1\n2\n0\n", _), Msg).
 
 test(nan_is_not_a_number, [throws(error(qbo_protocol(_), _))]) :-
     read_block("1.5NaN\n1\n2\n0\n", _).
+
+test(a_rational_is_not_a_number_of_the_protocol,
+     Msg == "sensor block line 2 (Current_Xcoodination) is not a finite number: \"1r3\"") :-
+    error_message(read_block("1.0\n1r3\n2\n0\n", _), Msg).
 
 test(obstacle_flag_must_be_0_or_1,
      Msg == "sensor block line 4 (Object_exists) is not 0 or 1: \"0.0\"") :-
