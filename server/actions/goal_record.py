@@ -92,6 +92,7 @@ class GoalRecord:
                     raise cannot_write(mission.trace.name, exc) from exc
             if mission.observer is not None:
                 mission.observer.decision(self.robot.time_s(), line)
+        mission.decided()
 
     def event(self, kind: str, decisions: int, picture: str | None = None) -> None:
         """An event after `decisions` decisions, where the robot truly was (if known),

@@ -181,6 +181,12 @@ class Mission:
             reason=reason,
         )
 
+    def decided(self) -> None:
+        """A decision was recorded: the run goes on, and the snapshot taken since the last
+        is rendered now (one taken after the last decision goes with the pictures)."""
+        if self.out_dir is not None and self.pictures is not None:
+            self.pictures.render_held(self.out_dir)
+
     def snapshot(self, key: str) -> None:
         """A third-person picture for figure.png, once per kind of moment: the world's
         pose now, rendered by the drawing process while the run goes on."""

@@ -53,25 +53,35 @@ def _render_in_this_process(run: str, scenario: Scenario, key: str, pose) -> Non
     taken.append((key, copy.picture(pose)))
 
 
-def _draw_in_this_process(data_path: str, run: str) -> None:
-    """A drawing process's task: a run's pictures, with the snapshots rendered for it."""
+def _draw_in_this_process(data_path: str, run: str, scenario: Scenario,
+                          last: tuple[str, WorldPose] | None) -> None:
+    """A drawing process's task: a run's pictures, with the snapshots rendered for it
+    and its `last` (key, pose), which the child that draws figure.png renders."""
     from server.actions.pictures import draw_record_from
+    from sim.snapshots import SnapshotWorld
 
-    draw_record_from(data_path, _release(run))
+    copy, taken = _SNAPSHOTS.pop(run, (None, []))
+    if last is not None and copy is None:
+        copy = SnapshotWorld(scenario)
+
+    def snapshots() -> list[tuple[str, object]]:
+        if last is not None:
+            taken.append((last[0], copy.picture(last[1])))
+        return taken
+
+    try:
+        draw_record_from(data_path, snapshots if taken or last is not None else None)
+    finally:
+        if copy is not None:
+            copy.close()
 
 
 def _forget_in_this_process(run: str) -> None:
     """A drawing process's task: a run that is drawn no pictures lets its snapshots go
     (returning nothing: its images stay out of the pool's pipe)."""
-    _release(run)
-
-
-def _release(run: str) -> list[tuple[str, object]]:
-    """A run's snapshots, its copy of the world closed."""
-    copy, taken = _SNAPSHOTS.pop(run, (None, []))
+    copy, _ = _SNAPSHOTS.pop(run, (None, []))
     if copy is not None:
         copy.close()
-    return taken
 
 
 class PictureQueue:
@@ -82,18 +92,22 @@ class PictureQueue:
     and the listener is free at once.  The process is started by `start` (or on the
     first picture) and stopped, by `close`, after every picture handed over is written.
 
-    It renders the runs' snapshots too, each as it is taken (sim/snapshots.py), which
-    the run's own thread did at 50-60 ms each.  The data goes through a file and only
-    its name through the pool's pipe (a snapshot's pose is a few numbers): when the
-    drawing process dies (killed, out of memory; a Ctrl-C no longer can: it is born
-    ignoring SIGINT) with the pipe full, Python 3.11's pool never finishes shutting
-    down (CPython gh-94777, fixed in 3.12): the server hung.  A pool whose process died
-    is replaced at the next task; the snapshots it had rendered are lost with it.
+    It renders the runs' snapshots too (sim/snapshots.py), which the run's own thread
+    did at 50-60 ms each: each as the run goes on after it, and one taken after the
+    run's last decision (its goal reached) in the child that draws figure.png, beside
+    the map, rather than before both (the server's exit waited for it).  The data goes
+    through a file and only its name through the pool's pipe (a snapshot's pose is a
+    few numbers): when the drawing process dies (killed, out of memory; a Ctrl-C no
+    longer can: it is born ignoring SIGINT) with the pipe full, Python 3.11's pool
+    never finishes shutting down (CPython gh-94777, fixed in 3.12): the server hung.
+    A pool whose process died is replaced at the next task; the snapshots it had
+    rendered are lost with it.
     """
 
     def __init__(self):
         self._pool: ProcessPoolExecutor | None = None
         self._pending: list[tuple[Path, Path, Future]] = []  # (data file, record, drawing)
+        self._held: dict[Path, tuple[Scenario, str, WorldPose]] = {}  # a run's last snapshot
 
     def start(self) -> None:
         """Start the drawing process now, when a server starts, so that loading
@@ -109,9 +123,18 @@ class PictureQueue:
                 self._pool.submit(int)  # a pool starts its process on the first task
 
     def snapshot(self, out_dir: Path, scenario: Scenario, key: str, pose: WorldPose) -> None:
-        """Queue a snapshot of the run recorded in `out_dir` at one of its moments (`key`,
-        figure.png's caption), rendered from the world's `pose`; returns at once."""
-        self._submit(_render_in_this_process, str(out_dir), scenario, key, pose)
+        """A snapshot of the run recorded in `out_dir` at one of its moments (`key`,
+        figure.png's caption), to be rendered from the world's `pose`: held until the run
+        goes on (render_held) or its pictures are queued (draw); returns at once."""
+        self.render_held(out_dir)
+        self._held[out_dir] = (scenario, key, pose)
+
+    def render_held(self, out_dir: Path) -> None:
+        """The run recorded in `out_dir` goes on: the snapshot held for it is queued for
+        rendering now.  Returns at once."""
+        held = self._held.pop(out_dir, None)
+        if held is not None:
+            self._submit(_render_in_this_process, str(out_dir), *held)
 
     def draw(self, out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
              track: list, events: list[dict], status: str) -> None:
@@ -121,12 +144,15 @@ class PictureQueue:
         with os.fdopen(descriptor, "wb") as data:
             pickle.dump((out_dir, scenario, obstacles, track, events, str(status)),
                         data, protocol=pickle.HIGHEST_PROTOCOL)
-        drawing = self._submit(_draw_in_this_process, data_path, str(out_dir))
+        held = self._held.pop(out_dir, None)
+        drawing = self._submit(_draw_in_this_process, data_path, str(out_dir), scenario,
+                               None if held is None else held[1:])
         self._pending.append((Path(data_path), out_dir, drawing))
 
     def forget(self, out_dir: Path) -> None:
         """The run recorded in `out_dir` ended without its pictures (a full disk, an
         error): the snapshots queued for it, and the copy of its world, are let go."""
+        self._held.pop(out_dir, None)
         self._submit(_forget_in_this_process, str(out_dir))
 
     def _submit(self, task, *args) -> Future:
@@ -164,3 +190,4 @@ class PictureQueue:
             for data_path, _, _ in self._pending:
                 data_path.unlink(missing_ok=True)
             self._pending.clear()
+            self._held.clear()

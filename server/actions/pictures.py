@@ -16,6 +16,7 @@ import os
 import pickle
 import signal
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
 import matplotlib
@@ -23,6 +24,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
+from PIL import Image, ImageDraw, ImageFont
 
 from sim.geometry import world_from_odometry
 from sim.host.files import write_atomically
@@ -42,7 +44,16 @@ CAPTIONS = {
 }
 
 
-CHILD_DRAWS_WITHIN_S = 120  # figure.png in a child of the drawing process: 0.3 s for 8 snapshots
+# figure.png: the snapshots (rendered 480x360) at 2/3 in 320x280 px cells, composed by
+# pixel (Pillow): as matplotlib axes, resampled and laid out, eight took 0.2-0.26 s
+SNAPSHOTS_PER_ROW = 4
+CELL_PX = (320, 280)  # (width, height)
+SNAPSHOT_PX = (312, 234)
+CAPTION_PX, TITLE_PX = 11, 14  # 8 and 10 points at 100 dpi, the map's sizes
+CHILD_DRAWS_WITHIN_S = 120  # figure.png in a child of the drawing process: 0.1 s for 8 snapshots
+# trajectory.png's margins (in), fixed: tight_layout took a quarter of the map's 0.2 s
+# (experiment 1); the square map hangs from the top, its legend in the room below
+MAP_MARGINS_IN = (0.8, 0.15, 0.15, 0.4)  # left, right, bottom, top
 EVENTS_PER_COLUMN = 38  # lines of the events' legend a column holds at 7 points
 # an event's number joined to its marker (5 points across) by a line from the marker's
 # edge to 5 points short of the number's centre: matplotlib's default clips the line at
@@ -128,41 +139,46 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     half = max(max(xs) - min(xs), max(ys) - min(ys), 2.0) / 2 + 0.3
     axes.set_xlim(centre[0] - half, centre[0] + half)
     axes.set_ylim(centre[1] - half, centre[1] + half)
-    axes.set_aspect("equal")
+    axes.set_aspect("equal", anchor="N")
     axes.set_xlabel("x (m, world)")
     axes.set_ylabel("y (m, world)")
     axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}")
-    _lay_out(figure)
+    width, height = figure.get_size_inches()
+    left, right, bottom, top = MAP_MARGINS_IN
+    figure.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                           top=1 - top / height, wspace=0.05)
     save_figure(figure, path)
 
 
 def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, object]],
                    status: str) -> None:
-    """`snapshots`: (caption key, RGB image), in the order they were taken."""
+    """`snapshots`: (caption key, RGB image), in the order they were taken; at most
+    SNAPSHOTS_PER_ROW a row, each in a CELL_PX cell under its caption."""
     count = max(len(snapshots), 1)
-    columns = min(count, 4)
+    columns = min(count, SNAPSHOTS_PER_ROW)
     rows = math.ceil(count / columns)
-    figure = plt.figure(figsize=(3.2 * columns, 2.8 * rows), dpi=100)
-    for number, (key, image) in enumerate(snapshots, 1):  # no axes for the empty places
-        axes = figure.add_subplot(rows, columns, number)
-        axes.axis("off")
-        # no ticks either: hidden, matplotlib would still lay out ~40 per axes to place the
-        # title (1 of its 1.5 s for eight snapshots)
-        axes.set_xticks([])
-        axes.set_yticks([])
-        axes.imshow(image)
-        axes.set_title(f"({number}) {CAPTIONS.get(key, key)}", fontsize=8)
-    figure.suptitle(f"{scenario.name}, seed {scenario.seed}: {status}", fontsize=10)
-    _lay_out(figure)
-    save_figure(figure, path)
+    cell_w, cell_h = CELL_PX
+    canvas = Image.new("RGB", (columns * cell_w, rows * cell_h), "white")
+    pen = ImageDraw.Draw(canvas)
+    caption, title = _font(CAPTION_PX), _font(TITLE_PX)
+    for number, (key, image) in enumerate(snapshots):
+        row, column = divmod(number, columns)
+        top = (row + 1) * cell_h - 6 - SNAPSHOT_PX[1]
+        shown = Image.fromarray(image).resize(SNAPSHOT_PX, Image.Resampling.BOX)
+        canvas.paste(shown, (column * cell_w + (cell_w - SNAPSHOT_PX[0]) // 2, top))
+        pen.text(((column + 0.5) * cell_w, top - 4), f"({number + 1}) {CAPTIONS.get(key, key)}",
+                 fill="black", font=caption, anchor="md")
+    pen.text((canvas.width / 2, 4), f"{scenario.name}, seed {scenario.seed}: {status}",
+             fill="black", font=title, anchor="ma")
+    buffer = io.BytesIO()
+    canvas.save(buffer, format="png")
+    write_atomically(path, buffer.getvalue())
 
 
-def _lay_out(figure) -> None:
-    """tight_layout, once: the placeholder engine tight_layout leaves behind would make
-    savefig draw the whole figure twice (once unrendered, to lay it out again): 0.06-0.14 s
-    a picture."""
-    figure.tight_layout()
-    figure.set_layout_engine(None)
+def _font(size_px: int) -> ImageFont.FreeTypeFont:
+    """matplotlib's own font (DejaVu Sans, its default), so that both pictures match."""
+    return ImageFont.truetype(str(Path(matplotlib.get_data_path(), "fonts", "ttf",
+                                       "DejaVuSans.ttf")), size_px)
 
 
 def save_figure(figure, path: Path, **savefig_options) -> None:
@@ -174,14 +190,17 @@ def save_figure(figure, path: Path, **savefig_options) -> None:
 
 
 def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bool]],
-                track: list, events: list[dict], snapshots: list[tuple[str, object]],
+                track: list, events: list[dict],
+                snapshots: Callable[[], list[tuple[str, object]]] | None,
                 status: str) -> None:
     """trajectory.png and figure.png of one run, into its record folder, at once: the
     snapshots in a child forked from this process (matplotlib loaded, the snapshots in
-    memory), the map here.  A server's exit waits for both, and its other core is
-    idle by then: experiment 1's 0.6 s one after the other."""
+    memory), the map here.  `snapshots` is called in the child, so that rendering the
+    last of them overlaps the map; None: the run has none (its world renders in another
+    process, a ROS node).  A server's exit waits for both, and its other core is idle
+    by then."""
     drawing = reaper = None
-    if snapshots:  # none when the world renders in another process (a ROS node)
+    if snapshots is not None:
         drawing = multiprocessing.get_context("fork").Process(
             target=_draw_snapshots_in_child, name="qbo-snapshots",
             args=(out_dir / "figure.png", scenario, snapshots, status))
@@ -208,14 +227,16 @@ def draw_record(out_dir: Path, scenario: Scenario, obstacles: list[tuple[Box, bo
 
 
 def _draw_snapshots_in_child(path: Path, scenario: Scenario,
-                             snapshots: list[tuple[str, object]], status: str) -> None:
+                             snapshots: Callable[[], list[tuple[str, object]]],
+                             status: str) -> None:
     end_with_parent(os.getppid(), signal.SIGKILL)  # nothing to save if the drawing process dies
-    draw_snapshots(path, scenario, snapshots, status)
+    draw_snapshots(path, scenario, snapshots(), status)
 
 
-def draw_record_from(data_path: str, snapshots: list[tuple[str, object]]) -> None:
+def draw_record_from(data_path: str,
+                     snapshots: Callable[[], list[tuple[str, object]]] | None) -> None:
     """In the drawing process: draw_record on the run's data as PictureQueue.draw saved
-    it and the snapshots rendered for it; the file is removed, drawn or not."""
+    it and its snapshots; the file is removed, drawn or not."""
     try:
         with open(data_path, "rb") as data:
             out_dir, scenario, obstacles, track, events, status = pickle.load(data)
@@ -235,6 +256,5 @@ def warm_up() -> None:
     axes.imshow([[[0, 0, 0]]], extent=(0, 1, 0, 1))
     axes.set_title("warm", fontsize=8)
     axes.legend(["path"], fontsize=7)
-    _lay_out(figure)
     figure.savefig(io.BytesIO(), format="png")
     plt.close(figure)

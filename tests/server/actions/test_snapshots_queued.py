@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 
 from server.actions import mission as mission_module
@@ -22,6 +23,9 @@ class _Queue:
 
     def snapshot(self, out_dir, scenario, key, pose):
         self.calls.append(("snapshot", key))
+
+    def render_held(self, out_dir):
+        self.calls.append(("render_held",))
 
     def draw(self, out_dir, scenario, obstacles, track, events, status):
         self.calls.append(("draw",))
@@ -86,6 +90,37 @@ def test_pictures_drawn_at_once_each_fails_alone_and_says_so(tmp_path, recognize
     assert f"the pictures of {drawn} were not drawn" not in said, said
 
 
+def test_a_run_s_last_snapshot_is_rendered_beside_its_map(tmp_path, recognizer):
+    """The queue holds a run's newest snapshot back until the next is taken; the last goes
+    with the run's pictures and is rendered in figure.png's child: every snapshot is in
+    the figure (two here: 640 px wide), the first as it was when taken."""
+    from PIL import Image
+
+    scenario = load_scenario("experiment1")
+    executor = GoalExecutor.start(scenario, recognizer, None)
+    first = executor.world.snapshot()
+    executor.robot.set_base_velocity(0.2, 0.0)
+    for _ in range(30):
+        executor.robot.tick()
+    second = executor.world.snapshot()
+    executor.finish(EpisodeResult(EndStatus.INTERRUPTED, 0))
+    assert second.base_position != first.base_position, "the robot did not move"
+    track = [(0.0, scenario.robot.x, scenario.robot.y, 0.0, 0.0)]
+    queue = picture_queue.PictureQueue()
+    try:
+        queue.snapshot(tmp_path, scenario, "start", first)
+        queue.snapshot(tmp_path, scenario, "reached", second)
+        queue.draw(tmp_path, scenario, [], track, [], "reached")
+    finally:
+        queue.close()
+    with Image.open(tmp_path / "figure.png") as figure:
+        assert figure.size == (640, 280), figure
+        pixels = np.asarray(figure.convert("RGB"))
+    left, right = pixels[40:270, 10:310], pixels[40:270, 330:630]
+    assert (right < 250).any(), "the last snapshot's panel is blank"
+    assert not np.array_equal(left, right), "both panels show the first pose"
+
+
 def test_a_stuck_snapshot_drawing_is_killed_and_said(tmp_path, monkeypatch):
     """The child that draws figure.png is waited for a bounded time: one stuck (here, by
     a sleep) is killed, trajectory.png is whole and the failure names figure.png."""
@@ -94,6 +129,7 @@ def test_a_stuck_snapshot_drawing_is_killed_and_said(tmp_path, monkeypatch):
     scenario = load_scenario("experiment1")
     track = [(0.0, scenario.robot.x, scenario.robot.y, 0.0, 0.0)]
     with pytest.raises(RuntimeError, match=r"figure.png was not drawn \(stuck for 1 s"):
-        pictures.draw_record(tmp_path, scenario, [], track, [], [("start", None)], "reached")
+        pictures.draw_record(tmp_path, scenario, [], track, [], lambda: [("start", None)],
+                             "reached")
     assert (tmp_path / "trajectory.png").stat().st_size > 0
     assert not (tmp_path / "figure.png").exists()
