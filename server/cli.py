@@ -387,5 +387,12 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def program() -> None:
+    """`qbo` as a process (the console script, `python -m server.cli`)."""
+    from sim.host.exiting import run_as_process
+
+    run_as_process(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    program()

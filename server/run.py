@@ -30,6 +30,7 @@ from server.wire.decision_client import (
 )
 from server.wire.handshake import await_handshake
 from sim.errors import SetupError
+from sim.host.exiting import wait_for_exit
 from sim.host.tee import tee_stdout
 from sim.scenario import Scenario
 
@@ -89,7 +90,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
             # swipl's stdout is our file descriptor 1, which is teed, as is pyswip's
             (run_swipl if client == "swipl" else run_pyswip)(*address, program=program,
                                                              goals=scenario.goals)
-        server.wait(60)
+        wait_for_exit(server, 60)
     except DecisionProgramError as error:
         with contextlib.suppress(subprocess.TimeoutExpired):
             server.wait(5)
@@ -159,7 +160,7 @@ def _await_exit(server: subprocess.Popen, timeout_s: float) -> None:
     """Wait for the server to write its record and exit; kill it (by its pid) after
     `timeout_s` seconds."""
     try:
-        server.wait(timeout_s)
+        wait_for_exit(server, timeout_s)
     except subprocess.TimeoutExpired:
         print(f"qbo run: the server did not stop within {timeout_s:g} s: killed",
               file=sys.stderr)
