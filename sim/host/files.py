@@ -44,10 +44,11 @@ class Reserve:
     def __init__(self, folder: Path, size: int = 1 << 16):
         self.path = folder / ".reserved-for-the-summary"
         try:
-            with self.path.open("wb") as kept:
-                kept.write(b"\0" * size)
-                kept.flush()
-                os.fsync(kept.fileno())
+            kept = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            try:  # the blocks taken now, none written: zeros written and synced cost a
+                os.posix_fallocate(kept, 0, size)  # journal commit, 0.2-190 ms on ext4
+            finally:
+                os.close(kept)
         except OSError:  # no room even for that: there is nothing to keep
             self.release()
 
