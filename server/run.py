@@ -17,8 +17,8 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from server.actions.summary import MissionSummary, Summary, read_summary
 from server.ros.client.options import RosOptions
 from server.serve import LISTENING, ServeOptions
 from server.wire.decision_client import (
@@ -33,6 +33,9 @@ from sim.errors import SetupError
 from sim.host.exiting import wait_for_exit
 from sim.host.tee import tee_stdout
 from sim.scenario import Scenario
+
+if TYPE_CHECKING:  # the records are read only once the run is over: its start goes first
+    from server.actions.summary import Summary
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,8 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
         interrupted = True
         server.send_signal(signal.SIGINT)
         _await_exit(server, 60)
+    from server.actions.summary import read_summary
+
     if server.returncode == SetupError.exit_code and not interrupted:
         return SetupError.exit_code  # the server stopped (its record says so) and said why
     if not summary_path.exists():
@@ -170,6 +175,8 @@ def _await_exit(server: subprocess.Popen, timeout_s: float) -> None:
 
 def _outcome(summary: Summary) -> str:
     """How the episode (or mission) ended, in one line."""
+    from server.actions.summary import MissionSummary
+
     if summary.reason and not summary.decisions:  # it failed before it began
         return f"{summary.scenario} seed {summary.seed}: {summary.status}: {summary.reason}"
     kinds = " -> ".join(event["kind"] for event in summary.events)
@@ -192,6 +199,8 @@ def _truth_said(summary: Summary) -> str:
 
 def _mission_ended_early(summary_path: Path) -> bool:
     """A mission's goal ended unreached before its last: the server ended the mission."""
+    from server.actions.summary import MissionSummary, read_summary
+
     if not summary_path.exists():
         return False
     summary = read_summary(summary_path.parent)

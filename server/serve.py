@@ -14,18 +14,21 @@ import contextlib
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from server.actions.executor import EndStatus, EpisodeResult
 from server.cli_values import display_needed
 from server.ros.client.options import RosOptions
-from server.ros.errors import RobotLost  # imports no ROS
 from server.wire.handshake import Handshake
-from server.wire.listener import ActionServer, ServerError, is_loopback
-from server.wire.transcript import Transcript, transcript_name
 from sim.bodies import BodySpec
 from sim.errors import RecordError, UsageError
 from sim.host.stopping import deferred
 from sim.scenario import Scenario
+
+if TYPE_CHECKING:
+    from server.ros.errors import RobotLost
+
+# the actions, the listener and the transcript are imported where they are used, not
+# here: `qbo run` imports this module for ServeOptions, and starts its server 15 ms sooner
 
 LISTENING = "qbo serve: listening on"
 LIVE = "qbo serve: live view on"
@@ -127,9 +130,8 @@ class _Server:
     """One `qbo serve`: its listener, its missions, their records and viewers."""
 
     def __init__(self, scenario: Scenario, recognizer, options: ServeOptions, session):
-        # here, not at the top: `qbo run` imports this module for ServeOptions only, and
-        # starts its server sooner without numpy and the actions (0.12 s)
         from server.actions.picture_queue import PictureQueue
+        from server.wire.listener import ActionServer
         from server.wire.serving import MissionGoals
 
         self.scenario, self.recognizer, self.options = scenario, recognizer, options
@@ -176,6 +178,11 @@ class _Server:
                                   program=self.options.program)
 
     def _episode(self, conn) -> None:
+        from server.actions.executor import EndStatus, EpisodeResult
+        from server.ros.errors import RobotLost  # imports no ROS
+        from server.wire.serving import serve_episode
+        from server.wire.transcript import Transcript, transcript_name
+
         scenario, executor, transcript = self.scenario, None, None
         try:
             with deferred():  # a world half built would leave half files: a stop waits
@@ -189,8 +196,6 @@ class _Server:
                     None if folder is None else folder / transcript_name(scenario.goals,
                                                                          executor.goal_index),
                     executor.robot_time_s, listener=None if recorder is None else recorder.wire)
-            from server.wire.serving import serve_episode
-
             result = serve_episode(conn, executor, transcript,
                                    max_decisions=scenario.limits.max_decisions,
                                    idle_timeout_s=self.options.idle_timeout_s)
@@ -239,6 +244,8 @@ class _Server:
         finally:  # the records are whole before the server exits, interrupted or not
             current = self.goals.current
             if current is not None and not current.mission.over:  # between two goals
+                from server.actions.executor import EndStatus
+
                 current.mission.end(EndStatus.INTERRUPTED)
             self.pictures.close()
             if self.view is not None:
@@ -247,6 +254,7 @@ class _Server:
 
 def start_live_view(live: LiveOptions, allow_remote: bool):
     from server.foxglove.live import LiveView
+    from server.wire.listener import ServerError, is_loopback
 
     if not is_loopback(live.host) and not allow_remote:
         raise ServerError(f"refusing to serve the live view on {live.host}:{live.port}: it is "
