@@ -147,7 +147,8 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     left, right, bottom, top = MAP_MARGINS_IN
     figure.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
                            top=1 - top / height, wspace=0.05)
-    save_figure(figure, path)
+    # zlib's level 3, not Pillow's 6: 13 ms to encode, not 20, for 54 KB, not 51
+    save_figure(figure, path, pil_kwargs={"compress_level": 3})
 
 
 def draw_snapshots(path: Path, scenario: Scenario, snapshots: list[tuple[str, object]],
