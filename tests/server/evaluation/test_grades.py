@@ -2,6 +2,8 @@
 
 import csv
 
+import pytest
+
 from server.evaluation.grades import BINS, format_graded_table, graded_success
 from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from sim.generator import random_scenario
@@ -31,6 +33,7 @@ def test_runs_are_counted_by_level_and_by_each_measures_bin():
     assert "| paper | 1/2 50 % (9-91) | 0/2 0 % (0-66) |" in table, table
 
 
+@pytest.mark.slow  # an evaluation of whole runs (pyproject.toml's markers)
 def test_a_graded_evaluation_writes_each_worlds_measures_and_the_graded_summary(tmp_path):
     jobs = plan_jobs(["graded-1", "graded-2"], 1, 7, ["paper-python"], [1.0])
     summary = evaluate(jobs, tmp_path, EvalOptions(jobs=2), progress=None)

@@ -29,6 +29,7 @@ from sim.scenario import Limits
 from sim.scenario_file import load_scenario
 
 
+@pytest.mark.slow  # an evaluation of whole runs (pyproject.toml's markers)
 def test_a_policy_evaluates_beside_the_methods_and_leaves_a_transcript(tmp_path):
     jobs = plan_jobs(["static"], 1, 1, ["paper-python"], [1.0],
                      policies=["server.gym.rhythm:PaperRhythm"])

@@ -71,6 +71,7 @@ def test_seed_s_is_the_world_and_first_block_of_qbo_eval_s_seed_s(tmp_path, suit
     assert np.allclose(observation[:4], said, atol=1e-9), (observation, first)
 
 
+@pytest.mark.slow  # a whole run (pyproject.toml's markers)
 def test_the_paper_s_rhythm_from_the_menu_reaches_the_target():
     """A look, then forward toward the sighting, or search toward it when the block says
     an obstacle is there: decide.pl's decide_action/6, as menu entries."""
