@@ -14,11 +14,12 @@ from server.bench.runs import run_scenario
 
 
 def bench_experiment(runs: int = 5) -> list[Row]:
-    """`qbo run experiment1` from the command to exit, `runs` times (medians): its wall
-    time against its episode's own (summary.json), the time outside the episode split
-    (start-up, pictures, exits), the episode's real-time factor against that of
-    stepping its world alone for as many steps (the physics' own ceiling, measured
-    after each run), the episode's wall time split."""
+    """`qbo run experiment1` from the command to exit, `runs` times (medians; each ratio
+    the median of the runs' own): its wall time against its episode's own
+    (summary.json), the time outside the episode split (start-up, pictures, exits), the
+    episode's real-time factor against that of stepping its world alone for as many
+    steps (the physics' own ceiling, measured after each run), the episode's wall time
+    split."""
     import statistics
     import tempfile
 
@@ -39,8 +40,8 @@ def bench_experiment(runs: int = 5) -> list[Row]:
             steps = round(summaries[-1].robot_time_s / PHYSICS_STEP_S)
             alone.append(stepping_rates(scenario, steps)[0])
     median = statistics.median
-    episode = median(s.wall_time_s for s in summaries)
-    command = median(commands)
+    episodes = [s.wall_time_s for s in summaries]
+    episode, command = median(episodes), median(commands)
     robot_s = summaries[0].robot_time_s  # the same run every time (deterministic)
     steps = round(robot_s / PHYSICS_STEP_S)
     split = {name: median(s.wall_time_split_s[name] for s in summaries)
@@ -48,22 +49,28 @@ def bench_experiment(runs: int = 5) -> list[Row]:
     ticks = split["physics"] + split["bookkeeping"]
     ceiling_rtf = median(alone) * PHYSICS_STEP_S
     rtf = robot_s / episode
+    # each ratio is the median of the runs' own, each run against its own episode and the
+    # ceiling measured right after it: the machine's speed moves between runs
+    command_ratio = median(c / e for c, e in zip(commands, episodes, strict=True))
+    rtf_ratio = median(robot_s / e / (a * PHYSICS_STEP_S)
+                       for e, a in zip(episodes, alone, strict=True))
+    ticks_ratio = median((s.wall_time_split_s["physics"] + s.wall_time_split_s["bookkeeping"])
+                         / (steps / a) for s, a in zip(summaries, alone, strict=True))
     rows = [Row("experiment", f"make run-experiment1, command to exit, median of {runs}",
-                command, "s wall", "<= 1.3 x the episode", command / episode,
-                command <= 1.3 * episode),
+                command, "s wall", "<= 1.3 x the episode", command_ratio,
+                command_ratio <= 1.3),
             Row("experiment", "  its episode (summary.json's wall time)", episode, "s wall"),
             Row("experiment", "  outside the episode: start-up, pictures, exit",
-                command - episode, "s wall"),
+                median(c - e for c, e in zip(commands, episodes, strict=True)), "s wall"),
             *(Row("experiment", f"    {name}", median(run[name] for run in phases), "s wall")
               for name in phases[0]),
             Row("experiment", "physics alone, the episode's world and steps", ceiling_rtf,
                 "x real time"),
             Row("experiment", "the episode's real-time factor", rtf, "x real time",
-                ">= 40 and >= 0.8 of physics alone", rtf / ceiling_rtf,
-                rtf >= 40 and rtf / ceiling_rtf >= 0.8),
+                ">= 40 and >= 0.8 of physics alone", rtf_ratio,
+                rtf >= 40 and rtf_ratio >= 0.8),
             Row("experiment", "the episode's ticks against physics alone", ticks, "s wall",
-                "<= 1.05 x physics alone", ticks / (steps / median(alone)),
-                ticks <= 1.05 * steps / median(alone))]
+                "<= 1.05 x physics alone", ticks_ratio, ticks_ratio <= 1.05)]
     rows += [Row("experiment", f"  in the episode: {name.replace('_', ' ')}", seconds, "s wall",
                  "", seconds / episode)
              for name, seconds in split.items()]
