@@ -28,6 +28,7 @@ from server.cli_robot import add_robot_options, add_sim_node_options, sim_node
 from server.cli_values import OneLineParser
 from server.ros.client.options import RosOptions
 from sim.errors import QboError, UsageError
+from sim.host.exiting import run_as_process
 from sim.version import version
 
 if TYPE_CHECKING:
@@ -206,7 +207,8 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """`command`: the line's, if known; sim-node's flags (a 4-6 ms import) only for it."""
     parser = OneLineParser(prog="qbo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--version", action=_SayVersion)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
@@ -349,7 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "runs (/clock all along, /use_sim_time set), it obeys /cmd_vel and "
                     "/cmd_joints and keeps the last command, and offers stop_base.  ROS "
                     "remappings (cmd_vel:=/qbo/cmd_vel) follow the options.")
-    add_sim_node_options(node)
+    if command in (None, "sim-node"):
+        add_sim_node_options(node)
     node.set_defaults(handler=sim_node)
 
     bench = commands.add_parser("bench", help="run the benchmarks, print a table, save JSON")
@@ -370,7 +373,8 @@ def main(argv: list[str] | None = None) -> int:
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     argv = sys.argv[1:] if argv is None else argv
     remaps = [arg for arg in argv if ":=" in arg]  # ROS remappings, for sim-node only
-    args = build_parser().parse_args([arg for arg in argv if ":=" not in arg])  # usage: 2
+    line = [arg for arg in argv if ":=" not in arg]
+    args = build_parser(line[0] if line else None).parse_args(line)  # usage: 2
     try:
         if remaps and args.command != "sim-node":
             raise UsageError(f"{remaps[0]}: ROS remappings are for qbo sim-node")
@@ -389,8 +393,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def program() -> None:
     """`qbo` as a process (the console script, `python -m server.cli`)."""
-    from sim.host.exiting import run_as_process
-
     run_as_process(main)
 
 
