@@ -3,9 +3,10 @@
 This is the paper's program made runnable in SWI-Prolog 9, with its
 structure and its names kept: top/2 -> client/2 -> searching/2 ->
 search_target/7 -> (get_directions/2, around_search/4 (whose
-recognize_target/3 is qbo_look/4 here), decide_action/6 -> go_forward/4).  The paper's
-pseudo calls read_line_to_codes/5 and name/8 became qbo_read_logged_block/2
-(which also prints the block, as Fig. 4 shows) and qbo_look/4 of qbo_wire.pl, the client side of the wire format
+recognize_target/3 is qbo_look/4 here), decide_action/6 -> go_forward/4).
+The paper's pseudo calls read_line_to_codes/5 and name/8 became
+qbo_read_logged_block/2 (which also prints the block, as Fig. 4 shows) and
+qbo_look/4 of qbo_wire.pl, the client side of the wire format
 (docs/reference/protocol.md) that every decision program here shares; the
 connection's socket, which the paper passes along, is no argument here.
 

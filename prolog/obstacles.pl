@@ -5,13 +5,13 @@ field: something within 0.3 m of a front sonar.  echo_points/4 gives
 such a block's find as a short wall across the robot's front (three
 points, odometry metres), for the program to remember.  A program that
 heads for the target every turn walks back into a U-shaped obstacle it
-has just left: graded level 5's trap, a reactive program's local minimum.  way_round/7 keeps the wanted
-heading unless its next steps run into remembered points; then it plans
-on a grid round them (A*, every point widened by the body's clearance)
-to where the wanted heading leads, and gives the heading of the plan's
-first leg.  What was never found is taken to be free: the plan is tried,
-and what the sonars find on it is remembered in turn.  On terms only (no
-state, no I/O).
+has just left: graded level 5's trap, a reactive program's local
+minimum.  way_round/7 keeps the wanted heading unless its next steps run
+into remembered points; then it plans on a grid round them (A*, every
+point widened by the body's clearance) to where the wanted heading
+leads, and gives the heading of the plan's first leg.  What was never
+found is taken to be free: the plan is tried, and what the sonars find
+on it is remembered in turn.  On terms only (no state, no I/O).
 */
 
 :- module(obstacles,

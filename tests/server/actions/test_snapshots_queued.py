@@ -91,9 +91,10 @@ def test_pictures_drawn_at_once_each_fails_alone_and_says_so(tmp_path, recognize
 
 
 def test_a_run_s_last_snapshot_is_rendered_beside_its_map(tmp_path, recognizer):
-    """The queue holds a run's newest snapshot back until the next is taken; the last goes
-    with the run's pictures and is rendered in figure.png's child: every snapshot is in
-    the figure (two here: 640 px wide), the first as it was when taken."""
+    """The queue holds a run's newest snapshot back until the run goes on (its next
+    decision, or here its next snapshot); the last goes with the run's pictures and is
+    rendered in figure.png's child: every snapshot is in the figure (two here: 640 px
+    wide), the first as it was when taken."""
     from PIL import Image
 
     scenario = load_scenario("experiment1")
