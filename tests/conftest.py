@@ -8,6 +8,10 @@ or `dask` (the markers are declared in pyproject.toml).
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
 import pytest
 
 from classifier.recognizer import Recognizer, load_or_train
@@ -50,6 +54,20 @@ def pytest_sessionstart(session: pytest.Session) -> None:
         load_or_train("svm")
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_collection(session: pytest.Session) -> Iterator[None]:
+    """The test modules, rewritten for pytest's asserts, are cached beside them even
+    where PYTHONDONTWRITEBYTECODE is set (it is on these machines, and the Makefile
+    byte-compiles everything else): each xdist worker otherwise rewrites and compiles
+    every test module again, 1.0 of the 3.6 s a collection took (2026-12-22)."""
+    writes = sys.dont_write_bytecode
+    sys.dont_write_bytecode = False  # pytest looks at it as it imports each test module
+    try:
+        return (yield)
+    finally:
+        sys.dont_write_bytecode = writes
+
+
 def pytest_terminal_summary(terminalreporter, config: pytest.Config) -> None:
     """The outcome counts, as the terminal's last line gives them (xdist's workers'
     reports arrive here in the controller)."""
@@ -88,13 +106,18 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 
 @pytest.fixture(scope="session")
-def shared_runs(tmp_path_factory, worker_id):
+def shared_folder(tmp_path_factory, worker_id) -> Path:
+    """The folder this session's workers share (tests/support/records.py)."""
+    base = tmp_path_factory.getbasetemp()
+    return base if worker_id == "master" else base.parent  # this session's, either way
+
+
+@pytest.fixture(scope="session")
+def shared_runs(shared_folder):
     """`shared_runs(scenario, program="decide", seed=1)`: that run's Record, made once in
     this session whichever worker asks first (tests/support/records.py)."""
-    base = tmp_path_factory.getbasetemp()
-    shared = base if worker_id == "master" else base.parent  # this session's, either way
-    return lambda scenario, program="decide", seed=1: shared_run(shared, scenario, seed,
-                                                                 program)
+    return lambda scenario, program="decide", seed=1: shared_run(shared_folder, scenario,
+                                                                 seed, program)
 
 
 @pytest.fixture(scope="session")

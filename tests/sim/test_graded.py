@@ -80,9 +80,11 @@ def test_the_levels_rise_in_what_they_ask():
     """Over 20 worlds a level: the way gets longer to level 3 and longest at 5, the target
     is out of view from the start at 4 and 5, the sudden obstacles are 0, 1, 1, 1, 2, and
     level 5 has the trap's three walls and its clutter."""
+    measures = {level: [dict(random_scenario(seed, f"graded-{level}").difficulty)
+                        for seed in range(1, 21)] for level in LEVELS}
+
     def mean(level, key):
-        return sum(dict(random_scenario(s, f"graded-{level}").difficulty)[key]
-                   for s in range(1, 21)) / 20
+        return sum(world[key] for world in measures[level]) / 20
 
     lengths = [mean(level, "path_m") for level in sorted(LEVELS)]
     assert lengths[0] < lengths[1] < lengths[2] and max(lengths) == lengths[4], lengths

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import sys
 import tempfile
@@ -38,21 +39,32 @@ def run_case(argv: list[str]) -> dict:
         sys.stderr.flush()
         os._exit(code)
     os.close(write_end)
-    os.set_blocking(read_end, False)
-    said, give_up = b"", time.monotonic() + TIMEOUT_S
-    while (done := os.waitpid(child, os.WNOHANG))[0] == 0:
-        if time.monotonic() > give_up:
-            os.kill(child, signal.SIGKILL)
-            done = os.waitpid(child, 0)
-            said += b"[killed: still running after the timeout]"
-            break
-        said += _read(read_end)
-        time.sleep(0.01)
-    said += _read(read_end)
+    said = _collect(child, read_end)
     os.close(read_end)
+    done = os.waitpid(child, 0)
     left = sorted(os.listdir(cwd))
     return {"argv": argv, "exit": os.waitstatus_to_exitcode(done[1]),
             "stderr": said.decode(errors="replace"), "left": left}
+
+
+def _collect(child: int, read_end: int) -> bytes:
+    """What the child wrote to stderr until it exited, woken by either (not a polling
+    sleep: 128 cases slept 10 ms each so), or, once TIMEOUT_S has passed, killed."""
+    exited = os.pidfd_open(child)
+    said, watched, give_up = b"", [read_end, exited], time.monotonic() + TIMEOUT_S
+    try:
+        while (left := give_up - time.monotonic()) > 0:
+            ready, _, _ = select.select(watched, [], [], left)
+            if exited in ready:
+                os.set_blocking(read_end, False)
+                return said + _read(read_end)
+            if not (chunk := os.read(read_end, 1 << 16)):
+                watched = [exited]  # stderr closed: only the exit is left to wait for
+            said += chunk
+        os.kill(child, signal.SIGKILL)
+        return said + b"[killed: still running after the timeout]"
+    finally:
+        os.close(exited)
 
 
 def _read(fd: int) -> bytes:

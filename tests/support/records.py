@@ -2,16 +2,18 @@
 
 `qbo run experiment1` with decide.pl is what the golden test compares, what the
 experiment test checks the events of and what the Foxglove tests read the file of; one
-run serves them all.  The xdist workers of a session share a folder (the parent of
-their own temporary folders); the first worker to ask for a run makes it while holding
-that run's lock (fcntl.flock, released by the kernel if the worker dies), and the
-others wait for it and read it.
+run serves them all, as one evaluation serves the resume tests as the one that never
+stopped.  The xdist workers of a session share a folder (the parent of their own
+temporary folders); the first worker to ask for a folder makes it while holding its
+lock (fcntl.flock, released by the kernel if the worker dies), and the others wait for
+it and read it.
 """
 
 from __future__ import annotations
 
 import fcntl
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,10 +61,16 @@ def record_run(scenario: str, seed: int, program: str, out: Path, *,
 def shared_run(shared: Path, scenario: str, seed: int, program: str) -> Record:
     """The run of (scenario, seed, program) in `shared`, made by the first caller."""
     folder = shared / f"{scenario}-seed{seed}-{program}"
+    code = made_once(folder, lambda: record_run(scenario, seed, program, folder).exit_code)
+    return Record(folder, code)
+
+
+def made_once(folder: Path, make: Callable[[], int]) -> int:
+    """`make()`'s exit code, having made `folder`, called by the first caller alone; a
+    later caller waits for it and gets the same code."""
     done = folder.with_name(folder.name + ".exit")
     with folder.with_name(folder.name + ".lock").open("w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if not done.exists():  # the exit code is written last: a run cut short is redone
-            record = record_run(scenario, seed, program, folder)
-            done.write_text(str(record.exit_code))
-    return Record(folder, int(done.read_text()))
+        if not done.exists():  # the exit code is written last: a folder cut short is redone
+            done.write_text(str(make()))
+    return int(done.read_text())

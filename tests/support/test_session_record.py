@@ -26,8 +26,10 @@ def test_a_session_s_record_says_what_it_did_where_and_how_long(tmp_path):
     assert record["pace_steps_per_s"] > 0, record
     assert {"cpu", "cores", "memory", "os", "python", "swipl"} <= set(record["machine"]), record
     # as the Makefile runs it (no test path, the record there from the session before):
-    # `--record FILE` would send pytest looking for conftests beside FILE
-    again = _pytest("--collect-only", "--worlds=1", f"--record={path}")
+    # `--record FILE` would send pytest looking for conftests beside FILE; what it
+    # collects is beside the point, so it leaves out the folders that import the most
+    again = _pytest("--collect-only", "--worlds=1", f"--record={path}",
+                    *(f"--ignore=tests/{folder}" for folder in ("server", "sim", "classifier")))
     assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
     rewritten = json.loads(path.read_text())
     assert "--collect-only" in rewritten["command"], rewritten  # the second session's own

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from server.actions import mission as mission_module
-from server.actions import picture_queue, pictures
+from server.actions import picture_queue
 from server.actions.executor import EndStatus, EpisodeResult
 from server.actions.goal_executor import GoalExecutor
 from sim.scenario_file import load_scenario
@@ -125,6 +125,8 @@ def test_a_run_s_last_snapshot_is_rendered_beside_its_map(tmp_path, recognizer):
 def test_a_stuck_snapshot_drawing_is_killed_and_said(tmp_path, monkeypatch):
     """The child that draws figure.png is waited for a bounded time: one stuck (here, by
     a sleep) is killed, trajectory.png is whole and the failure names figure.png."""
+    from server.actions import pictures  # matplotlib: 0.6 s of each worker's collection
+
     monkeypatch.setattr(pictures, "CHILD_DRAWS_WITHIN_S", 1)
     monkeypatch.setattr(pictures, "draw_snapshots", lambda *args: time.sleep(600))
     scenario = load_scenario("experiment1")

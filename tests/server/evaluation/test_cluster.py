@@ -13,17 +13,16 @@ import subprocess
 import sys
 import time
 
-import dask
 import psutil
 import pytest
-from distributed import LocalCluster
 
-from server.evaluation.cluster import DASK_CONFIG, run_on_dask
 from server.evaluation.harness import EvalOptions, evaluate, plan_jobs
 from server.evaluation.workers import WorkerFailure
 from tests.support.workloads import fake_episode, flaky_work
 
-# a real cluster each (its scheduler, workers and nanny processes): one at a time
+# a real cluster each (its scheduler, workers and nanny processes): one at a time.  Dask
+# is imported by the tests that use it: every xdist worker collects this module, `make
+# check` too, and importing Dask costs each 0.5 s of CPU
 pytestmark = [pytest.mark.dask, pytest.mark.slow, pytest.mark.xdist_group("dask")]
 
 # multiprocessing's own helper process: started once by the first spawn in this process
@@ -51,6 +50,8 @@ def _listening(processes: list[psutil.Process]) -> list[tuple[int, str, int]]:
 
 
 def test_dask_records_crash_error_and_hang_listens_on_loopback_and_leaves_nothing():
+    from server.evaluation.cluster import run_on_dask
+
     ends, seen, listening = {}, set(), []
 
     def on_end(task, end):
@@ -75,6 +76,11 @@ def test_dask_records_crash_error_and_hang_listens_on_loopback_and_leaves_nothin
 
 def test_an_evaluation_attaches_to_a_running_cluster(tmp_path):
     """--address: the run uses the scheduler it is given and leaves its cluster running."""
+    import dask
+    from distributed import LocalCluster
+
+    from server.evaluation.cluster import DASK_CONFIG
+
     jobs = plan_jobs(["static"], 3, 1, ["bug2"], [1.0])
     with dask.config.set(DASK_CONFIG), LocalCluster(
             n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,

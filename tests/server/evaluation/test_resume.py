@@ -17,6 +17,7 @@ import pytest
 from server.evaluation.harness import plan_jobs
 from server.evaluation.record import JOURNAL, EvalRecord
 from sim.errors import UsageError
+from tests.support.records import made_once
 
 PLAN = ["eval", "--suite", "all", "--n", "2", "--method", "paper-python", "bug2",
         "--jobs", "2"]  # 8 runs of a few seconds each
@@ -27,15 +28,29 @@ def _eval(out, *extra) -> subprocess.CompletedProcess:
                            *extra], capture_output=True, text=True, timeout=300)
 
 
+@pytest.fixture
+def whole(shared_folder):
+    """PLAN's evaluation that never stopped: made once in the session, for both tests
+    that compare an interrupted one with it (16 s of CPU)."""
+    folder = shared_folder / "resume-whole"
+    said = []
+
+    def make() -> int:
+        said.append(_eval(folder))
+        return said[0].returncode
+
+    code = made_once(folder, make)
+    assert code == 0, said[0].stderr[-2000:] if said else f"made by another worker: {folder}"
+    return folder
+
+
 def _rows(out) -> list[dict]:
     return [{key: value for key, value in row.items() if "wall" not in key}
             for row in csv.DictReader((out / "results.csv").open())]
 
 
 @pytest.mark.slow
-def test_killed_three_times_it_ends_as_one_that_never_stopped(tmp_path):
-    whole = _eval(tmp_path / "whole")
-    assert whole.returncode == 0, whole.stderr[-2000:]
+def test_killed_three_times_it_ends_as_one_that_never_stopped(tmp_path, whole):
     out = tmp_path / "killed"
     # seconds after the start: the whole plan takes about 8 (start-up, then runs ending)
     moments = random.Random(41).sample([2.0, 3.0, 4.0, 5.0, 6.0], 3)
@@ -51,7 +66,7 @@ def test_killed_three_times_it_ends_as_one_that_never_stopped(tmp_path):
     before = len((out / JOURNAL).read_text().splitlines())
     done = _eval(out)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert _rows(out) == _rows(tmp_path / "whole"), (moments, said, done.stderr[-2000:])
+    assert _rows(out) == _rows(whole), (moments, said, done.stderr[-2000:])
     keys = [json.loads(line)["key"] for line in (out / JOURNAL).open()]
     assert sorted(keys) == sorted(set(keys)) and len(keys) == 8, keys  # none done twice
     assert not before or f"{before} of 8 runs were done in {out} already" in done.stderr, \
@@ -84,13 +99,11 @@ def test_a_torn_journal_line_is_dropped_and_its_run_done_again(tmp_path):
 @pytest.mark.dask
 @pytest.mark.slow
 @pytest.mark.xdist_group("dask")
-def test_a_dask_worker_killed_mid_run_costs_nothing(tmp_path):
+def test_a_dask_worker_killed_mid_run_costs_nothing(tmp_path, whole):
     """The Dask engine runs a task whose worker died once more, elsewhere: the rows are
     those of an evaluation that lost no worker."""
     import psutil
 
-    whole = _eval(tmp_path / "whole")
-    assert whole.returncode == 0, whole.stderr[-2000:]
     out = tmp_path / "dask"
     started = subprocess.Popen([sys.executable, "-m", "server.cli", *PLAN, "--executor", "dask",
                                 "--out", str(out)], stdout=subprocess.DEVNULL,
@@ -110,4 +123,4 @@ def test_a_dask_worker_killed_mid_run_costs_nothing(tmp_path):
             started.kill()
             started.wait()
     assert started.returncode == 0, said[-2000:]
-    assert _rows(out) == _rows(tmp_path / "whole"), said[-2000:]
+    assert _rows(out) == _rows(whole), said[-2000:]

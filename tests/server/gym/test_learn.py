@@ -21,9 +21,10 @@ def test_the_same_learn_command_fits_the_same_table(tmp_path):
     tables = []
     for folder in ("a", "b"):
         out = tmp_path / folder / "learned.npz"
-        assert main(["learn", "--episodes", "3", "--jobs", "2", "--out", str(out)]) == 0
+        # an episode on each worker (the third, a graded world of 90 steps, took 11 s)
+        assert main(["learn", "--episodes", "2", "--jobs", "2", "--out", str(out)]) == 0
         record = json.loads((tmp_path / folder / "learned-training.json").read_text())
-        assert record["episodes"] == 3 and record["seeds"] == [100_000, 100_002], record
+        assert record["episodes"] == 2 and record["seeds"] == [100_000, 100_001], record
         with np.load(tmp_path / folder / "learned-transitions.npz") as data:
             assert len(data["transitions"]) == record["transitions"] > 0
         tables.append(LearnedPolicy.load(out).q)
