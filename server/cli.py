@@ -39,8 +39,7 @@ SCENARIO_HELP = "a name under data/scenarios/ (qbo scenarios lists them) or a TO
 
 
 class _SayVersion(argparse.Action):
-    """argparse's "version" action, the version looked up only when asked for (not on
-    every command's start: sim/version.py)."""
+    """argparse's "version" action, the version looked up only when asked for (sim/version.py)."""
 
     def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
                  help="show the program's version number and exit"):
@@ -53,7 +52,7 @@ class _SayVersion(argparse.Action):
 
 def _stop_on_signals() -> Stopping:
     """SIGINT and SIGTERM stop the command once, never while it writes its record
-    (sim/host/stopping.py); the command then exits with the Stopping's exit_code."""
+    (sim/host/stopping.py); it then exits with the Stopping's exit_code."""
     from sim.host.stopping import install
 
     return install()
@@ -235,8 +234,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     serve.add_argument("--allow-remote", action="store_true",
                        help="allow a --host that is not loopback (docs/concepts/protocol.md)")
     serve.add_argument("--gui", action="store_true", help="open the PyBullet window")
-    serve.add_argument("--record-program", type=PROGRAM, default=None,
-                       metavar="FILE.pl",
+    serve.add_argument("--record-program", type=PROGRAM, default=None, metavar="FILE.pl",
                        help="the decision program that will connect (qbo run passes its "
                             "own): named in each run.mcap's metadata and attached")
     serve.add_argument("--ready-fd", type=values.open_fd, default=None, metavar="FD",
@@ -268,8 +266,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                      help="override the scenario's seed")
     run.add_argument("--client", choices=("pyswip", "swipl"), default=None,
                      help="how the program runs: pyswip (default for decide.pl) or swipl")
-    run.add_argument("--program", type=PROGRAM, default=None,
-                     metavar="FILE.pl",
+    run.add_argument("--program", type=PROGRAM, default=None, metavar="FILE.pl",
                      help="a decision program defining top(+Host, +Port); default "
                           "prolog/decide.pl")
     run.add_argument("--gui", action="store_true", help="open the PyBullet window")
@@ -393,6 +390,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def program() -> None:
     """`qbo` as a process (the console script, `python -m server.cli`)."""
+    if sys.argv[1:2] == ["run"]:  # its server forked before the run loads (server/run.py)
+        from server.run import prestart_server
+        prestart_server(program)
     run_as_process(main)
 
 

@@ -1,9 +1,10 @@
 """`qbo run`: one whole run, the action server and a decision program against it.
 
-It starts `qbo serve` (server/serve.py) in its own process on a free port, learns its
-address from the handshake (wire/handshake.py), runs the program against it (through
-pyswip, or the swipl executable) with its log on stdout and in log.txt, and reports how
-the episode (or mission) ended once the server has written the whole record.
+It starts `qbo serve` (server/serve.py) in its own process on a free port (forked as the
+program starts: prestart_server), learns its address from the handshake
+(wire/handshake.py), runs the program against it (through pyswip, or the swipl
+executable) with its log on stdout and in log.txt, and reports how the episode (or
+mission) ended once the server has written the whole record.
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ import signal
 import subprocess
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 from server.ros.client.options import RosOptions
 from server.serve import LISTENING, ServeOptions
@@ -29,6 +30,7 @@ from server.wire.decision_client import (
     run_swipl,
 )
 from server.wire.handshake import await_handshake
+from server.wire.prestart import Prestarted
 from sim.errors import SetupError
 from sim.host.exiting import wait_for_exit
 from sim.host.tee import tee_stdout
@@ -52,11 +54,11 @@ class RunOptions:
     ros: RosOptions | None = None  # the robot over ROS 1; None: PyBullet in the server
 
     def serve_argv(self, scenario_arg: str, out: Path) -> list[str]:
-        """The `qbo serve` command that makes this run's server."""
+        """The `qbo serve` command line (after `qbo`) that makes this run's server."""
         serve = ServeOptions(port=self.port, out=out, runs=1, gui=self.gui, mcap=self.mcap,
                              pictures=self.pictures, ros=self.ros, program=self.program)
         seed = [] if self.seed is None else ["--seed", str(self.seed)]
-        return [sys.executable, "-m", "server.cli", "serve", scenario_arg, *serve.argv(), *seed]
+        return ["serve", scenario_arg, *serve.argv(), *seed]
 
 
 def run(scenario_arg: str, scenario: Scenario, out: Path,
@@ -67,12 +69,7 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
-    command = options.serve_argv(scenario_arg, out)
-    ready_read, ready_write = os.pipe()
-    command += ["--ready-fd", str(ready_write)]
-    server = subprocess.Popen(command, stdout=subprocess.PIPE, text=True,
-                              pass_fds=(ready_write,))
-    os.close(ready_write)  # the server's now: EOF once it closes its end or exits
+    server, ready_read = _start_server(options.serve_argv(scenario_arg, out))
     # the server's own lines go to stderr, so that stdout is the decision log
     said = threading.Thread(target=_to_stderr, args=(server.stdout,), daemon=True)
     said.start()
@@ -125,8 +122,51 @@ def run(scenario_arg: str, scenario: Scenario, out: Path,
     return 0 if summary_path.exists() and summary.reached else 1
 
 
+def prestart_server(program: Callable[[], NoReturn]) -> None:
+    """Fork the server of this process's `qbo run` now, as the program starts, to load
+    what `qbo serve` needs while the run parses its command line and loads SWI-Prolog
+    (wire/prestart.py); `run` gives it its command line, and it runs `program`."""
+    global _PRESTARTED
+    _PRESTARTED = Prestarted.fork(_load_for_serving, program)
+
+
+_PRESTARTED: Prestarted | None = None  # prestart_server's, until run() takes it
+
+
+def _load_for_serving() -> None:
+    """What every `qbo serve` loads before its first decision, the recogniser's numpy
+    and OpenCV among them (each limited to one thread first, as `qbo` does)."""
+    from sim.host.cores import limit_to_one_core
+
+    limit_to_one_core()
+    import classifier.recognizer  # noqa: F401
+    import server.actions.goal_executor
+    import server.actions.picture_queue
+    import server.foxglove.recorder
+    import server.wire.listener
+    import server.wire.serving
+    import server.wire.transcript  # noqa: F401
+
+
+def _start_server(argv: list[str]) -> tuple[Prestarted | subprocess.Popen, int]:
+    """`qbo serve` with `argv`, and the read end of its ready pipe: the prestarted child
+    if this process has one (the program `qbo run`), else a new interpreter (`run`
+    called in another program, a test's)."""
+    global _PRESTARTED
+    prestarted, _PRESTARTED = _PRESTARTED, None
+    if prestarted is not None:
+        prestarted.start([*argv, "--ready-fd", str(prestarted.ready_fd)])
+        return prestarted, prestarted.ready_read
+    ready_read, ready_write = os.pipe()
+    server = subprocess.Popen([sys.executable, "-m", "server.cli", *argv, "--ready-fd",
+                               str(ready_write)], stdout=subprocess.PIPE, text=True,
+                              pass_fds=(ready_write,))
+    os.close(ready_write)  # the server's now: EOF once it closes its end or exits
+    return server, ready_read
+
+
 @contextlib.contextmanager
-def signals_passed_on(server: subprocess.Popen) -> Iterator[None]:
+def signals_passed_on(server: Prestarted | subprocess.Popen) -> Iterator[None]:
     """SIGINT and SIGTERM sent to this process are passed on to `server` at once.
 
     Python runs a signal's handler only between two bytecodes of the main thread, and
@@ -161,7 +201,7 @@ def signals_passed_on(server: subprocess.Popen) -> Iterator[None]:
         os.close(read_end)
 
 
-def _await_exit(server: subprocess.Popen, timeout_s: float) -> None:
+def _await_exit(server: Prestarted | subprocess.Popen, timeout_s: float) -> None:
     """Wait for the server to write its record and exit; kill it (by its pid) after
     `timeout_s` seconds."""
     try:

@@ -35,6 +35,13 @@ def end_with_parent(parent_pid: int, death_signal: int = signal.SIGTERM) -> None
         os.kill(os.getpid(), death_signal)
 
 
+def outlive_parent() -> None:
+    """Undo end_with_parent: this process goes on when its parent dies."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, 0, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+
+
 def ignore_ctrl_c_and_end_with_parent(parent_pid: int) -> None:
     """For a helper process (a pool's initializer: it runs before any task is unpickled,
     and this module imports nothing heavy, so it runs soon after the process starts):
