@@ -23,6 +23,7 @@ import select
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Callable
 from typing import NoReturn
 
@@ -81,11 +82,17 @@ class Prestarted:
             if self.returncode is None:
                 self.returncode = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
             return self.returncode
-        exited = os.pidfd_open(self.pid)
+        give_up = time.monotonic() + timeout
         try:
-            select.select([exited], [], [], timeout)
-        finally:
-            os.close(exited)
+            exited = os.pidfd_open(self.pid)
+        except OSError:  # no pidfd (Linux before 5.3): Popen's own way, a poll
+            while self.poll() is None and time.monotonic() < give_up:
+                time.sleep(0.005)
+        else:
+            try:
+                select.select([exited], [], [], timeout)
+            finally:
+                os.close(exited)
         if self.poll() is None:
             raise subprocess.TimeoutExpired(f"prestarted child {self.pid}", timeout)
         return self.returncode

@@ -15,7 +15,7 @@ from tests.support.paths import REPO
 # threads a fork would copy locks of): `parent.py MODE` says its child's pid on stderr;
 # the child, once it has begun its command, says that command line and its parent
 PROGRAM = textwrap.dedent("""
-    import os, signal, sys, time
+    import os, signal, subprocess, sys, time
     from server.wire.prestart import Prestarted
 
     def prepare():
@@ -32,12 +32,16 @@ PROGRAM = textwrap.dedent("""
         print(child.pid, file=sys.stderr, flush=True)
         if mode == "none":  # the parent ends with no command for it (a usage error)
             sys.exit(2)
-        child.start(["serve", "0" if mode == "started" else "0.5"])
+        child.start(["serve", "0.5"])
         if mode == "killed loading":  # outright, the command line sent, not begun
             os.kill(os.getpid(), signal.SIGKILL)
         began = child.stdout.readline().strip()
         if mode == "killed":  # outright, once the child has begun its command
             os.kill(os.getpid(), signal.SIGKILL)
+        try:  # it sleeps 0.5 s in its command
+            child.wait(0.05)
+        except subprocess.TimeoutExpired:
+            print("still running", end=" ")
         print(began, child.wait(30), child.poll(), flush=True)
 """)
 
@@ -62,8 +66,9 @@ def _ended_within(pid: int, seconds: float) -> bool:
 def test_the_child_runs_the_command_line_it_is_sent_and_its_exit_is_waited_for(tmp_path):
     done, child = _parent(tmp_path, "started")
     assert done.returncode == 0, done.stderr
-    said, parent = done.stdout.split(), done.stdout.split()[2]
-    assert said[:2] == ["serve", "0"] and said[3:] == ["7", "7"], done.stdout
+    said = done.stdout.split()
+    assert said[:4] == ["still", "running", "serve", "0.5"] and said[5:] == ["7", "7"], said
+    parent = said[4]
     assert not psutil.pid_exists(child), "the child was not reaped"
     assert parent.isdigit() and int(parent) != child, done.stdout
 
