@@ -77,9 +77,15 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     frame through the start pose, which is where the odometry frame begins."""
     # the events' legend in columns beside the map, as many as its lines need
     columns = max(1, math.ceil(len(events) / EVENTS_PER_COLUMN))
-    figure, (axes, *panels) = plt.subplots(
-        1, 1 + columns, figsize=(5.6 + 2.4 * columns, 6.4), dpi=100,
-        gridspec_kw={"width_ratios": [5.6] + [2.4] * columns})
+    figure = plt.figure(figsize=(5.6 + 2.4 * columns, 6.4), dpi=100)
+    width, height = figure.get_size_inches()
+    left, right, bottom, top = MAP_MARGINS_IN
+    # the legend's columns are places in the grid, not axes (an axes each, made and
+    # cleared for its text alone, was 10 of the map's 140 ms)
+    grid = figure.add_gridspec(1, 1 + columns, width_ratios=[5.6] + [2.4] * columns,
+                               left=left / width, right=1 - right / width,
+                               bottom=bottom / height, top=1 - top / height, wspace=0.05)
+    axes = figure.add_subplot(grid[0, 0])
     for box, placed in obstacles:
         axes.add_patch(Polygon(_corners(box), closed=True, facecolor="#8c7b6b" if not placed
                                else "#5566aa", hatch="//" if placed else None,
@@ -122,10 +128,11 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
                       arrowprops=LEADER)
     lines = [f"{n}. {e['kind']} ({e['goal'] + ', ' if scenario.is_mission else ''}"
              f"decision {e['decision']})" for n, e in enumerate(events, 1)]
-    for c, panel in enumerate(panels):
-        panel.axis("off")
-        panel.text(0.0, 1.0, "\n".join(lines[c * EVENTS_PER_COLUMN:(c + 1) * EVENTS_PER_COLUMN]),
-                   transform=panel.transAxes, va="top", fontsize=7)
+    for c in range(columns):
+        place = grid[0, c + 1].get_position(figure)
+        figure.text(place.x0, place.y1,
+                    "\n".join(lines[c * EVENTS_PER_COLUMN:(c + 1) * EVENTS_PER_COLUMN]),
+                    va="top", fontsize=7)
     handles, labels = axes.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
     axes.legend(unique.values(), unique.keys(), loc="upper center", fontsize=7, ncol=3,
@@ -143,10 +150,6 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     axes.set_xlabel("x (m, world)")
     axes.set_ylabel("y (m, world)")
     axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}")
-    width, height = figure.get_size_inches()
-    left, right, bottom, top = MAP_MARGINS_IN
-    figure.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
-                           top=1 - top / height, wspace=0.05)
     # zlib's level 3, not Pillow's 6: 13 ms to encode, not 20, for 54 KB, not 51
     save_figure(figure, path, pil_kwargs={"compress_level": 3})
 
