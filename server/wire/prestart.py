@@ -23,6 +23,7 @@ import select
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import NoReturn
@@ -45,6 +46,9 @@ class Prestarted:
         """Fork the child: it runs `prepare()`, then, with the command line it is sent as
         sys.argv[1:], `program()`, which ends the process.  Its stdout is a pipe read
         from `stdout`, as Popen's stdout=PIPE."""
+        if threading.active_count() > 1:
+            raise RuntimeError("a prestarted child is forked before any thread starts, "
+                               f"and {threading.active_count() - 1} run already")
         commands_read, commands_write = os.pipe()
         out_read, out_write = os.pipe()
         ready_read, ready_write = os.pipe()

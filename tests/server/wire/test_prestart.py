@@ -5,10 +5,13 @@ import os
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 
 import psutil
+import pytest
 
+from server.wire.prestart import Prestarted
 from tests.support.paths import REPO
 
 # a program of its own (the child is forked from it, never from pytest's process, whose
@@ -91,3 +94,16 @@ def test_a_child_that_began_its_command_outlives_a_parent_killed_outright(tmp_pa
     assert done.returncode == -9, done.stderr
     assert psutil.pid_exists(child), "the child died with its parent"
     assert _ended_within(child, 10), f"child {child} did not end"
+
+
+def test_a_process_with_threads_is_refused():
+    """As pytest's own (xdist's workers have threads): a fork would copy their locks."""
+    stop = threading.Event()
+    waiting = threading.Thread(target=stop.wait)
+    waiting.start()
+    try:
+        with pytest.raises(RuntimeError, match=r"before any thread starts, and \d+ run already"):
+            Prestarted.fork(lambda: None, lambda: None)
+    finally:
+        stop.set()
+        waiting.join()
