@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -28,6 +27,7 @@ import time
 from collections.abc import Callable
 from typing import NoReturn
 
+from sim.host.exiting import exits_within
 from sim.host.lifetime import end_with_parent, outlive_parent
 
 
@@ -86,17 +86,10 @@ class Prestarted:
             if self.returncode is None:
                 self.returncode = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
             return self.returncode
-        give_up = time.monotonic() + timeout
-        try:
-            exited = os.pidfd_open(self.pid)
-        except OSError:  # no pidfd (Linux before 5.3): Popen's own way, a poll
+        if exits_within(self.pid, timeout) is None:  # no pidfd: Popen's own way, a poll
+            give_up = time.monotonic() + timeout
             while self.poll() is None and time.monotonic() < give_up:
                 time.sleep(0.005)
-        else:
-            try:
-                select.select([exited], [], [], timeout)
-            finally:
-                os.close(exited)
         if self.poll() is None:
             raise subprocess.TimeoutExpired(f"prestarted child {self.pid}", timeout)
         return self.returncode

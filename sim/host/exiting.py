@@ -41,15 +41,25 @@ def run_as_process(main: Callable[[], int]) -> NoReturn:
     sys.exit(code)
 
 
-def wait_for_exit(process: subprocess.Popen, timeout_s: float) -> int:
-    """`process.wait(timeout_s)`, woken by the exit itself: Popen's wait with a timeout
-    polls, asleep up to 50 ms between two looks, and `qbo run`'s end waited for that."""
+def exits_within(pid: int, timeout_s: float) -> bool | None:
+    """Whether child `pid` exits within `timeout_s`, woken by the exit itself (a pidfd;
+    the child is left to be reaped); None where there is no pidfd to wait on (reaped
+    already, or Linux before 5.3)."""
     try:
-        exited = os.pidfd_open(process.pid)
-    except OSError:  # reaped already, or no pidfd (Linux before 5.3): Popen's own wait
-        return process.wait(timeout_s)
+        exited = os.pidfd_open(pid)
+    except OSError:
+        return None
     try:
         ready, _, _ = select.select([exited], [], [], timeout_s)
     finally:
         os.close(exited)
-    return process.wait(None if ready else 0)  # not ready: TimeoutExpired, as Popen's
+    return bool(ready)
+
+
+def wait_for_exit(process: subprocess.Popen, timeout_s: float) -> int:
+    """`process.wait(timeout_s)`, woken by the exit itself: Popen's wait with a timeout
+    polls, asleep up to 50 ms between two looks, and `qbo run`'s end waited for that."""
+    exited = exits_within(process.pid, timeout_s)
+    if exited is None:  # Popen's own wait
+        return process.wait(timeout_s)
+    return process.wait(None if exited else 0)  # not exited: TimeoutExpired, as Popen's

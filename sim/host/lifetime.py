@@ -28,17 +28,20 @@ def end_with_parent(parent_pid: int, death_signal: int = signal.SIGTERM) -> None
     process with nothing to save: a ROS node's SIGTERM runs rospy's shutdown, which
     joins its connection threads with a timeout each and, its peers dying at the same
     moment, was seen to outlive the parent by more than 10 s."""
-    libc = ctypes.CDLL(None, use_errno=True)
-    if libc.prctl(PR_SET_PDEATHSIG, death_signal, 0, 0, 0) != 0:
-        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    _set_death_signal(death_signal)
     if os.getppid() != parent_pid:
         os.kill(os.getpid(), death_signal)
 
 
 def outlive_parent() -> None:
     """Undo end_with_parent: this process goes on when its parent dies."""
+    _set_death_signal(0)
+
+
+def _set_death_signal(number: int) -> None:
+    """The signal the kernel sends this process when its parent dies (0: none)."""
     libc = ctypes.CDLL(None, use_errno=True)
-    if libc.prctl(PR_SET_PDEATHSIG, 0, 0, 0, 0) != 0:
+    if libc.prctl(PR_SET_PDEATHSIG, number, 0, 0, 0) != 0:
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
 
 
