@@ -7,9 +7,13 @@ that, say, taking one more camera image does not change how the wheels slip.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
+
+T = TypeVar("T")
 
 STREAMS = ("motion", "odometry", "sonar", "camera")
 
@@ -60,6 +64,23 @@ class Disturbances:
     def heading_drift_deg(self, dt_s: float) -> float:
         return self.scale * self.levels.heading_drift_deg_per_sqrt_s * np.sqrt(dt_s) * float(
             self._rng["odometry"].standard_normal())
+
+    def read_ahead(self, stream: str, read: Callable[[], T]) -> tuple[T, dict]:
+        """`read()`'s result with its draws from `stream` undone, and the stream's state
+        they left: a reading made before it is asked for, which `take_ahead` makes the
+        one taken (the stream then stands as if `read()` had been called then)."""
+        bits = self._rng[stream].bit_generator
+        before = bits.state
+        try:
+            value = read()
+            after = bits.state
+        finally:
+            bits.state = before
+        return value, after
+
+    def take_ahead(self, stream: str, after: dict) -> None:
+        """The reading `read_ahead` made is taken now: its draws are drawn."""
+        self._rng[stream].bit_generator.state = after
 
     def sonar(self, true_range_m: float, max_range_m: float) -> float:
         sonar = self._rng["sonar"]

@@ -250,6 +250,15 @@ class SimQbo:
             readings.append(min(max(reading, SONAR_MIN_M), SONAR_MAX_M))
         return readings[0], readings[1]
 
+    def sonar_ranges_ahead(self) -> tuple[tuple[float, float], dict]:
+        """What `sonar_ranges()` would read now, its noise left undrawn, and the noise
+        state to give `take_sonar_ranges_ahead` if it is taken before the next tick."""
+        return self.disturbances.read_ahead("sonar", self.sonar_ranges)
+
+    def take_sonar_ranges_ahead(self, after: dict) -> None:
+        """The reading of `sonar_ranges_ahead` is taken: as if read now."""
+        self.disturbances.take_ahead("sonar", after)
+
     def eye_matrices(self) -> tuple[list[float], list[float]]:
         """The left eye's view and projection matrices."""
         b = self.bullet

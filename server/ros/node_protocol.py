@@ -11,7 +11,7 @@ a `LockstepReply` comes back on /qbo_sim/lockstep/reply, each JSON in a std_msgs
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from sim.errors import ProtocolError, UsageError
@@ -109,6 +109,9 @@ class LockstepRequest:
     velocity: tuple[float, float] = (0.0, 0.0)  # m/s, rad/s
     head: tuple[float, float] | None = None  # a new target, pan and tilt in degrees
     begin_action: bool = False  # an atomic action begins: draw its motor gains
+    # the controller took the sonar reading a tick's reply read ahead: its noise is
+    # drawn now, before `do`, and it goes out on the sonar topics
+    took_sonar: bool = False
 
 
 @dataclass(frozen=True)
@@ -125,11 +128,16 @@ class LockstepReply:
     contacts: list[Contact] = field(default_factory=list)
     sonar: tuple[float, float] | None = None  # for a sonar request: left, right in metres
     images: int | None = None  # for an image request: the frames published so far
+    # for a tick: the sonar reading a sonar request would get now, its noise not yet
+    # drawn (a request that says took_sonar draws it); it saves that request's trip
+    sonar_ahead: tuple[float, float] | None = None
     error: str | None = None
 
 
 def encode(message: LockstepRequest | LockstepReply) -> str:
-    return json.dumps(asdict(message))
+    # the fields as they stand (tuples, lists of named tuples): the JSON of asdict's
+    # deep copy, in a fifth of the time
+    return json.dumps(vars(message))
 
 
 def decode_request(text: str) -> LockstepRequest:
@@ -142,7 +150,8 @@ def decode_request(text: str) -> LockstepRequest:
         head = fields_.get("head")
         return LockstepRequest(int(fields_["seq"]), fields_["do"], _pair(fields_["velocity"]),
                                None if head is None else _pair(head),
-                               bool(fields_.get("begin_action", False)))
+                               bool(fields_.get("begin_action", False)),
+                               bool(fields_.get("took_sonar", False)))
     except (TypeError, ValueError) as exc:
         raise LockstepMessageError(f"not a lockstep request ({exc}): {text[:200]}") from exc
 
@@ -158,8 +167,8 @@ def decode_reply(text: str) -> LockstepReply:
             _pair(fields_["head"]), _triple(fields_["truth"]), float(fields_["path_length_m"]),
             [Collision(*c) for c in fields_["collisions"]],
             [Contact(*c) for c in fields_["contacts"]],
-            None if fields_.get("sonar") is None else _pair(fields_["sonar"]),
-            fields_.get("images"))
+            _pair_or_none(fields_.get("sonar")), fields_.get("images"),
+            sonar_ahead=_pair_or_none(fields_.get("sonar_ahead")))
     except (KeyError, TypeError, ValueError) as exc:
         raise LockstepMessageError(f"not a lockstep reply ({exc!r}): {text[:200]}") from exc
 
@@ -178,6 +187,10 @@ def _fields(text: str, required: tuple[str, ...]) -> dict:
 def _pair(values) -> tuple[float, float]:
     first, second = values
     return float(first), float(second)
+
+
+def _pair_or_none(values) -> tuple[float, float] | None:
+    return None if values is None else _pair(values)
 
 
 def _triple(values) -> tuple[float, float, float]:

@@ -59,6 +59,41 @@ def test_sonar_sees_nothing_in_an_empty_direction():
     world.close()
 
 
+def test_a_sonar_reading_read_ahead_is_the_one_read_then_taken_or_not():
+    """Lockstep's tick replies carry the sonar reading ahead (server/ros/node/lockstep.py):
+    taken, it is the reading and leaves the noise where reading it would; left, the
+    noise stands as if it had never been made."""
+    def readings(take_ahead: bool) -> list:
+        world, robot = make_robot(3.0, obstacles=[Box(1.0, 0.0, (0.3, 0.6, 0.4))], seed=4)
+        seen = []
+        for tick in range(40):
+            robot.tick()
+            ahead, after = robot.sonar_ranges_ahead()
+            if take_ahead:
+                robot.take_sonar_ranges_ahead(after)
+                seen.append(ahead)
+            elif tick % 3 == 0:  # not taken: the next reading is drawn as if never made
+                seen.append(robot.sonar_ranges())
+            else:
+                seen.append(None)
+        world.close()
+        return seen
+
+    def plain(every_tick: bool) -> list:
+        world, robot = make_robot(3.0, obstacles=[Box(1.0, 0.0, (0.3, 0.6, 0.4))], seed=4)
+        seen = []
+        for tick in range(40):
+            robot.tick()
+            seen.append(robot.sonar_ranges() if every_tick or tick % 3 == 0 else None)
+        world.close()
+        return seen
+
+    taken = readings(True)
+    assert taken == plain(True)
+    assert len(set(taken)) > 5  # noisy: the same reading twice would prove nothing
+    assert readings(False) == plain(False)
+
+
 def test_head_sweeps_and_stops_at_its_limits():
     world, robot = make_robot(0.0)
     for pan, tilt, expected in ((100.0, 50.0, (HEAD_PAN_LIMIT_DEG, HEAD_TILT_MAX_DEG)),

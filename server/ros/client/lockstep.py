@@ -4,7 +4,8 @@ A free-running robot moves on while its controller thinks, so a run over ROS dep
 how busy the machine is.  In lockstep (as CARLA's synchronous mode) the node's world
 stands until the controller asks (server/ros/node_protocol.py's LockstepRequest): one
 control tick, one sonar reading, one image, the odometry's reset, each with the commands
-that hold from then on.  Each reply carries what the body reads then, as exact numbers.
+that hold from then on.  Each reply carries what the body reads then, as exact numbers;
+a tick's, the sonar reading ahead, which the next request says was taken (if it was).
 The node still publishes all of it on the robot's topics, and this side still sends its
 commands on them (the bag and rviz see the run as any other), and the node draws its noise
 at the same calls as `--robot sim`, so both make the same decisions.
@@ -12,6 +13,7 @@ at the same calls as `--robot sim`, so both make the same decisions.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -92,14 +94,15 @@ class LockstepChannel:
             self._lock.notify_all()
 
     def ask(self, do: str, velocity: tuple[float, float], head: tuple[float, float] | None,
-            begin_action: bool, wait_s: float | None = None) -> LockstepReply:
+            begin_action: bool, wait_s: float | None = None, *,
+            took_sonar: bool = False) -> LockstepReply:
         """Send one request and return the node's reply to it; _NoReply (a RobotLost)
         when none comes within silence_s, or `wait_s` when given."""
         with self._lock:
             self._seq += 1
             seq = self._seq
         self._requests.publish(String(encode(LockstepRequest(seq, do, velocity, head,
-                                                             begin_action))))
+                                                             begin_action, took_sonar))))
         waited = self.silence_s if wait_s is None else wait_s
         give_up = time.monotonic() + waited
         with self._lock:
@@ -143,6 +146,8 @@ class LockstepQbo:
         self._velocity = (0.0, 0.0)
         self._head_target: tuple[float, float] | None = None  # until the next request
         self._begins_action = False
+        self._sonar_ahead: tuple[float, float] | None = None  # the last tick's, untaken
+        self._took_sonar = False  # until the next request says so
         if record is not None and truth:  # the node's truth on its topics, for the bag
             self.link.record_topics([(SIM_GROUND_TRUTH, OdometryMsg), (SIM_CONTACTS, String)])
         self.truth = TruthLog() if truth else None
@@ -152,8 +157,11 @@ class LockstepQbo:
             self.truth.moved(*self._state.truth[:2])
 
     def _ask(self, do: str) -> LockstepReply:
-        reply = self._channel.ask(do, self._velocity, self._head_target, self._begins_action)
-        self._head_target, self._begins_action = None, False
+        reply = self._channel.ask(do, self._velocity, self._head_target, self._begins_action,
+                                  took_sonar=self._took_sonar)
+        self._head_target, self._begins_action, self._took_sonar = None, False, False
+        if do in ("tick", "sonar"):  # a new reading ahead, or none: this one drew its noise
+            self._sonar_ahead = reply.sonar_ahead
         self._state = reply
         if self.truth is not None:
             self.truth.began(reply.collisions, reply.contacts)
@@ -204,7 +212,12 @@ class LockstepQbo:
         self._ask("reset_odometry")
 
     def sonar_ranges(self) -> tuple[float, float]:
-        return self._ask("sonar").sonar
+        """The reading the last tick read ahead (taken, at the next request), or one asked
+        for: a second in the same tick draws noise anew, as --robot sim's would."""
+        if self._sonar_ahead is None:
+            return self._ask("sonar").sonar
+        reading, self._sonar_ahead, self._took_sonar = self._sonar_ahead, None, True
+        return reading
 
     def camera_image(self) -> np.ndarray:
         started = time.perf_counter()
@@ -228,5 +241,9 @@ class LockstepQbo:
                 "odom": odom_delivery(self.link)}
 
     def close(self) -> None:
+        if self._took_sonar:  # the last reading out on the sonar topics too, for the bag
+            with contextlib.suppress(RobotLost, RosError):  # a node gone: nothing to say
+                self._channel.ask("sense", self._velocity, None, False, wait_s=PROBE_S,
+                                  took_sonar=True)
         self.link.close()
         self._channel.close()

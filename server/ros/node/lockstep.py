@@ -4,9 +4,11 @@ As CARLA's synchronous mode, the world stands until the controller asks for one 
 tick (1/20 s), a sonar reading, an image or the odometry's reset, each with the commands
 that hold from then on (server/ros/node_protocol.py's LockstepRequest).  The node does it,
 publishes what it sensed on the robot's topics and replies with the readings as exact
-numbers (a LockstepReply).  The body ticks at the control period and draws its noise at the
-same calls as `--robot sim`'s, so a run over ROS makes the same decisions as one in the
-server's own process.  The controller's side is server/ros/client/lockstep.py.
+numbers (a LockstepReply).  A tick's reply carries the sonar reading ahead, its noise
+undrawn until a request says it was taken, so the reading a move or a scan asks for at
+every tick costs no trip of its own.  The body ticks at the control period and draws its
+noise at the same calls as `--robot sim`'s, so a run over ROS makes the same decisions as
+one in the server's own process.  The controller's side is server/ros/client/lockstep.py.
 """
 
 from __future__ import annotations
@@ -34,8 +36,11 @@ class LockstepNode(Protocol):
     def stamp(self):
         """The ROS time now, as a message's stamp."""
 
+    def clock_published(self) -> None:
+        """After a tick, before its reply: its time on /clock."""
+
     def tick_published(self, tick: int) -> None:
-        """After a tick: its clock, its sensors but the sonars, its contacts."""
+        """After a tick's reply: its sensors but the sonars, its contacts."""
 
 
 class LockstepReplies:
@@ -45,6 +50,8 @@ class LockstepReplies:
         self._node = node
         self._replied = (0, 0)  # collisions, contacts already in a reply
         self._ticks = 0
+        self._ahead: tuple[tuple[float, float], dict] | None = None  # the last tick's
+        self._unpublished: int | None = None  # a tick whose sensors await its reply
 
     def serve(self, text: str) -> LockstepReply:
         """The reply to one request's JSON (one with `error` for a bad request)."""
@@ -54,17 +61,28 @@ class LockstepReplies:
             return LockstepReply(seq=error.seq, error=str(error))
         node = self._node
         robot = node.robot
+        if request.took_sonar:
+            if self._ahead is None:
+                return LockstepReply(seq=request.seq, error="took a sonar reading that no "
+                                                            "tick's reply read ahead")
+            (sonar, after), self._ahead = self._ahead, None
+            robot.take_sonar_ranges_ahead(after)
+            node.topics.sonar_readings(sonar, node.stamp())
         robot.set_base_velocity(*request.velocity)
         if request.head is not None:
             robot.set_head(*request.head)
         if request.begin_action:
             robot.begin_action()
-        sonar = images = None
+        sonar = images = ahead = None
         if request.do == "tick":
             robot.tick()
             self._ticks += 1
-            node.tick_published(self._ticks)
+            node.clock_published()
+            self._unpublished = self._ticks
+            self._ahead = robot.sonar_ranges_ahead()
+            ahead = self._ahead[0]
         elif request.do == "sonar":
+            self._ahead = None  # its noise is drawn now: the one read ahead is not it
             sonar = robot.sonar_ranges()
             node.topics.sonar_readings(sonar, node.stamp())
         elif request.do == "image":
@@ -81,4 +99,12 @@ class LockstepReplies:
             robot.head_position(), robot.true_pose(), truth.path_length_m,
             [Collision(t, name(thing)) for t, thing in truth.collisions[collisions:]],
             [Contact(t, part, name(thing)) for t, part, thing in truth.contacts[contacts:]],
-            sonar, images)
+            sonar, images, sonar_ahead=ahead)
+
+    def publish_after_reply(self) -> None:
+        """The last tick's sensors and contacts, once its reply is sent: the controller
+        thinks while they go out (its clock went before the reply, as the stamps of what
+        it sends follow /clock)."""
+        if self._unpublished is not None:
+            self._node.tick_published(self._unpublished)
+            self._unpublished = None

@@ -289,6 +289,7 @@ class SimQboNode:
                 self._publish_sensors(everything=True, sonars=False)
                 continue
             self.replies.publish(String(encode(self._lockstep.serve(request))))
+            self._lockstep.publish_after_reply()
 
     # ---------------------------------------------------------------- publishing
 
@@ -296,9 +297,12 @@ class SimQboNode:
         """The ROS time now, as a message's stamp."""
         return rospy.Time.from_sec(self.now_s())
 
-    def tick_published(self, tick: int) -> None:
-        """After a lockstep tick: its clock, its sensors but the sonars, its contacts."""
+    def clock_published(self) -> None:
+        """After a lockstep tick, before its reply: its clock."""
         self._publish_clock()
+
+    def tick_published(self, tick: int) -> None:
+        """After a lockstep tick's reply: its sensors but the sonars, its contacts."""
         self._publish_sensors(tick=tick, sonars=False)
         self.topics.contacts(self.robot, self.world, self._ros_time)
 
@@ -335,8 +339,10 @@ def run_node(options: NodeOptions, remaps: list[str]) -> None:
         scenario = dataclasses.replace(scenario, seed=options.seed)
     # every node started after this follows /clock (those already up read it at their start)
     rosgraph.Master("/qbo_sim").setParam("/use_sim_time", True)
+    # the node is the clock: following its own /clock would wake a thread of its own at
+    # every tick, which then takes the interpreter from the tick's publishing
     rospy.init_node("qbo_sim", argv=["qbo_sim", *remaps], anonymous=False,
-                    disable_signals=True)
+                    disable_signals=True, disable_rostime=True)
     stop = threading.Event()  # SIGTERM (a stop by pid) and SIGINT end the loop
     for stopping in (signal.SIGTERM, signal.SIGINT):
         signal.signal(stopping, lambda *_: stop.set())

@@ -22,8 +22,9 @@ from sim.robot import SONAR_MAX_M
 from sim.truth import Collision, Contact
 
 
-def test_a_request_goes_through_the_codec_unchanged():
-    request = LockstepRequest(7, "tick", (0.1 + 0.2, -1 / 3), (12.5, -0.1), True)
+@pytest.mark.parametrize("took_sonar", [False, True])
+def test_a_request_goes_through_the_codec_unchanged(took_sonar):
+    request = LockstepRequest(7, "tick", (0.1 + 0.2, -1 / 3), (12.5, -0.1), True, took_sonar)
     assert decode_request(encode(request)) == request
 
 
@@ -31,7 +32,7 @@ def test_a_reply_keeps_every_bit_of_its_floats():
     reply = LockstepReply(3, 1.0 / 3, (math.pi, -math.e, 1e-17), (66.0, -37.8),
                           (0.30000000000000004, 2.0, 179.99999999999997), 0.1 + 0.7,
                           [Collision(0.05, "box_1")], [Contact(0.05, "shell", "box_1")],
-                          (2.1, 0.9), None)
+                          (2.1, 0.9), None, sonar_ahead=(0.1 + 0.2, 2.1))
     back = decode_reply(encode(reply))
     assert back == reply
     assert isinstance(back.collisions[0], Collision) and back.contacts[0].part == "shell"

@@ -175,3 +175,45 @@ def test_an_obstacle_asked_for_as_soon_as_the_world_is_made_is_placed(tmp_path):
         while (placed := _placed(env)) == 0 and time.monotonic() < give_up:
             time.sleep(0.2)
         assert placed == 1, "the request was lost"
+
+
+TAKE_AHEAD = """
+import json
+import rospy
+from server.ros.client.lockstep import LockstepChannel
+from server.ros.errors import RosError
+rospy.init_node("controller", disable_signals=True)
+channel = LockstepChannel(30.0)
+said = {}
+tick = channel.ask("tick", (0.0, 0.0), None, False)
+said["ahead"] = tick.sonar_ahead
+said["ahead_on_sense"] = channel.ask("sense", (0.0, 0.0), None, False).sonar_ahead
+channel.ask("sense", (0.0, 0.0), None, False, took_sonar=True)  # taken: drawn now
+try:
+    channel.ask("sense", (0.0, 0.0), None, False, took_sonar=True)  # nothing left to take
+except RosError as error:
+    said["twice"] = str(error)
+channel.ask("tick", (0.0, 0.0), None, False)
+said["after_a_sonar"] = channel.ask("sonar", (0.0, 0.0), None, False).sonar
+try:  # a sonar request drew its own noise: the tick's reading ahead is not there to take
+    channel.ask("sense", (0.0, 0.0), None, False, took_sonar=True)
+except RosError as error:
+    said["after_sonar_request"] = str(error)
+print(json.dumps(said))
+"""
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_a_tick_s_sonar_reading_ahead_is_taken_once_or_refused(tmp_path):
+    """A tick's reply reads the sonars ahead; a request may say it took that reading
+    once, and not after a sonar request of its own drew the noise anew."""
+    with standing_node(tmp_path, "open_space", "--lockstep") as (_node, env):
+        done = subprocess.run([sys.executable, "-c", TAKE_AHEAD], cwd=REPO, env=env,
+                              capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    said = json.loads(done.stdout.splitlines()[-1])
+    assert len(said["ahead"]) == 2 and said["ahead_on_sense"] is None, said
+    assert len(said["after_a_sonar"]) == 2, said
+    for refused in ("twice", "after_sonar_request"):
+        assert "took a sonar reading that no tick's reply read ahead" in said[refused], said
