@@ -13,12 +13,21 @@ import contextlib
 import os
 import threading
 from pathlib import Path
+from typing import NamedTuple
 
 import rosbag
 import rospy
 
 from sim.errors import RecordError
 from sim.host.files import cannot_write
+
+
+class Raw(NamedTuple):
+    """A message as it came off the wire (a rospy.AnyMsg's bytes), of a known kind: it goes
+    into the bag as it is, as `rosbag record` writes, neither read nor made again."""
+
+    kind: type  # its message class: the type name, md5sum and definition for the bag
+    data: bytes
 
 
 class BagRecorder:
@@ -39,7 +48,12 @@ class BagRecorder:
                 raise RecordError(self.failed)
             if self._bag is not None:
                 try:
-                    self._bag.write(topic, message, stamp)
+                    if isinstance(message, Raw):
+                        kind = message.kind
+                        self._bag.write(topic, (kind._type, message.data, kind._md5sum, kind),
+                                        stamp, raw=True)
+                    else:
+                        self._bag.write(topic, message, stamp)
                 except OSError as exc:
                     self.failed = str(cannot_write(self.path, exc))
                     raise RecordError(self.failed) from exc

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import struct
 import threading
 import time
 from collections import deque
@@ -24,6 +25,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud
 from std_msgs.msg import Empty, String
 from tf2_msgs.msg import TFMessage
 
+from server.ros.client.bag import Raw
 from server.ros.errors import RobotLost, RosSetupError
 from server.ros.interface import (
     ACTION_TOPIC,
@@ -140,19 +142,19 @@ class RosLink:
             self.images_received += 1
             self.lock.notify_all()
 
-    def _on_recorded(self, message, topic: str) -> None:
-        stamp = message.header.stamp if hasattr(message, "header") else None
-        if stamp is None and getattr(message, "transforms", None) and topic != "/tf_static":
-            stamp = message.transforms[0].header.stamp
+    def _on_recorded(self, message: rospy.AnyMsg, topic_kind: tuple[str, type]) -> None:
+        topic, kind = topic_kind
         # /tf_static is latched: stamped when the node started, maybe minutes before this
         # mission, it goes into the bag when it is heard (as `rosbag record` writes it),
         # or the bag would seem to begin then (`rosbag info`: 4:30 for a 75 s run)
-        self.write(topic, message, stamp)
+        stamp = None if topic == "/tf_static" else stamp_of(kind, message._buff)
+        self.write(topic, Raw(kind, message._buff), stamp)
 
     def record_topics(self, topics: list[tuple[str, type]]) -> None:
-        """Subscribe to `topics` (name, type) for the bag alone."""
-        self._subscribers += [subscribe(name, kind, self._on_recorded, callback_args=name,
-                                        queue_size=SENSOR_QUEUE) for name, kind in topics]
+        """Subscribe to `topics` (name, type) for the bag alone: their bytes, unread."""
+        self._subscribers += [subscribe(name, rospy.AnyMsg, self._on_recorded,
+                                        callback_args=(name, kind), queue_size=SENSOR_QUEUE)
+                              for name, kind in topics]
 
     def write(self, topic: str, message, stamp) -> None:
         """To the bag, if the run has one; stamped now when the message has no stamp.  A
@@ -314,6 +316,19 @@ def _stop_base_service() -> None:
 
     rospy.wait_for_service(STOP_BASE, timeout=STOP_BASE_WAIT_S)
     rospy.ServiceProxy(STOP_BASE, EmptyService)()
+
+
+def stamp_of(kind: type, data: bytes) -> rospy.Time | None:
+    """The stamp of a serialized message of `kind`: its header's, or for a TFMessage its
+    first transform's; None for one without.  ROS 1 serializes a Header first as seq,
+    secs, nsecs (little-endian uint32), and an array after its uint32 length."""
+    if kind is TFMessage:
+        offset = 8 if len(data) >= 20 and struct.unpack_from("<I", data)[0] > 0 else None
+    else:
+        offset = 4 if kind.__slots__[:1] == ["header"] and len(data) >= 12 else None
+    if offset is None:
+        return None
+    return rospy.Time(*struct.unpack_from("<II", data, offset))
 
 
 def odom_delivery(link: RosLink, within_s: float = 5.0) -> dict:

@@ -73,6 +73,35 @@ def test_messages_carry_what_the_robot_interface_reads():
         image_of(bgr)
 
 
+def test_a_recorded_message_s_stamp_is_read_from_its_bytes():
+    """The bag's topics are recorded unread (client/bag.py's Raw): the stamp each goes
+    into the bag with is read off the bytes, and is the stamp the message carries."""
+    import io
+
+    import rospy
+    from std_msgs.msg import String
+    from tf2_msgs.msg import TFMessage
+
+    from server.ros.client.link import stamp_of
+    from server.ros.interface import camera_info_message, odometry_transform
+
+    def wire(message) -> bytes:
+        buffer = io.BytesIO()
+        message.serialize(buffer)
+        return buffer.getvalue()
+
+    stamp = rospy.Time(75, 650_000_001)
+    odometry = odometry_message(1.0, -2.0, 0.75, stamp, "odom", "base_footprint")
+    transform = odometry_transform(1.0, -2.0, 0.75, stamp, "odom", "base_footprint")
+    assert isinstance(transform, TFMessage) and transform.transforms
+    assert stamp_of(type(odometry), wire(odometry)) == stamp
+    assert stamp_of(TFMessage, wire(transform)) == stamp
+    info = camera_info_message(stamp, "eye")
+    assert stamp_of(type(info), wire(info)) == stamp
+    assert stamp_of(TFMessage, wire(TFMessage())) is None  # no transform, no stamp
+    assert stamp_of(String, wire(String("{}"))) is None
+
+
 def test_the_ros_model_is_a_urdf_check_urdf_accepts_rooted_at_base_footprint(tmp_path):
     from server.ros.model import robot_description
 
