@@ -52,6 +52,7 @@ class LockstepReplies:
         self._ticks = 0
         self._ahead: tuple[tuple[float, float], dict] | None = None  # the last tick's
         self._unpublished: int | None = None  # a tick whose sensors await its reply
+        self._sonar_unpublished: list[tuple[tuple[float, float], object]] = []  # and stamps
 
     def serve(self, text: str) -> LockstepReply:
         """The reply to one request's JSON (one with `error` for a bad request)."""
@@ -67,7 +68,7 @@ class LockstepReplies:
                                                             "tick's reply read ahead")
             (sonar, after), self._ahead = self._ahead, None
             robot.take_sonar_ranges_ahead(after)
-            node.topics.sonar_readings(sonar, node.stamp())
+            self._sonar_unpublished.append((sonar, node.stamp()))
         robot.set_base_velocity(*request.velocity)
         if request.head is not None:
             robot.set_head(*request.head)
@@ -84,7 +85,7 @@ class LockstepReplies:
         elif request.do == "sonar":
             self._ahead = None  # its noise is drawn now: the one read ahead is not it
             sonar = robot.sonar_ranges()
-            node.topics.sonar_readings(sonar, node.stamp())
+            self._sonar_unpublished.append((sonar, node.stamp()))
         elif request.do == "image":
             node.topics.image(robot.camera_image(), node.stamp())
             images = node.topics.images_sent
@@ -102,9 +103,12 @@ class LockstepReplies:
             sonar, images, sonar_ahead=ahead)
 
     def publish_after_reply(self) -> None:
-        """The last tick's sensors and contacts, once its reply is sent: the controller
-        thinks while they go out (its clock went before the reply, as the stamps of what
-        it sends follow /clock)."""
+        """The sonar readings the last request took and its tick's sensors and contacts,
+        once its reply is sent: the controller thinks while they go out (its clock went
+        before the reply, as the stamps of what it sends follow /clock)."""
+        for sonar, stamp in self._sonar_unpublished:
+            self._node.topics.sonar_readings(sonar, stamp)
+        self._sonar_unpublished.clear()
         if self._unpublished is not None:
             self._node.tick_published(self._unpublished)
             self._unpublished = None
