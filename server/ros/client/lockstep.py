@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import rospy
@@ -94,15 +95,18 @@ class LockstepChannel:
             self._lock.notify_all()
 
     def ask(self, do: str, velocity: tuple[float, float], head: tuple[float, float] | None,
-            begin_action: bool, wait_s: float | None = None, *,
-            took_sonar: bool = False) -> LockstepReply:
-        """Send one request and return the node's reply to it; _NoReply (a RobotLost)
-        when none comes within silence_s, or `wait_s` when given."""
+            begin_action: bool, wait_s: float | None = None, *, took_sonar: bool = False,
+            meanwhile: Callable[[], None] | None = None) -> LockstepReply:
+        """Send one request, call `meanwhile` (while the node does it), and return the
+        node's reply; _NoReply (a RobotLost) when none comes within silence_s, or
+        `wait_s` when given."""
         with self._lock:
             self._seq += 1
             seq = self._seq
         self._requests.publish(String(encode(LockstepRequest(seq, do, velocity, head,
                                                              begin_action, took_sonar))))
+        if meanwhile is not None:
+            meanwhile()
         waited = self.silence_s if wait_s is None else wait_s
         give_up = time.monotonic() + waited
         with self._lock:
@@ -156,9 +160,9 @@ class LockstepQbo:
         if self.truth is not None:  # the path's length counts from where it stands now
             self.truth.moved(*self._state.truth[:2])
 
-    def _ask(self, do: str) -> LockstepReply:
+    def _ask(self, do: str, meanwhile: Callable[[], None] | None = None) -> LockstepReply:
         reply = self._channel.ask(do, self._velocity, self._head_target, self._begins_action,
-                                  took_sonar=self._took_sonar)
+                                  took_sonar=self._took_sonar, meanwhile=meanwhile)
         self._head_target, self._begins_action, self._took_sonar = None, False, False
         if do in ("tick", "sonar"):  # a new reading ahead, or none: this one drew its noise
             self._sonar_ahead = reply.sonar_ahead
@@ -191,12 +195,13 @@ class LockstepQbo:
         return self._state.time_s
 
     def tick(self) -> None:
-        """One control tick of the node's world, then the base command on /cmd_vel as a
-        free-running robot sends it every tick."""
+        """One control tick of the node's world, and the base command on /cmd_vel as a
+        free-running robot sends it every tick: sent (and written to the bag) while the
+        node steps, which this process would only wait for (0.36 ms a tick after the
+        reply, in the GIL's contest with the tick's sensors arriving then)."""
         started = time.perf_counter()
-        state = self._ask("tick")
+        state = self._ask("tick", meanwhile=self.link.send_velocity)
         self.ticks += 1
-        self.link.send_velocity()
         if self.truth is not None:
             x, y, _ = state.truth
             self.truth.pose(state.time_s, x, y, state.odometry[:2])
