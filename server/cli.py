@@ -29,6 +29,7 @@ from server.cli_values import OneLineParser
 from server.ros.client.options import RosOptions
 from sim.errors import QboError, UsageError
 from sim.host.exiting import run_as_process
+from sim.host.streams import open_closed_streams
 from sim.version import version
 
 if TYPE_CHECKING:
@@ -54,7 +55,6 @@ def _stop_on_signals() -> Stopping:
     """SIGINT and SIGTERM stop the command once, never while it writes its record
     (sim/host/stopping.py); it then exits with the Stopping's exit_code."""
     from sim.host.stopping import install
-
     return install()
 
 
@@ -120,8 +120,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         return run(args.scenario, scenario, args.out, RunOptions(
             port=args.port, seed=args.seed, client=client, gui=args.gui, program=program,
-            mcap=not args.no_mcap, pictures=not args.no_pictures,
-            ros=ros))
+            mcap=not args.no_mcap, pictures=not args.no_pictures, ros=ros))
     except KeyboardInterrupt:
         return stopping.exit_code
 
@@ -390,6 +389,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def program() -> None:
     """`qbo` as a process (the console script, `python -m server.cli`)."""
+    open_closed_streams()  # first: a file opened meanwhile would take a closed fd 1
     if sys.argv[1:2] == ["run"]:  # its server forked before the run loads (server/run.py)
         from server.run import prestart_server
         prestart_server(program)

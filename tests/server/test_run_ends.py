@@ -102,3 +102,27 @@ def test_a_crashing_decision_program_leaves_a_whole_record(tmp_path):
     assert "run.mcap" in left and not [n for n in left if n.endswith((".partial", ".tmp"))], left
     assert not tree.zombies, tree.zombies
     assert not tree.left(), tree.seen
+
+
+@pytest.mark.slow
+def test_a_run_started_without_its_standard_streams_keeps_a_whole_record(tmp_path):
+    """`qbo run ... >&- 2>&- <&-`: Python leaves sys.stdout None, and the first file
+    opened would take fd 1 (a record, into which PyBullet's C warnings and the children
+    would then print).  It runs as if its output went to /dev/null."""
+    import os
+
+    def closed() -> None:
+        for fd in (0, 1, 2):
+            os.close(fd)
+
+    out = tmp_path / "run"
+    done = subprocess.run([sys.executable, "-m", "server.cli", "run", "experiment1",
+                           "--no-pictures", "--no-mcap", "--out", str(out)], cwd=REPO,
+                          preexec_fn=closed, timeout=300)
+    assert done.returncode == 0, sorted(p.name for p in out.iterdir()) if out.exists() else out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "reached", summary
+    transcript = (out / "transcript.txt").read_text().splitlines()
+    assert transcript and all(line.count("\t") >= 2 for line in transcript), transcript[:5]
+    for line in (out / "trace.jsonl").read_text().splitlines():
+        json.loads(line)  # every line a record's, none a print's
