@@ -41,10 +41,10 @@ SIM_PUBLISHED = "/qbo_sim/published"
 # std_msgs/Empty: the controller wants the next frame (rendered at the next camera tick,
 # whatever the cap on frames for other subscribers; server/ros/node/sim_node.py)
 SIM_CAMERA_REQUEST = "/qbo_sim/camera_request"
-# Lockstep (`--lockstep`, server/ros/node/sim_node.py): the controller's requests and the node's
-# replies, std_msgs/String JSON, one reply per request; the world stands between them
-SIM_LOCKSTEP_REQUEST = "/qbo_sim/lockstep/request"
-SIM_LOCKSTEP_REPLY = "/qbo_sim/lockstep/reply"
+# Lockstep (`--lockstep`, server/ros/node/lockstep.py): the parameter that names the TCP
+# address (`host:port`) a lockstep node takes the controller's requests on, one JSON line
+# a request and one a reply; the world stands between them
+SIM_LOCKSTEP_ADDRESS = "/qbo_sim/lockstep_address"
 # The server's log of what the robot does (std_msgs/String, the action's operator): in the
 # bag for whoever reads it; the simulator draws the next action's motor gains on it.
 ACTION_TOPIC = "/qbo/action"

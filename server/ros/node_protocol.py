@@ -3,14 +3,16 @@ topics: the node's command line, and the lockstep exchange as typed messages.
 
 Both processes import it, and it imports no ROS: `NodeOptions` is parsed by `qbo sim-node`
 and `python -m server.ros.node` alike and written by the session that starts a node; a
-`LockstepRequest` goes from the server to a `--lockstep` node on /qbo_sim/lockstep/request,
-a `LockstepReply` comes back on /qbo_sim/lockstep/reply, each JSON in a std_msgs/String
-(JSON keeps every bit of a float; `encode` and the `decode_*` are the one codec).
+`LockstepRequest` goes from the server to a `--lockstep` node and a `LockstepReply` comes
+back, each one JSON line on a TCP connection of their own (`Lines`; JSON keeps every bit of
+a float; `encode` and the `decode_*` are the one codec).
 """
 
 from __future__ import annotations
 
 import json
+import socket
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -196,3 +198,50 @@ def _pair_or_none(values) -> tuple[float, float] | None:
 def _triple(values) -> tuple[float, float, float]:
     first, second, third = values
     return float(first), float(second), float(third)
+
+
+class Lines:
+    """A TCP connection that carries one message a line, for either end of lockstep.
+    TCP_NODELAY: a request and its reply each go out at once, as one segment."""
+
+    def __init__(self, connected: socket.socket):
+        connected.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.socket = connected
+        self._buffer = bytearray()
+
+    def send(self, text: str) -> None:
+        self.socket.sendall(text.encode() + b"\n")
+
+    def buffered(self) -> str | None:
+        """The next whole line already read, if there is one."""
+        end = self._buffer.find(b"\n")
+        if end < 0:
+            return None
+        line = self._buffer[:end].decode()
+        del self._buffer[:end + 1]
+        return line
+
+    def read_some(self, timeout_s: float) -> None:
+        """What has arrived within `timeout_s` (a timeout reads nothing); EOFError once
+        the other end has closed."""
+        self.socket.settimeout(timeout_s)
+        try:
+            data = self.socket.recv(1 << 16)
+        except TimeoutError:
+            return
+        if not data:
+            raise EOFError("the other end closed the connection")
+        self._buffer += data
+
+    def receive(self, timeout_s: float) -> str | None:
+        """The next line, or None when none came within `timeout_s`."""
+        give_up = time.monotonic() + timeout_s
+        while (line := self.buffered()) is None:
+            left = give_up - time.monotonic()
+            if left <= 0:
+                return None
+            self.read_some(left)
+        return line
+
+    def close(self) -> None:
+        self.socket.close()

@@ -14,7 +14,7 @@ at the same calls as `--robot sim`, so both make the same decisions.
 from __future__ import annotations
 
 import contextlib
-import threading
+import socket
 import time
 from collections.abc import Callable
 
@@ -29,14 +29,12 @@ from server.ros.errors import RobotLost, RosError
 from server.ros.interface import (
     SIM_CONTACTS,
     SIM_GROUND_TRUTH,
-    SIM_LOCKSTEP_REPLY,
-    SIM_LOCKSTEP_REQUEST,
+    SIM_LOCKSTEP_ADDRESS,
     RosInterface,
-    advertise,
     image_of,
-    subscribe,
 )
 from server.ros.node_protocol import (
+    Lines,
     LockstepReply,
     LockstepRequest,
     decode_reply,
@@ -46,7 +44,7 @@ from sim.qbo import CONTROL_PERIOD_S
 from sim.robot import Odometry
 from sim.truth import TruthLog
 
-PROBE_S = 0.5  # wall seconds the first `sense` waits for its reply before it is sent again
+CLOSING_S = 0.5  # wall seconds the last request of all (at close) waits for its reply
 
 
 class _NoReply(RobotLost):
@@ -54,45 +52,29 @@ class _NoReply(RobotLost):
 
 
 class LockstepChannel:
-    """Requests to a lockstep node, each answered by one reply, one at a time."""
+    """Requests to a lockstep node, each answered by one reply, one at a time, on the TCP
+    connection the node names on the parameter server (server/ros/node/lockstep.py).
+
+    Lifecycle: construction connects (once); `ask` any number of times; `close()` (once)."""
 
     def __init__(self, silence_s: float):
-        """Waits (at most `silence_s` wall seconds) until the node hears the requests
-        and this process its replies: a request sent before would be lost."""
+        """Connects within `silence_s` wall seconds: the node names its address once it
+        stands (a name left by a node gone refuses, and is tried again)."""
         self.silence_s = silence_s
-        self._lock = threading.Condition()
-        self._replies: dict[int, LockstepReply] = {}
         self._seq = 0
-        self._requests = advertise(SIM_LOCKSTEP_REQUEST, String, queue_size=None)
-        self._subscriber = subscribe(SIM_LOCKSTEP_REPLY, String, self._on_reply, queue_size=100)
         give_up = time.monotonic() + silence_s
-        while self._requests.get_num_connections() == 0 \
-                or self._subscriber.get_num_connections() == 0:
-            if time.monotonic() > give_up:
-                raise RobotLost(f"no lockstep node on this ROS master after {silence_s:g} s "
-                                f"(nothing on {SIM_LOCKSTEP_REPLY}): start it with --lockstep")
-            time.sleep(0.005)
-        # Connected on this side is not yet connected on the node's: rospy counts a
-        # connection once its own end has the handshake, and a request or a reply sent
-        # before the other end has it is lost (CI, a loaded machine: the first `sense`
-        # went unanswered for 10 s).  So `sense`, which changes nothing on the node (no
-        # command, no tick), is asked until one is answered; the late replies dropped.
         while True:
             try:
-                self.ask("sense", (0.0, 0.0), None, False, wait_s=PROBE_S)
-                break
-            except _NoReply:
+                host, port = str(rospy.get_param(SIM_LOCKSTEP_ADDRESS)).rsplit(":", 1)
+                self._lines = Lines(socket.create_connection((host, int(port)),
+                                                             timeout=silence_s))
+                return
+            except (KeyError, ValueError, OSError) as error:
                 if time.monotonic() > give_up:
-                    raise RobotLost(f"the lockstep node did not answer within {silence_s:g} s"
-                                    " (it stopped?)") from None
-        with self._lock:
-            self._replies.clear()
-
-    def _on_reply(self, message: String) -> None:
-        reply = decode_reply(message.data)
-        with self._lock:
-            self._replies[reply.seq] = reply
-            self._lock.notify_all()
+                    raise RobotLost(f"no lockstep node on this ROS master after "
+                                    f"{silence_s:g} s (no {SIM_LOCKSTEP_ADDRESS} that "
+                                    f"answers: {error!r}): start it with --lockstep") from None
+                time.sleep(0.05)
 
     def ask(self, do: str, velocity: tuple[float, float], head: tuple[float, float] | None,
             begin_action: bool, wait_s: float | None = None, *, took_sonar: bool = False,
@@ -100,31 +82,37 @@ class LockstepChannel:
         """Send one request, call `meanwhile` (while the node does it), and return the
         node's reply; _NoReply (a RobotLost) when none comes within silence_s, or
         `wait_s` when given."""
-        with self._lock:
-            self._seq += 1
-            seq = self._seq
-        self._requests.publish(String(encode(LockstepRequest(seq, do, velocity, head,
-                                                             begin_action, took_sonar))))
+        self._seq += 1
+        seq = self._seq
+        try:
+            self._lines.send(encode(LockstepRequest(seq, do, velocity, head, begin_action,
+                                                    took_sonar)))
+        except OSError as error:
+            raise RobotLost(f"the lockstep node is gone ({error})") from error
         if meanwhile is not None:
             meanwhile()
         waited = self.silence_s if wait_s is None else wait_s
         give_up = time.monotonic() + waited
-        with self._lock:
-            while seq not in self._replies:
-                if rospy.is_shutdown():
-                    raise RobotLost("ROS shut down")
-                if time.monotonic() > give_up:
-                    raise _NoReply(f"the lockstep node did not answer {do!r} "
-                                   f"within {waited:g} s (it stopped?)")
-                self._lock.wait(min(0.1, waited))
-            reply = self._replies.pop(seq)
+        while True:
+            if rospy.is_shutdown():
+                raise RobotLost("ROS shut down")
+            left = give_up - time.monotonic()
+            if left <= 0:
+                raise _NoReply(f"the lockstep node did not answer {do!r} "
+                               f"within {waited:g} s (it stopped?)")
+            try:
+                line = self._lines.receive(min(0.1, left))
+            except (EOFError, OSError) as error:
+                raise RobotLost(f"the lockstep node closed its connection ({error})"
+                                " (it stopped?)") from error
+            if line is not None and (reply := decode_reply(line)).seq == seq:
+                break  # (a late reply to a request given up on is dropped)
         if reply.error is not None:
             raise RosError(f"the lockstep node refused a request: {reply.error}")
         return reply
 
     def close(self) -> None:
-        self._subscriber.unregister()
-        self._requests.unregister()
+        self._lines.close()
 
 
 class LockstepQbo:
@@ -248,7 +236,7 @@ class LockstepQbo:
     def close(self) -> None:
         if self._took_sonar:  # the last reading out on the sonar topics too, for the bag
             with contextlib.suppress(RobotLost, RosError):  # a node gone: nothing to say
-                self._channel.ask("sense", self._velocity, None, False, wait_s=PROBE_S,
+                self._channel.ask("sense", self._velocity, None, False, wait_s=CLOSING_S,
                                   took_sonar=True)
         self.link.close()
         self._channel.close()

@@ -2,7 +2,9 @@
 
 As CARLA's synchronous mode, the world stands until the controller asks for one control
 tick (1/20 s), a sonar reading, an image or the odometry's reset, each with the commands
-that hold from then on (server/ros/node_protocol.py's LockstepRequest).  The node does it,
+that hold from then on (server/ros/node_protocol.py's LockstepRequest), on a TCP
+connection of its own (LockstepListener: the simulator's control channel, not a robot's
+topic, is one line each way, read and written by the node's loop).  The node does it,
 publishes what it sensed on the robot's topics and replies with the readings as exact
 numbers (a LockstepReply).  A tick's reply carries the sonar reading ahead, its noise
 undrawn until a request says it was taken, so the reading a move or a scan asks for at
@@ -13,10 +15,19 @@ one in the server's own process.  The controller's side is server/ros/client/loc
 
 from __future__ import annotations
 
+import contextlib
+import select
+import socket
+import time
 from typing import Protocol
 
+import rosgraph
+import rospy
+
+from server.ros.interface import SIM_LOCKSTEP_ADDRESS
 from server.ros.node.topics import NodeTopics
 from server.ros.node_protocol import (
+    Lines,
     LockstepMessageError,
     LockstepReply,
     decode_request,
@@ -41,6 +52,63 @@ class LockstepNode(Protocol):
 
     def tick_published(self, tick: int) -> None:
         """After a tick's reply: its sensors but the sonars, its contacts."""
+
+
+class LockstepListener:
+    """The node's end of the lockstep connection: a TCP socket on the address rospy binds
+    its own to (ROS_IP, ROS_HOSTNAME), named on the parameter server for the controller
+    (SIM_LOCKSTEP_ADDRESS, `host:port`); one controller at a time, the newest.
+
+    Lifecycle: construction listens and names the address (once); `next_request` and
+    `reply` in the node's loop, in turn; `close()` at the node's end (once)."""
+
+    def __init__(self):
+        family = socket.AF_INET6 if rosgraph.network.use_ipv6() else socket.AF_INET
+        self._listening = socket.create_server((rosgraph.network.get_bind_address(), 0),
+                                               family=family)
+        port = self._listening.getsockname()[1]
+        rospy.set_param(SIM_LOCKSTEP_ADDRESS, f"{rosgraph.network.get_host_name()}:{port}")
+        self._controller: Lines | None = None
+
+    def next_request(self, timeout_s: float) -> str | None:
+        """The next request's line, or None when none came within `timeout_s` (the
+        standing world's sensors are due); a controller that connects replaces the last."""
+        give_up = time.monotonic() + timeout_s
+        while self._controller is None or (line := self._controller.buffered()) is None:
+            left = give_up - time.monotonic()
+            if left <= 0:
+                return None
+            watched = [self._listening] if self._controller is None \
+                else [self._listening, self._controller.socket]
+            readable, _, _ = select.select(watched, [], [], left)
+            if self._listening in readable:
+                connected, _ = self._listening.accept()
+                self._drop()
+                self._controller = Lines(connected)
+            elif readable:
+                try:
+                    self._controller.read_some(0.0)
+                except (EOFError, OSError):  # the controller left: wait for the next
+                    self._drop()
+        return line
+
+    def reply(self, text: str) -> None:
+        """To the controller whose request it answers; nothing if it has left."""
+        if self._controller is not None:
+            try:
+                self._controller.send(text)
+            except OSError:
+                self._drop()
+
+    def _drop(self) -> None:
+        if self._controller is not None:
+            self._controller.close()
+            self._controller = None
+
+    def close(self) -> None:
+        self._drop()
+        with contextlib.suppress(OSError):
+            self._listening.close()
 
 
 class LockstepReplies:

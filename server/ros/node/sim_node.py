@@ -21,7 +21,6 @@ import dataclasses
 import json
 import math
 import os
-import queue
 import signal
 import sys
 import threading
@@ -40,20 +39,17 @@ from server.ros.interface import (
     ACTION_TOPIC,
     NODE_READY,
     SIM_CAMERA_REQUEST,
-    SIM_LOCKSTEP_REPLY,
-    SIM_LOCKSTEP_REQUEST,
     SIM_PLACE_OBSTACLE,
     SIM_PUBLISHED,
     SIM_RESET_WORLD,
     SIM_UNPAUSE,
     RosInterface,
-    advertise,
     box_from,
     joint_positions_of,
     load_interface,
     subscribe,
 )
-from server.ros.node.lockstep import LockstepReplies
+from server.ros.node.lockstep import LockstepListener, LockstepReplies
 from server.ros.node.topics import NodeTopics
 from server.ros.node_protocol import NodeOptions, encode
 from sim.bodies import in_process
@@ -112,10 +108,7 @@ class SimQboNode:
         subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
         subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
         if lockstep:  # the requests carry the commands, the action's beginning too
-            self._requests: queue.Queue[str] = queue.Queue()
-            self.replies = advertise(SIM_LOCKSTEP_REPLY, String, queue_size=None)
-            subscribe(SIM_LOCKSTEP_REQUEST, String,
-                      lambda message: self._requests.put(message.data), queue_size=100)
+            self.listener = LockstepListener()
         else:
             subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
         subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
@@ -282,14 +275,14 @@ class SimQboNode:
         while not stop.is_set() and not rospy.is_shutdown():
             self._reset_if_asked()
             self._place(self._take_commands().placements)
-            try:
-                request = self._requests.get(timeout=PAUSED_PERIOD_S)
-            except queue.Empty:
+            request = self.listener.next_request(PAUSED_PERIOD_S)
+            if request is None:
                 self._publish_clock()
                 self._publish_sensors(everything=True, sonars=False)
                 continue
-            self.replies.publish(String(encode(self._lockstep.serve(request))))
+            self.listener.reply(encode(self._lockstep.serve(request)))
             self._lockstep.publish_after_reply()
+        self.listener.close()
 
     # ---------------------------------------------------------------- publishing
 

@@ -217,3 +217,44 @@ def test_a_tick_s_sonar_reading_ahead_is_taken_once_or_refused(tmp_path):
     assert len(said["after_a_sonar"]) == 2, said
     for refused in ("twice", "after_sonar_request"):
         assert "took a sonar reading that no tick's reply read ahead" in said[refused], said
+
+
+NO_LOCKSTEP_NODE = """
+import json
+import socket
+import rospy
+from server.ros.client.lockstep import LockstepChannel
+from server.ros.errors import RobotLost
+from server.ros.interface import SIM_LOCKSTEP_ADDRESS
+rospy.init_node("controller", disable_signals=True)
+said = {}
+try:
+    LockstepChannel(1.0)
+except RobotLost as error:
+    said["none"] = str(error)
+closed = socket.create_server(("127.0.0.1", 0))  # an address left by a node gone
+rospy.set_param(SIM_LOCKSTEP_ADDRESS, f"127.0.0.1:{closed.getsockname()[1]}")
+closed.close()
+try:
+    LockstepChannel(1.0)
+except RobotLost as error:
+    said["gone"] = str(error)
+print(json.dumps(said))
+"""
+
+
+@pytest.mark.ros
+def test_without_a_lockstep_node_the_controller_names_what_is_missing(tmp_path):
+    """A free-running node names no lockstep address, and one a node gone left refuses:
+    either way the controller gives up after its silence, naming the parameter and
+    the flag the node wants."""
+    with standing_node(tmp_path, "open_space") as (_node, env):
+        done = subprocess.run([sys.executable, "-c", NO_LOCKSTEP_NODE], cwd=REPO, env=env,
+                              capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    said = json.loads(done.stdout.splitlines()[-1])
+    for case in ("none", "gone"):
+        assert "no lockstep node on this ROS master after 1 s" in said[case], said
+        assert "/qbo_sim/lockstep_address" in said[case], said
+        assert "start it with --lockstep" in said[case], said
+    assert "KeyError" in said["none"] and "ConnectionRefused" in said["gone"], said
