@@ -61,7 +61,10 @@ def test_dask_records_crash_error_and_hang_listens_on_loopback_and_leaves_nothin
         listening.extend(_listening(processes))
 
     before = {p.pid for p in _descendants()}
-    run_on_dask(range(8), flaky_work, jobs=2, timeout_s=20.0, on_end=on_end)
+    # the hung task is waited for this long (20 s before); the others ended within 2.2 s
+    # of their start beside two CPU burners, a slot's start and restart included: six
+    # times that for a machine busier still
+    run_on_dask(range(8), flaky_work, jobs=2, timeout_s=12.0, on_end=on_end)
     failures = {task: end.failure for task, end in ends.items()}
     assert failures == {0: None, 1: None, 2: WorkerFailure.CRASHED, 3: WorkerFailure.ERROR,
                         4: WorkerFailure.HUNG, 5: None, 6: None, 7: None}, ends

@@ -21,6 +21,10 @@ from tests.support.records import made_once
 
 PLAN = ["eval", "--suite", "all", "--n", "2", "--method", "paper-python", "bug2",
         "--jobs", "2"]  # 8 runs of a few seconds each
+# its seed-1 half: 4 runs, whose rows are the seed-1 rows of PLAN's (a world is its
+# suite's and seed's, whatever else the plan holds)
+PLAN_SEED_1 = ["eval", "--suite", "all", "--n", "1", "--method", "paper-python", "bug2",
+               "--jobs", "2"]
 
 
 def _eval(out, *extra) -> subprocess.CompletedProcess:
@@ -101,12 +105,13 @@ def test_a_torn_journal_line_is_dropped_and_its_run_done_again(tmp_path):
 @pytest.mark.xdist_group("dask")
 def test_a_dask_worker_killed_mid_run_costs_nothing(tmp_path, whole):
     """The Dask engine runs a task whose worker died once more, elsewhere: the rows are
-    those of an evaluation that lost no worker."""
+    those of an evaluation that lost no worker (PLAN's seed-1 half: after the first run
+    ends, each worker holds one of the three left when one is killed)."""
     import psutil
 
     out = tmp_path / "dask"
-    started = subprocess.Popen([sys.executable, "-m", "server.cli", *PLAN, "--executor", "dask",
-                                "--out", str(out)], stdout=subprocess.DEVNULL,
+    started = subprocess.Popen([sys.executable, "-m", "server.cli", *PLAN_SEED_1, "--executor",
+                                "dask", "--out", str(out)], stdout=subprocess.DEVNULL,
                                stderr=subprocess.PIPE, text=True)
     try:
         give_up = time.monotonic() + 120
@@ -123,4 +128,4 @@ def test_a_dask_worker_killed_mid_run_costs_nothing(tmp_path, whole):
             started.kill()
             started.wait()
     assert started.returncode == 0, said[-2000:]
-    assert _rows(out) == _rows(whole), said[-2000:]
+    assert _rows(out) == [row for row in _rows(whole) if row["seed"] == "1"], said[-2000:]
