@@ -222,12 +222,12 @@ class Lines:
         return line
 
     def read_some(self, timeout_s: float) -> None:
-        """What has arrived within `timeout_s` (a timeout reads nothing); EOFError once
-        the other end has closed."""
+        """What has arrived within `timeout_s` (a timeout, or nothing there at 0, reads
+        nothing); EOFError once the other end has closed."""
         self.socket.settimeout(timeout_s)
         try:
             data = self.socket.recv(1 << 16)
-        except TimeoutError:
+        except (TimeoutError, BlockingIOError):  # at 0 the socket does not block: EAGAIN
             return
         if not data:
             raise EOFError("the other end closed the connection")

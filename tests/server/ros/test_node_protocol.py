@@ -100,3 +100,31 @@ def test_latencies_are_summarised():
     assert latency_summary([]) == {"n": 0, "p50": None, "p95": None, "max": None}
     said = latency_summary([0.03, 0.01, 0.02, 0.05])
     assert said == {"n": 4, "p50": 0.03, "p95": 0.05, "max": 0.05}
+
+
+def test_a_lockstep_line_connection_reads_lines_waits_and_sees_the_end():
+    """node_protocol.Lines, both ends on loopback: the node's loop reads what select said
+    is there at timeout 0 (nothing there is nothing read, not an error that would drop its
+    controller), the controller waits for its reply with a timeout, and a closed end is
+    EOFError."""
+    import socket
+
+    from server.ros.node_protocol import Lines
+
+    with socket.create_server(("127.0.0.1", 0)) as listening:
+        controller = Lines(socket.create_connection(listening.getsockname()))
+        node = Lines(listening.accept()[0])
+    try:
+        node.read_some(0.0)
+        assert node.buffered() is None
+        assert controller.receive(0.05) is None  # no reply yet: None after the timeout
+        controller.send('{"seq": 1}')
+        assert node.receive(5.0) == '{"seq": 1}'
+        node.send("a")
+        node.send("b")
+        assert (controller.receive(5.0), controller.receive(5.0)) == ("a", "b")
+        controller.close()
+        with pytest.raises(EOFError):
+            node.receive(5.0)
+    finally:
+        node.close()
