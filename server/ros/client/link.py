@@ -60,10 +60,13 @@ class RosLink:
     any number of times; `close()` stops the base and leaves every topic (once)."""
 
     def __init__(self, interface: RosInterface, *, record: Record | None = None,
-                 silence_s: float = 10.0):
-        """`silence_s`: wall seconds a topic may stay silent before the robot is lost."""
+                 silence_s: float = 10.0, commanded: bool = True):
+        """`silence_s`: wall seconds a topic may stay silent before the robot is lost;
+        `commanded`: the robot obeys /cmd_vel and /cmd_joints, so someone must listen to
+        them (a lockstep node takes its commands in its requests instead)."""
         self.interface = interface
         self.silence_s = silence_s
+        self.commanded = commanded
         self._record = record
         self.lock = threading.Condition()  # notified at each message of any sensor
         self.odom: OdometryMsg | None = None
@@ -260,9 +263,10 @@ class RosLink:
 
     def _await_robot(self) -> None:
         """Odometry and the joints have spoken, and the driver listens to both commands
-        (the sonars may be silent: nothing echoes; the camera, which a simulated world
-        renders only once it runs, is awaited at the first image).  A sensor topic of
-        another type on the master is a RosSetupError at once."""
+        if it takes them from topics (the sonars may be silent: nothing echoes; the
+        camera, which a simulated world renders only once it runs, is awaited at the
+        first image).  A sensor topic of another type on the master is a RosSetupError
+        at once."""
         self._check_topic_types()
         give_up = time.monotonic() + self.silence_s
         with self.lock:
@@ -291,9 +295,10 @@ class RosLink:
         topic = self.interface
         silent = [f"nothing on {name}" for name, value in (
             (topic.odom, self.odom), (topic.joint_states, self.joints)) if value is None]
-        silent += [f"nobody subscribes to {name}" for name, publisher in (
-            (topic.cmd_vel, self._cmd_vel), (topic.cmd_joints, self._cmd_joints))
-            if publisher.get_num_connections() == 0]
+        if self.commanded:
+            silent += [f"nobody subscribes to {name}" for name, publisher in (
+                (topic.cmd_vel, self._cmd_vel), (topic.cmd_joints, self._cmd_joints))
+                if publisher.get_num_connections() == 0]
         return silent
 
     def close(self) -> None:

@@ -131,7 +131,7 @@ class LockstepQbo:
         self.interface = interface
         self.control_period_s = CONTROL_PERIOD_S
         self.silence_s = silence_s
-        self.link = RosLink(interface, record=record, silence_s=silence_s)
+        self.link = RosLink(interface, record=record, silence_s=silence_s, commanded=False)
         self.wall_s = {"waiting_for_robot_time": 0.0, "camera": 0.0}
         self.ticks = 0
         self._channel = LockstepChannel(silence_s)

@@ -5,11 +5,12 @@ what a Q.bo publishes at its rates, stamped in robot time (node/topics.py), with
 every node that follows /use_sim_time.  A world starts paused (as Gazebo's `-u`) until
 /qbo_sim/unpause, then steps in ticks of 1/60 s, as fast as it can or at most
 `--real-time-factor` times real time; in `--lockstep` it moves only at the controller's
-requests (node/lockstep.py).  Its services: `stop_base` (the real base's),
-/qbo_sim/reset_world (the scenario's world anew, as the first one started: paused with
---paused, else running; ROS time never runs back) and
-/qbo_sim/published (how many /odom its ticks published).  For scoring only it publishes the
-truth on /qbo_sim/* (server/ros/interface.py) and takes a scenario event's obstacles.
+requests (node/lockstep.py), which carry the commands (it hears no command topic).  Its
+services: `stop_base` (the real base's), /qbo_sim/reset_world (the scenario's world
+anew, as the first one started: paused with --paused, else running; ROS time never runs
+back) and /qbo_sim/published (how many /odom its ticks published).  For scoring only it
+publishes the truth on /qbo_sim/* (server/ros/interface.py) and takes a scenario event's
+obstacles.
 
 docs/tutorials/ros.md says how to run it and what a viewer gets of its camera.
 """
@@ -105,11 +106,11 @@ class SimQboNode:
         self._build()
         self.topics.publish_static(self.stamp())
         topic = interface
-        subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
-        subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
         if lockstep:  # the requests carry the commands, the action's beginning too
             self.listener = LockstepListener()
         else:
+            subscribe(topic.cmd_vel, Twist, self._on_cmd_vel)
+            subscribe(topic.cmd_joints, JointState, self._on_cmd_joints)
             subscribe(ACTION_TOPIC, String, self._on_action, queue_size=100)
         subscribe(SIM_PLACE_OBSTACLE, String, self._on_place)
         subscribe(SIM_UNPAUSE, Empty, self._on_unpause, queue_size=1)

@@ -138,8 +138,8 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
         env = ros_env(ROS_MASTER_URI=f"http://127.0.0.1:{master.split('--port ')[1].split()[0]}/")
         clock = subprocess.run(["rostopic", "echo", "-n", "1", "/clock"], env=env,
                                capture_output=True, text=True, timeout=60)
-        cmd_vel = subprocess.run(["rostopic", "info", "/cmd_vel"], env=env,
-                                 capture_output=True, text=True, timeout=60)
+        node = subprocess.run(["rosnode", "info", "/qbo_sim"], env=env,
+                              capture_output=True, text=True, timeout=60)
         for _ in range(2):
             program = subprocess.run(["swipl", "-g", f"top('{host}',{port})", "-t", "halt",
                                       str(REPO / "prolog" / "decide.pl")], cwd=REPO,
@@ -150,7 +150,11 @@ def test_serve_keeps_one_node_up_and_resets_its_world_for_each_episode(tmp_path)
         kill_unfinished(server)
         watch.stop()
     assert "secs:" in clock.stdout, clock.stderr  # published while no program drives it
-    assert "/qbo_sim" in cmd_vel.stdout.split("Subscribers:")[1], cmd_vel.stdout
+    # a lockstep node takes its commands in its requests, not from the topics the server
+    # still publishes (for the bag)
+    subscribed = node.stdout.split("Subscriptions:")[1].split("Services:")[0]
+    assert "/qbo_sim/place_obstacle" in subscribed and "/cmd_vel" not in subscribed \
+        and "/cmd_joints" not in subscribed, node.stdout
     assert len([c for c in watch.ros_processes().values() if "server.ros.node" in c]) == 1, \
         watch.seen
     assert_same_run(tmp_path / "run2", tmp_path / "run1")
