@@ -9,8 +9,7 @@ requests (node/lockstep.py), which carry the commands (it hears no command topic
 services: `stop_base` (the real base's), /qbo_sim/reset_world (the scenario's world
 anew, as the first one started: paused with --paused, else running; ROS time never runs
 back) and /qbo_sim/published (how many /odom its ticks published).  For scoring only it
-publishes the truth on /qbo_sim/* (server/ros/interface.py) and takes a scenario event's
-obstacles.
+publishes the truth on /qbo_sim/* (interface.py) and takes an event's obstacles.
 
 docs/tutorials/ros.md says how to run it and what a viewer gets of its camera.
 """
