@@ -18,8 +18,8 @@ def bench_experiment(runs: int = 5) -> list[Row]:
     the median of the runs' own): its wall time against its episode's own
     (summary.json), the time outside the episode split (start-up, pictures, exits), the
     episode's real-time factor against that of stepping its world alone for as many
-    steps (the physics' own ceiling, measured after each run), the episode's wall time
-    split."""
+    steps (the physics' own ceiling, measured after each run) and against the best it
+    could do with its camera and recording besides, the episode's wall time split."""
     import statistics
     import tempfile
 
@@ -56,6 +56,12 @@ def bench_experiment(runs: int = 5) -> list[Row]:
                        for e, a in zip(episodes, alone, strict=True))
     ticks_ratio = median((s.wall_time_split_s["physics"] + s.wall_time_split_s["bookkeeping"])
                          / (steps / a) for s, a in zip(summaries, alone, strict=True))
+    # the best the episode could do with nothing but the physics, the eye's images and
+    # run.mcap (which no change that keeps the transcripts can make cheaper here)
+    bounds = [robot_s / (steps / a + s.wall_time_split_s["camera"]
+                         + s.wall_time_split_s["recording"])
+              for s, a in zip(summaries, alone, strict=True)]
+    bound_ratio = median(b / (a * PHYSICS_STEP_S) for b, a in zip(bounds, alone, strict=True))
     rows = [Row("experiment", f"make run-experiment1, command to exit, median of {runs}",
                 command, "s wall", "<= 1.3 x the episode", command_ratio,
                 command_ratio <= 1.3),
@@ -69,6 +75,8 @@ def bench_experiment(runs: int = 5) -> list[Row]:
             Row("experiment", "the episode's real-time factor", rtf, "x real time",
                 ">= 40 and >= 0.8 of physics alone", rtf_ratio,
                 rtf >= 40 and rtf_ratio >= 0.8),
+            Row("experiment", "  at best: physics alone, the episode's camera and recording",
+                median(bounds), "x real time", "", bound_ratio),
             Row("experiment", "the episode's ticks against physics alone", ticks, "s wall",
                 "<= 1.05 x physics alone", ticks_ratio, ticks_ratio <= 1.05)]
     rows += [Row("experiment", f"  in the episode: {name.replace('_', ' ')}", seconds, "s wall",

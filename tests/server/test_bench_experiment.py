@@ -20,3 +20,8 @@ def test_the_time_outside_the_episode_is_split_into_its_three_phases():
     assert sum(phases) == pytest.approx(outside, abs=0.05), rows
     command = value["make run-experiment1, command to exit, median of 1"]
     assert command == pytest.approx(value["its episode (summary.json's wall time)"] + outside)
+    # the bound adds the camera's and the recording's seconds to the physics alone
+    best = next(row for row in rows if row.what.strip().startswith("at best:"))
+    ceiling = value["physics alone, the episode's world and steps"]
+    assert 0 < best.value < ceiling, rows
+    assert best.ratio == pytest.approx(best.value / ceiling), rows
