@@ -8,7 +8,7 @@ every node that follows /use_sim_time.  A world starts paused (as Gazebo's `-u`)
 requests (node/lockstep.py), which carry the commands (it hears no command topic).  Its
 services: `stop_base` (the real base's), /qbo_sim/reset_world (the scenario's world
 anew, as the first one started: paused with --paused, else running; ROS time never runs
-back) and /qbo_sim/published (how many /odom its ticks published).  For scoring only it
+back) and /qbo_sim/published (how many stamps of /odom it sent).  For scoring only it
 publishes the truth on /qbo_sim/* (interface.py) and takes an event's obstacles.
 
 docs/tutorials/ros.md says how to run it and what a viewer gets of its camera.
@@ -116,8 +116,8 @@ class SimQboNode:
         subscribe(SIM_CAMERA_REQUEST, Empty, self._on_frame_asked, queue_size=1)
         self.reset_world = rospy.Service(SIM_RESET_WORLD, EmptyService, self._on_reset_world)
         self.published = rospy.Service(SIM_PUBLISHED, Trigger, lambda _request: TriggerResponse(
-            success=True, message=json.dumps({"odom": self.topics.tick_odoms,
-                                              "last_stamp_s": self.topics.last_tick_odom_s})))
+            success=True, message=json.dumps({"odom": self.topics.odoms,
+                                              "last_stamp_s": self.topics.last_odom_s})))
         # base_controller.cpp's service: the base stops (and keeps the last /cmd_vel,
         # zero now, until the next: the real node has no command timeout either)
         self.stop_base = rospy.Service("stop_base", EmptyService, self._on_stop_base)

@@ -4,7 +4,7 @@ server/ros/node/sim_node.py owns the world and the body and calls these from its
 (one thread: PyBullet is not thread-safe, and neither are the counters here).  Each
 message is stamped with the ROS time the node gives; the rates come from the robot's
 interface (server/ros/interface.py: /odom 15 Hz, /joint_states 6 Hz, the sonars 5 Hz,
-the left eye 30 Hz), counted in the node's ticks.
+the left eye 30 Hz), each due at the ticks in which one of its periods begins.
 """
 
 from __future__ import annotations
@@ -85,7 +85,9 @@ class NodeTopics:
         self.interface = topic = interface
         self.lockstep = lockstep
         self.viewer_fps = viewer_fps
-        self._every = {name: max(1, round(1.0 / (hz * tick_s))) for name, hz in (
+        # periods of a topic a tick spans: a lockstep tick (1/20 s) is 0.75 of /odom's
+        # 15 Hz, which is then due at 3 ticks of 4, not at every tick (20 Hz)
+        self._periods_a_tick = {name: hz * tick_s for name, hz in (
             ("odom", interface.odom_hz), ("sonar", interface.sonar_hz),
             ("joints", interface.joint_states_hz), ("camera", interface.camera_hz))}
         self._last_sent_wall = {"frame": -math.inf, "info": -math.inf}
@@ -125,8 +127,10 @@ class NodeTopics:
         self._contacts_sent = 0
         self._collisions_sent = 0
         self.images_sent = 0  # a lockstep controller counts them from its start
-        self.tick_odoms = 0  # /odom messages of ticks (not of a standing world's repeats)
-        self.last_tick_odom_s = 0.0  # the last one's stamp
+        # /odom messages of this world's stamps after its start (a standing world repeats
+        # the last tick's, or gives one to a tick that published none), the last's stamp
+        self.odoms = 0
+        self.last_odom_s = now_s
         self._last_odometry = (0.0, 0.0, 0.0, now_s)
 
     def publish_static(self, stamp) -> None:
@@ -144,7 +148,7 @@ class NodeTopics:
         the camera, for a standing world; `sonars` False: no reading, which would draw
         noise)."""
         def due(name: str) -> bool:
-            return everything or tick % self._every[name] == 0
+            return everything or _period_begins(tick, self._periods_a_tick[name])
 
         topic = self.interface
         stamp = rospy.Time.from_sec(now_s)
@@ -158,9 +162,9 @@ class NodeTopics:
             self._last_odometry = (odo.x_m, odo.y_m, yaw, now_s)
             self._odom.publish(odometry_message(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
                                                 topic.base_frame, linear, angular))
-            if not everything:
-                self.tick_odoms += 1
-                self.last_tick_odom_s = stamp.to_sec()
+            if stamp.to_sec() > self.last_odom_s:
+                self.odoms += 1
+                self.last_odom_s = stamp.to_sec()
             self._tf.publish(odometry_transform(odo.x_m, odo.y_m, yaw, stamp, topic.odom_frame,
                                                 topic.base_frame))
             x, y, true_yaw = robot.true_pose()
@@ -240,6 +244,14 @@ class NodeTopics:
         obstacles = [{"name": world.body_name(body), "box": box_fields(box),
                       "placed": placed} for body, box, placed in world.obstacles]
         self._world.publish(String(json.dumps({"obstacles": obstacles})))
+
+
+def _period_begins(tick: int, periods_a_tick: float) -> bool:
+    """A topic's period begins in tick `tick` (tick 0 begins the first): so a topic is
+    published at its own rate on average, whether or not its period is a whole number of
+    ticks (the 1e-9 keeps 12 ticks of 1/12 period one whole period)."""
+    return math.floor(tick * periods_a_tick + 1e-9) > math.floor((tick - 1) * periods_a_tick
+                                                                 + 1e-9)
 
 
 def _subscribers(publisher) -> set[str]:

@@ -13,7 +13,7 @@ import time
 import pytest
 import yaml
 
-from server.ros.interface import SIM_WORLD
+from server.ros.interface import SIM_WORLD, RosInterface
 from tests.support.ros_runs import (
     REPO,
     ROS_TOPICS,
@@ -44,6 +44,9 @@ def test_experiment1_in_lockstep_over_ros_is_the_run_of_sim(tmp_path, shared_run
     assert summary["reached"] and summary["collisions"] == 0
     odom = summary["ros_timing"]["odom"]  # every /odom of the node's ticks in the bag
     assert odom["heard"] == odom["published"] > 1000, odom
+    # at the real driver's 15 Hz, though a lockstep tick is 1/20 s
+    assert abs(odom["published"] / summary["sim_time_s"] - RosInterface().odom_hz) < 0.2, \
+        (odom, summary["sim_time_s"])
     # the rosbag, read back by rosbag's own `rosbag info`
     bag = tmp_path / "ros" / "run.bag"
     assert bag.exists() and not bag.with_name("run.bag.active").exists()
