@@ -8,7 +8,9 @@ or `dask` (the markers are declared in pyproject.toml).
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -103,6 +105,23 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     # the long ones leave the quick ones to even out the end.
     items.sort(key=lambda item: not any(item.get_closest_marker(mark)
                                         for mark in ("slow", "ros", "dask")))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def temporary_files_in_the_session(tmp_path_factory) -> Iterator[None]:
+    """Every temporary file of the session and of the processes its tests start (TMPDIR)
+    in the session's own folder, which pytest deletes three sessions later: a process
+    a test kills outright (SIGKILL) cannot remove its own, and left them in /tmp."""
+    folder = tmp_path_factory.mktemp("tmp", numbered=False)
+    before = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = str(folder)
+    tempfile.tempdir = None  # gettempdir() reads TMPDIR again
+    yield
+    if before is None:
+        os.environ.pop("TMPDIR")
+    else:
+        os.environ["TMPDIR"] = before
+    tempfile.tempdir = None
 
 
 @pytest.fixture(scope="session")

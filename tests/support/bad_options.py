@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import select
+import shutil
 import signal
 import sys
 import tempfile
@@ -43,6 +44,7 @@ def run_case(argv: list[str]) -> dict:
     os.close(read_end)
     done = os.waitpid(child, 0)
     left = sorted(os.listdir(cwd))
+    shutil.rmtree(cwd, ignore_errors=True)
     return {"argv": argv, "exit": os.waitstatus_to_exitcode(done[1]),
             "stderr": said.decode(errors="replace"), "left": left}
 
