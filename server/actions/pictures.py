@@ -149,7 +149,10 @@ def draw_trajectory(path: Path, scenario: Scenario, obstacles: list[tuple[Box, b
     axes.set_aspect("equal", anchor="N")
     axes.set_xlabel("x (m, world)")
     axes.set_ylabel("y (m, world)")
-    axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}")
+    # y=1.0: where matplotlib's own placement puts it (no ticks on top), without the
+    # search through the axes' decorations that placement makes: the same pixels, 6-10 ms
+    # less of the map's 150 (24 alternated draws of experiment 1's map)
+    axes.set_title(f"{scenario.name}, seed {scenario.seed}: {status}", y=1.0)
     # zlib's level 3, not Pillow's 6: 13 ms to encode, not 20, for 54 KB, not 51
     save_figure(figure, path, pil_kwargs={"compress_level": 3})
 
