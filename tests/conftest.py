@@ -1,4 +1,5 @@
-"""What every test module shares: the session's trained eye, and the test tiers.
+"""What every test module shares: the session's trained eye, its temporary folder, and
+the test tiers.
 
 `make test` runs the suite on three pytest-xdist workers (`--dist loadgroup`); tests
 that share a resource carry `pytest.mark.xdist_group(name)` and so run on one worker,
