@@ -50,18 +50,18 @@ def bench_experiment(runs: int = 5) -> list[Row]:
     ceiling_rtf = median(alone) * PHYSICS_STEP_S
     rtf = robot_s / episode
     # each ratio is the median of the runs' own, each run against its own episode and the
-    # ceiling measured right after it: the machine's speed moves between runs
+    # ceiling measured right after it (the machine's speed moves between runs): the
+    # wall seconds the physics alone took for the episode's steps, against the episode's
+    alone_s = [steps / a for a in alone]
     command_ratio = median(c / e for c, e in zip(commands, episodes, strict=True))
-    rtf_ratio = median(robot_s / e / (a * PHYSICS_STEP_S)
-                       for e, a in zip(episodes, alone, strict=True))
+    rtf_ratio = median(a / e for e, a in zip(episodes, alone_s, strict=True))
     ticks_ratio = median((s.wall_time_split_s["physics"] + s.wall_time_split_s["bookkeeping"])
-                         / (steps / a) for s, a in zip(summaries, alone, strict=True))
+                         / a for s, a in zip(summaries, alone_s, strict=True))
     # the best the episode could do with nothing but the physics, the eye's images and
     # run.mcap (which no change that keeps the transcripts can make cheaper here)
-    bounds = [robot_s / (steps / a + s.wall_time_split_s["camera"]
-                         + s.wall_time_split_s["recording"])
-              for s, a in zip(summaries, alone, strict=True)]
-    bound_ratio = median(b / (a * PHYSICS_STEP_S) for b, a in zip(bounds, alone, strict=True))
+    bests_s = [a + s.wall_time_split_s["camera"] + s.wall_time_split_s["recording"]
+               for s, a in zip(summaries, alone_s, strict=True)]
+    bound_ratio = median(a / b for a, b in zip(alone_s, bests_s, strict=True))
     rows = [Row("experiment", f"make run-experiment1, command to exit, median of {runs}",
                 command, "s wall", "<= 1.3 x the episode", command_ratio,
                 command_ratio <= 1.3),
@@ -76,7 +76,7 @@ def bench_experiment(runs: int = 5) -> list[Row]:
                 ">= 40 and >= 0.8 of physics alone", rtf_ratio,
                 rtf >= 40 and rtf_ratio >= 0.8),
             Row("experiment", "  at best: physics alone, the episode's camera and recording",
-                median(bounds), "x real time", "", bound_ratio),
+                median(robot_s / b for b in bests_s), "x real time", "", bound_ratio),
             Row("experiment", "the episode's ticks against physics alone", ticks, "s wall",
                 "<= 1.05 x physics alone", ticks_ratio, ticks_ratio <= 1.05)]
     rows += [Row("experiment", f"  in the episode: {name.replace('_', ' ')}", seconds, "s wall",
