@@ -9,7 +9,6 @@ or `dask` (the markers are declared in pyproject.toml).
 
 from __future__ import annotations
 
-import os
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -113,16 +112,10 @@ def temporary_files_in_the_session(tmp_path_factory) -> Iterator[None]:
     """Every temporary file of the session and of the processes its tests start (TMPDIR)
     in the session's own folder, which pytest deletes three sessions later: a process
     a test kills outright (SIGKILL) cannot remove its own, and left them in /tmp."""
-    folder = tmp_path_factory.mktemp("tmp", numbered=False)
-    before = os.environ.get("TMPDIR")
-    os.environ["TMPDIR"] = str(folder)
-    tempfile.tempdir = None  # gettempdir() reads TMPDIR again
-    yield
-    if before is None:
-        os.environ.pop("TMPDIR")
-    else:
-        os.environ["TMPDIR"] = before
-    tempfile.tempdir = None
+    with pytest.MonkeyPatch.context() as patch:  # both undone at the session's end
+        patch.setenv("TMPDIR", str(tmp_path_factory.mktemp("tmp", numbered=False)))
+        patch.setattr(tempfile, "tempdir", None)  # gettempdir() reads TMPDIR again
+        yield
 
 
 @pytest.fixture(scope="session")
